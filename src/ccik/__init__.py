@@ -1,0 +1,63 @@
+"""ccik: robust, fast inverse kinematics of multi-segment constant-curvature continuum robots.
+
+Public API (shapes are documented on each function):
+
+- :class:`Robot`: forward kinematics, frames, backbone points and the analytic Jacobian.
+- :func:`solve`, :func:`solve_batch`: IK by the paper's benchmark Jacobian
+  (``"jacobian"``), damped least squares (``"dls"``) and Virtual-Variable-Length
+  (``"vvl"``) methods; results are :class:`IKResult` / :class:`BatchResult`.
+- :func:`pose_error`: the paper's ``e_V = |log(T_D T_e^-1)|``.
+- :mod:`ccik.se3`: SE(3) with twists ``[omega; v]``.
+- Exceptions derive from :class:`CcikError`.
+"""
+
+from ccik import se3
+from ccik.errors import (
+    CcikError,
+    ClusterConnectionError,
+    InputTypeError,
+    InvalidLengthError,
+    InvalidOptionError,
+    InvalidTransformError,
+    NonFiniteError,
+    ProtocolMismatchError,
+    ShapeError,
+    StudyError,
+    UnknownMethodError,
+)
+from ccik.pose_error import pose_error
+from ccik.robot import Robot
+from ccik.solvers.methods import METHODS, Method, get_method, method_names
+from ccik.solvers.result import BatchHistory, BatchResult, IKHistory, IKResult
+from ccik.solvers.solve import solve, solve_batch
+from ccik.solvers.status import Status
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "METHODS",
+    "BatchHistory",
+    "BatchResult",
+    "CcikError",
+    "ClusterConnectionError",
+    "IKHistory",
+    "IKResult",
+    "InputTypeError",
+    "InvalidLengthError",
+    "InvalidOptionError",
+    "InvalidTransformError",
+    "Method",
+    "NonFiniteError",
+    "ProtocolMismatchError",
+    "Robot",
+    "ShapeError",
+    "Status",
+    "StudyError",
+    "UnknownMethodError",
+    "get_method",
+    "method_names",
+    "pose_error",
+    "se3",
+    "solve",
+    "solve_batch",
+]

@@ -1,0 +1,55 @@
+"""Drivers of :func:`ccik._kernels.solver.solve_one` over a batch of targets.
+
+``solve_parallel`` spreads targets over numba's threads; ``solve_serial``
+runs them in order on the calling thread (used for a single target, where a
+parallel launch costs more than the solve). Both call the same compiled
+``solve_one`` on each target with its own workspace, so a target's result
+is bitwise independent of the batch size, its position and the thread count.
+"""
+
+from numba import njit, prange
+
+from ccik._kernels.solver import solve_one
+
+
+@njit(cache=True)
+def _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tols,
+                  success_tol, x_out, first_hit, pose_first_hit, history, status,
+                  iterations, error, length_error):
+    h = history[t] if history.shape[1] > 0 else history[0]
+    st, it, err, lerr = solve_one(
+        method, L, targets[t], x0[t], beta, damping, rcond, max_iter, tols, success_tol,
+        x_out[t], first_hit[t], pose_first_hit[t], h)
+    status[t] = st
+    iterations[t] = it
+    error[t] = err
+    length_error[t] = lerr
+
+
+@njit(cache=True, parallel=True)
+def solve_parallel(method, L, targets, x0, beta, damping, rcond, max_iter, tols, success_tol,
+                   x_out, first_hit, pose_first_hit, history, status, iterations, error,
+                   length_error, n_items):
+    """Solve every target; outputs are (N, ...) arrays filled in place.
+
+    ``history`` is (N, max_iter + 1, 3n + 1), or (1, 0, 3n + 1) for none.
+    Targets are dealt round-robin to ``n_items`` work items (a few per
+    thread), which balances the load when iteration counts differ.
+    """
+    n_targets = targets.shape[0]
+    for item in prange(n_items):
+        for t in range(item, n_targets, n_items):
+            _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tols,
+                          success_tol, x_out, first_hit, pose_first_hit, history, status,
+                          iterations, error, length_error)
+
+
+@njit(cache=True)
+def solve_serial(method, L, targets, x0, beta, damping, rcond, max_iter, tols, success_tol,
+                 x_out, first_hit, pose_first_hit, history, status, iterations, error,
+                 length_error):
+    """As :func:`solve_parallel`, on the calling thread."""
+    for t in range(targets.shape[0]):
+        _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tols,
+                      success_tol, x_out, first_hit, pose_first_hit, history, status,
+                      iterations, error, length_error)

@@ -1,0 +1,200 @@
+"""The iteration loop of one IK solve, shared by every method and driver.
+
+Configuration ``x = [kappa (n), phi (n), l (n)]``. Each iteration evaluates
+the frames at ``x``, the error twist ``V_D = log(T_D T_e^-1)`` and
+``e_V = |V_D|``, records the first iteration at which each tolerance is
+met, and, unless finished, takes one step ``x += beta dx`` of the method.
+Iteration k means "after k steps"; at most ``max_iter`` steps are taken.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ccik._kernels.chain import chain_frames, chain_jacobian
+from ccik._kernels.jacobi_svd import set_identity, thin_svd
+from ccik._kernels.se3 import error_twist
+from ccik._kernels.segment import N_CACHE
+from ccik._kernels.steps import cutoff, dls_apply, pinv_apply, wide_step
+
+METHOD_JACOBIAN = 0
+METHOD_DLS = 1
+METHOD_VVL = 2
+
+STATUS_CONVERGED = 0
+STATUS_MAX_ITERATIONS = 1
+STATUS_NON_FINITE = 2
+
+
+@njit(cache=True)
+def augmented_pinv_step(J, n, V, d, rcond, Ja, Qa, Wa, norms_a, Uta, sa, Vta, rhs_a, dx_a,
+                        dy, dl):
+    """VVL step ``J_a^+ [V; d]`` from a thin SVD of ``J_a = [J_new; 0 I]`` (n <= 2)."""
+    m = 2 * n
+    pa = 6 + n
+    ma = 3 * n
+    for i in range(6):
+        rhs_a[i] = V[i]
+        for j in range(ma):
+            Ja[i, j] = J[i, j]
+    for i in range(n):
+        rhs_a[6 + i] = d[i]
+        for j in range(ma):
+            Ja[6 + i, j] = 1.0 if j == m + i else 0.0
+    set_identity(Qa, Qa.shape[0])
+    ra = thin_svd(Ja, pa, ma, Qa, Wa, norms_a, Uta, sa, Vta)
+    pinv_apply(Uta, sa, Vta, ra, pa, ma, rhs_a, cutoff(sa, ra, rcond), dx_a)
+    for j in range(m):
+        dy[j] = dx_a[j]
+    for i in range(n):
+        dl[i] = dx_a[m + i]
+
+
+@njit(cache=True)
+def solve_one(method, L, target, x0, beta, damping, rcond, max_iter, tols, success_tol,
+              x, first_hit, pose_first_hit, history):
+    """Solve one target; returns ``(status, iterations, error, length_error)``.
+
+    Parameters
+    ----------
+    method : int, one of the ``METHOD_*`` ids.
+    L : (n,) nominal lengths. target : (4, 4) pose T_D. x0 : (3n,) start.
+    beta, damping, rcond : step factor, DLS damping, pseudo-inverse cutoff.
+    max_iter : maximum number of steps. tols : (T,) tolerances to record.
+    success_tol : tolerance of the success criterion.
+    x : (3n,) output configuration. first_hit, pose_first_hit : (T,) outputs,
+    first iteration at which ``e_V < tol`` and ``max|l - L| < tol``
+    (resp. ``e_V < tol`` alone), -1 if never.
+    history : (max_iter + 1, 3n + 1) rows ``[x, e_V]`` per iteration, or
+    shape (0, *) to record nothing. Rows after the last iteration are NaN.
+    """
+    n = L.shape[0]
+    m = 2 * n
+    is_vvl = method == METHOD_VVL
+    is_dls = method == METHOD_DLS
+    n_cols = 3 * n if is_vvl else m
+    n_tols = tols.shape[0]
+    record = history.shape[0] > 0
+
+    # Kinematics.
+    Rs = np.empty((n + 1, 3, 3))
+    ps = np.empty((n + 1, 3))
+    cache = np.empty((n, N_CACHE))
+    Rseg = np.empty((3, 3))
+    pseg = np.empty(3)
+    local = np.empty((3, 6))
+    glob = np.empty(6)
+    J = np.empty((6, n_cols))
+    M3 = np.empty((3, 3))
+    V = np.empty(6)
+    RD = np.ascontiguousarray(target[:3, :3])
+    pD = np.ascontiguousarray(target[:3, 3])
+    # Step of a wide Jacobian (m >= 6).
+    wide = m >= 6
+    mw = m if wide else 6
+    ws6 = (np.empty((6, mw)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)),
+           np.empty(6), np.empty(6), np.empty(6), np.empty((6, 1)), np.empty((6, 6)))
+    pg = 6 + n if is_vvl else 1
+    wsg = (np.empty((pg, pg)), np.empty((pg, pg)), np.empty((pg, 1)), np.empty(pg),
+           np.empty(pg), np.empty(pg))
+    # Step of a tall Jacobian (m < 6): thin SVDs of A and, for VVL, of J_a.
+    mt = 6 if wide else m
+    Qt = np.empty((mt, mt))
+    Wt = np.empty((mt, 6))
+    norms_t = np.empty(6)
+    Ut = np.empty((mt, 6))
+    st = np.empty(mt)
+    Vtt = np.empty((mt, mt))
+    pa = 6 + n if (is_vvl and not wide) else 1
+    ma = 3 * n if (is_vvl and not wide) else 1
+    ra = min(pa, ma)
+    Qa = np.empty((ra, ra))
+    Wa = np.empty((ra, max(pa, ma)))
+    norms_a = np.empty(ra)
+    Uta = np.empty((ra, pa))
+    sa = np.empty(ra)
+    Vta = np.empty((ra, ma))
+    Ja = np.empty((pa, ma))
+    rhs_a = np.empty(pa)
+    dx_a = np.empty(ma)
+    # Step.
+    dy = np.empty(m)
+    dl = np.empty(n)
+    d = np.empty(n)
+    x_new = np.empty(3 * n)
+
+    for j in range(3 * n):
+        x[j] = x0[j]
+    for k in range(n_tols):
+        first_hit[k] = -1
+        pose_first_hit[k] = -1
+    if record:
+        for i in range(history.shape[0]):
+            for j in range(history.shape[1]):
+                history[i, j] = np.nan
+
+    status = STATUS_MAX_ITERATIONS
+    it = 0
+    err = 0.0
+    lerr = 0.0
+    while True:
+        chain_frames(x, n, Rs, ps, cache, Rseg, pseg)
+        error_twist(RD, pD, Rs[n], ps[n], M3, V)
+        err = math.sqrt(V[0] * V[0] + V[1] * V[1] + V[2] * V[2]
+                        + V[3] * V[3] + V[4] * V[4] + V[5] * V[5])
+        lerr = 0.0
+        for i in range(n):
+            d[i] = L[i] - x[m + i]
+            if abs(d[i]) > lerr:
+                lerr = abs(d[i])
+        if record:
+            for j in range(3 * n):
+                history[it, j] = x[j]
+            history[it, 3 * n] = err
+        done = True
+        for k in range(n_tols):
+            if err < tols[k]:
+                if pose_first_hit[k] < 0:
+                    pose_first_hit[k] = it
+                if first_hit[k] < 0 and lerr < tols[k]:
+                    first_hit[k] = it
+            if first_hit[k] < 0:
+                done = False
+        if done or it >= max_iter:
+            break
+
+        chain_jacobian(x, n, Rs, ps, cache, n_cols, J, local, glob)
+        use_damping = is_dls and damping > 0.0
+        if wide:
+            wide_step(is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, wsg, dy, dl)
+        elif is_vvl:
+            augmented_pinv_step(J, n, V, d, rcond, Ja, Qa, Wa, norms_a, Uta, sa, Vta,
+                                rhs_a, dx_a, dy, dl)
+        else:
+            set_identity(Qt, m)
+            r = thin_svd(J, 6, m, Qt, Wt, norms_t, Ut, st, Vtt)
+            if use_damping:
+                dls_apply(Ut, st, Vtt, r, m, V, damping, dy)
+            else:
+                pinv_apply(Ut, st, Vtt, r, 6, m, V, cutoff(st, r, rcond), dy)
+
+        finite = True
+        for j in range(m):
+            x_new[j] = x[j] + beta * dy[j]
+            if not math.isfinite(x_new[j]):
+                finite = False
+        for i in range(n):
+            x_new[m + i] = x[m + i] + beta * dl[i] if is_vvl else x[m + i]
+            if not math.isfinite(x_new[m + i]):
+                finite = False
+        if not finite:
+            status = STATUS_NON_FINITE
+            break
+        for j in range(3 * n):
+            x[j] = x_new[j]
+        it += 1
+
+    if err < success_tol and lerr < success_tol:
+        status = STATUS_CONVERGED
+    return status, it, err, lerr

@@ -1,0 +1,121 @@
+"""Input checks shared by the public API: convert, check, and explain."""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ccik.errors import (
+    InputTypeError,
+    InvalidLengthError,
+    InvalidOptionError,
+    InvalidTransformError,
+    NonFiniteError,
+    ShapeError,
+)
+
+# Tolerance on R^T R = I, det R = 1 and the last row of a rigid transform.
+RIGID_TOLERANCE = 1e-9
+
+
+def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    """``value`` as a float64 array (a copy), or :class:`InputTypeError`."""
+    try:
+        arr = np.array(value, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise InputTypeError(
+            f"{name} must be an array of real numbers; got {type(value).__name__} "
+            f"({_preview(value)})") from exc
+    if np.iscomplexobj(np.asarray(value)):
+        raise InputTypeError(f"{name} must be real; got a complex array")
+    return arr
+
+
+def check_finite(arr: NDArray[np.float64], name: str) -> None:
+    """Raise :class:`NonFiniteError` if ``arr`` holds NaN or infinity."""
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))
+        where = tuple(int(i) for i in bad[0]) if arr.ndim else ()
+        raise NonFiniteError(
+            f"{name} must be finite; got {arr[where] if arr.ndim else arr} at index "
+            f"{where} ({len(bad)} non-finite value(s) in all)")
+
+
+def segment_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
+    """A finite (..., n) array of per-segment values."""
+    arr = as_float_array(value, name)
+    if arr.ndim == 0 or arr.shape[-1] != n:
+        raise ShapeError(
+            f"{name} must have shape (..., {n}) for a robot of {n} segment(s); "
+            f"got shape {arr.shape}")
+    check_finite(arr, name)
+    return arr
+
+
+def positive_lengths(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    """Check that finite lengths are all > 0."""
+    arr = as_float_array(value, name)
+    check_finite(arr, name)
+    if np.any(arr <= 0.0):
+        bad = arr[arr <= 0.0].ravel()[0]
+        raise InvalidLengthError(f"{name} must all be > 0; got {bad}")
+    return arr
+
+
+def transforms(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    """A finite (..., 4, 4) array of rigid transforms (checked to 1e-9)."""
+    arr = as_float_array(value, name)
+    if arr.ndim < 2 or arr.shape[-2:] != (4, 4):
+        raise ShapeError(f"{name} must have shape (..., 4, 4); got shape {arr.shape}")
+    check_finite(arr, name)
+    R = arr[..., :3, :3]
+    last = arr[..., 3, :]
+    row_dev = np.abs(last - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=-1)
+    orth_dev = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max(axis=(-2, -1))
+    det = np.linalg.det(R)
+    for dev, what in ((row_dev, "its last row differs from [0, 0, 0, 1]"),
+                      (orth_dev, "R^T R differs from the identity"),
+                      (np.abs(det - 1.0), "det(R) differs from +1")):
+        if np.any(dev > RIGID_TOLERANCE):
+            idx = np.unravel_index(int(np.argmax(dev)), dev.shape) if dev.ndim else ()
+            at = f" at index {tuple(int(i) for i in idx)}" if idx else ""
+            detail = f" (det = {float(det[idx]):.6g})" if "det" in what else ""
+            raise InvalidTransformError(
+                f"{name} must be a rigid transform{at}: {what} by {float(dev[idx]):.3g}"
+                f"{detail}, more than the tolerance {RIGID_TOLERANCE:g}")
+    return arr
+
+
+def real_option(value: Any, name: str, *, low: float | None = None,
+                high: float | None = None, low_open: bool = True,
+                high_open: bool = False) -> float:
+    """A finite real option within ``(low, high]`` (openness configurable)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputTypeError(f"{name} must be a real number; got {value!r}")
+    v = float(value)
+    lo_ok = low is None or (v > low if low_open else v >= low)
+    hi_ok = high is None or (v < high if high_open else v <= high)
+    if not np.isfinite(v) or not (lo_ok and hi_ok):
+        lo = "-inf" if low is None else f"{low:g}"
+        hi = "inf" if high is None else f"{high:g}"
+        interval = f"{'(' if low_open or low is None else '['}{lo}, {hi}" \
+                   f"{')' if high_open or high is None else ']'}"
+        raise InvalidOptionError(f"{name} must be in {interval}; got {value!r}")
+    return v
+
+
+def int_option(value: Any, name: str, *, low: int) -> int:
+    """An integer option >= ``low``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InputTypeError(f"{name} must be an integer; got {value!r}")
+    if int(value) < low:
+        raise InvalidOptionError(f"{name} must be >= {low}; got {value!r}")
+    return int(value)
+
+
+def _preview(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."

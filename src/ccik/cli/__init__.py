@@ -1,0 +1,1 @@
+"""The ``ccik`` command line: ``demo``, ``study``, ``report`` and ``bench``."""

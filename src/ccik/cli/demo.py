@@ -1,0 +1,62 @@
+"""``ccik demo``: the paper's 4-segment validation case, printed readably."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import tyro
+from rich.console import Console
+from rich.table import Table
+
+from ccik import paper_case
+
+
+def _matrix_table(title: str, M: np.ndarray, fmt: str = "{: .6f}") -> Table:
+    table = Table(title=title, show_header=False, box=None, pad_edge=False)
+    for _ in range(M.shape[1]):
+        table.add_column(justify="right")
+    for row in M:
+        table.add_row(*(fmt.format(v) for v in row))
+    return table
+
+
+def run(console: Console) -> None:
+    """Print the validation case: configuration, end pose, Jacobian rank and singular values."""
+    robot = paper_case.robot()
+    kappa, phi = paper_case.KAPPA, paper_case.PHI
+
+    def say(text: str) -> None:
+        console.print(text, markup=False, highlight=False)
+
+    console.rule("[bold]ccik demo: the paper's 4-segment validation case")
+    say("lengths l = [1, 1, 1, 1]")
+    say("kappa = [pi/2, pi/3, pi/4, pi/5] = " + np.array2string(kappa, precision=6))
+    say("phi   = [pi/5, pi/4, pi/2, 3pi/4] = " + np.array2string(phi, precision=6))
+    say("bending angles kappa l [rad] = " + np.array2string(kappa * robot.lengths,
+                                                                   precision=6))
+    T = robot.fk(kappa, phi)
+    console.print(_matrix_table("\nend-effector pose T_e (base frame)", T))
+    for name, wrt in (("J_new = [J_kappa J_phi] (6 x 8)", False),
+                      ("with virtual lengths [J_kappa J_phi J_l] (6 x 12)", True)):
+        J = robot.jacobian(kappa, phi, wrt_lengths=wrt)
+        s = np.linalg.svd(J, compute_uv=False)
+        rank = int(np.sum(s > 1e-15 * s[0]))
+        say(f"\nJacobian {name}: rank {rank}")
+        say("  singular values: " + np.array2string(s, precision=6))
+    J0 = robot.jacobian(np.zeros(4), np.zeros(4))
+    s0 = np.linalg.svd(J0, compute_uv=False)
+    say(f"\nAt the straight start (kappa = phi = 0) the Jacobian has rank "
+                  f"{int(np.sum(s0 > 1e-15 * s0[0]))}: singular values "
+                  + np.array2string(s0, precision=3))
+
+
+def demo() -> None:
+    """The paper's 4-segment validation case: kinematics."""
+    run(Console())
+
+
+def main(argv: Sequence[str], prog: str) -> int:
+    """Parse ``argv`` and run the demo."""
+    tyro.cli(demo, args=list(argv), prog=prog)
+    return 0

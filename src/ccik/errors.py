@@ -1,0 +1,52 @@
+"""ccik's exceptions: one root, specific subclasses.
+
+Every error raised for bad input derives from :class:`CcikError` and from the
+matching built-in (``ValueError`` or ``TypeError``), so callers can catch
+either. Messages say what was expected and what was given.
+"""
+
+from __future__ import annotations
+
+
+class CcikError(Exception):
+    """Root of every exception raised by ccik."""
+
+
+class InputTypeError(CcikError, TypeError):
+    """An argument has the wrong type (e.g. a string where numbers are expected)."""
+
+
+class ShapeError(CcikError, ValueError):
+    """An array has the wrong shape or the wrong number of segments."""
+
+
+class NonFiniteError(CcikError, ValueError):
+    """An array contains NaN or infinity where finite values are required."""
+
+
+class InvalidLengthError(CcikError, ValueError):
+    """A segment length is not strictly positive."""
+
+
+class InvalidTransformError(CcikError, ValueError):
+    """A 4x4 matrix is not a rigid transform (rotation with det +1, last row [0 0 0 1])."""
+
+
+class InvalidOptionError(CcikError, ValueError):
+    """A solver or study option is outside its valid range."""
+
+
+class UnknownMethodError(CcikError, ValueError):
+    """An IK method name is not in the registry."""
+
+
+class StudyError(CcikError):
+    """Base of the errors of the statistical study (configuration, storage, executors)."""
+
+
+class ProtocolMismatchError(StudyError, ValueError):
+    """A results directory holds data of a different protocol."""
+
+
+class ClusterConnectionError(StudyError, ConnectionError):
+    """A Dask cluster could not be reached."""

@@ -1,0 +1,1 @@
+"""IK solvers: the method registry, options, results and the solve entry points."""

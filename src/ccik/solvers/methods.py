@@ -1,0 +1,64 @@
+"""The registry of IK methods, looked up by name.
+
+Each method is a branch of the compiled solver kernel, identified by its
+``kernel_id``; callers (``solve``, ``solve_batch``, the study, the benchmark)
+only ever go through this registry, so a new method plugs in by registering
+here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+
+from ccik._kernels import solver as _kernel
+from ccik.errors import UnknownMethodError
+
+
+@dataclass(frozen=True)
+class Method:
+    """An IK method of the registry."""
+
+    name: str
+    """Name used by ``solve(..., method=name)`` and the study."""
+    kernel_id: int
+    """Branch of the compiled kernel that implements it."""
+    uses_virtual_lengths: bool
+    """Whether the lengths vary during the solve (they start at ``length_ratio * L``)."""
+    summary: str
+    """One line describing the update rule."""
+
+
+_REGISTRY: dict[str, Method] = {}
+
+
+def register(method: Method) -> Method:
+    """Add ``method`` to the registry (its name must be new)."""
+    if method.name in _REGISTRY:
+        raise ValueError(f"method {method.name!r} is already registered")
+    _REGISTRY[method.name] = method
+    return method
+
+
+def get_method(name: str) -> Method:
+    """The registered method called ``name``; :class:`UnknownMethodError` otherwise."""
+    if not isinstance(name, str) or name not in _REGISTRY:
+        raise UnknownMethodError(
+            f"unknown IK method {name!r}; valid methods are: {', '.join(method_names())}")
+    return _REGISTRY[name]
+
+
+def method_names() -> tuple[str, ...]:
+    """Names of all registered methods, in registration order."""
+    return tuple(_REGISTRY)
+
+
+METHODS = MappingProxyType(_REGISTRY)
+"""Read-only view of the registry: name -> :class:`Method`."""
+
+register(Method("jacobian", _kernel.METHOD_JACOBIAN, False,
+                "benchmark Jacobian: dx = beta J^+ V_D over x = [kappa; phi]"))
+register(Method("dls", _kernel.METHOD_DLS, False,
+                "damped least squares: dx = beta J^T (J J^T + lambda^2 I)^-1 V_D"))
+register(Method("vvl", _kernel.METHOD_VVL, True,
+                "virtual variable length: dx = beta J_a^+ [V_D; L - l] over x = [kappa; phi; l]"))

@@ -1,0 +1,169 @@
+"""Frozen results of IK runs: one target (:class:`IKResult`) or a batch (:class:`BatchResult`)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ccik.solvers.status import Status
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
+
+COIL_ANGLE = 2.0 * math.pi
+"""A segment whose bending angle |kappa l| exceeds this has coiled onto itself."""
+
+
+def frozen(arr: np.ndarray) -> np.ndarray:
+    """``arr`` made read-only (results never alias the solver's buffers)."""
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True)
+class IKHistory:
+    """Per-iteration trace of one run: row k is the state after k steps."""
+
+    kappa: FloatArray
+    """(K + 1, n) curvatures [1/length]."""
+    phi: FloatArray
+    """(K + 1, n) bending-plane angles [rad]."""
+    lengths: FloatArray
+    """(K + 1, n) (virtual) segment lengths."""
+    error: FloatArray
+    """(K + 1,) pose error e_V."""
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of :func:`ccik.solve` for one target."""
+
+    method: str
+    """Name of the method that produced it."""
+    kappa: FloatArray
+    """(n,) final curvatures [1/length]."""
+    phi: FloatArray
+    """(n,) final bending-plane angles [rad]."""
+    lengths: FloatArray
+    """(n,) final segment lengths (equal to L unless the method varies them)."""
+    success: bool
+    """Final ``e_V < tol`` and ``max |l - L| < tol``."""
+    status: Status
+    """How the run ended."""
+    iterations: int
+    """Number of steps taken."""
+    error: float
+    """Final pose error e_V."""
+    length_error: float
+    """Final ``max |l - L|``."""
+    tol: float
+    """Tolerance of the success criterion."""
+    first_hit: Mapping[float, int | None]
+    """Per recorded tolerance: first iteration meeting the success criterion, or None."""
+    pose_first_hit: Mapping[float, int | None]
+    """Per recorded tolerance: first iteration with ``e_V < tol`` (the paper's criterion)."""
+    max_bending: float
+    """Final ``max |kappa_i l_i|`` [rad]."""
+    coiled: bool
+    """Some final ``|kappa_i l_i| > 2 pi``: the deadlock the paper describes."""
+    history: IKHistory | None
+    """Per-iteration trace when ``history=True`` was asked, else None."""
+
+
+@dataclass(frozen=True)
+class BatchHistory:
+    """Per-iteration traces of a batch; rows after a target's last step are NaN."""
+
+    kappa: FloatArray
+    """(N, max_iter + 1, n)."""
+    phi: FloatArray
+    """(N, max_iter + 1, n)."""
+    lengths: FloatArray
+    """(N, max_iter + 1, n)."""
+    error: FloatArray
+    """(N, max_iter + 1)."""
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Outcome of :func:`ccik.solve_batch`: arrays over N targets."""
+
+    method: str
+    tol: float
+    tols: tuple[float, ...]
+    """Recorded tolerances: the columns of ``first_hit`` and ``pose_first_hit``."""
+    kappa: FloatArray
+    """(N, n) final curvatures."""
+    phi: FloatArray
+    """(N, n) final bending-plane angles."""
+    lengths: FloatArray
+    """(N, n) final lengths."""
+    success: BoolArray
+    """(N,) success criterion met by the final configuration."""
+    status: IntArray
+    """(N,) :class:`Status` codes."""
+    iterations: IntArray
+    """(N,) steps taken."""
+    error: FloatArray
+    """(N,) final e_V."""
+    length_error: FloatArray
+    """(N,) final max |l - L|."""
+    max_bending: FloatArray
+    """(N,) final max |kappa_i l_i| [rad]."""
+    coiled: BoolArray
+    """(N,) some final |kappa_i l_i| > 2 pi."""
+    first_hit: IntArray
+    """(N, len(tols)) first iteration meeting the success criterion, -1 if never."""
+    pose_first_hit: IntArray
+    """(N, len(tols)) first iteration with e_V < tol, -1 if never."""
+    history: BatchHistory | None = None
+
+    def __len__(self) -> int:
+        return int(self.success.shape[0])
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of targets solved."""
+        return float(np.mean(self.success)) if len(self) else math.nan
+
+    def __getitem__(self, i: int) -> IKResult:
+        """The :class:`IKResult` of target ``i``."""
+        n_targets = len(self)
+        if not -n_targets <= i < n_targets:
+            raise IndexError(f"target index {i} out of range for a batch of {n_targets}")
+        i = i % n_targets
+        hist = None
+        if self.history is not None:
+            k = int(self.iterations[i]) + 1
+            hist = IKHistory(frozen(self.history.kappa[i, :k].copy()),
+                             frozen(self.history.phi[i, :k].copy()),
+                             frozen(self.history.lengths[i, :k].copy()),
+                             frozen(self.history.error[i, :k].copy()))
+        return IKResult(
+            method=self.method,
+            kappa=frozen(self.kappa[i].copy()),
+            phi=frozen(self.phi[i].copy()),
+            lengths=frozen(self.lengths[i].copy()),
+            success=bool(self.success[i]),
+            status=Status(int(self.status[i])),
+            iterations=int(self.iterations[i]),
+            error=float(self.error[i]),
+            length_error=float(self.length_error[i]),
+            tol=self.tol,
+            first_hit=_hits(self.tols, self.first_hit[i]),
+            pose_first_hit=_hits(self.tols, self.pose_first_hit[i]),
+            max_bending=float(self.max_bending[i]),
+            coiled=bool(self.coiled[i]),
+            history=hist,
+        )
+
+
+def _hits(tols: tuple[float, ...], row: IntArray) -> Mapping[float, int | None]:
+    hits = {t: (int(h) if h >= 0 else None) for t, h in zip(tols, row, strict=True)}
+    return MappingProxyType(hits)

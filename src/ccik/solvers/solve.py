@@ -1,0 +1,163 @@
+"""``solve`` and ``solve_batch``: the IK entry points, both running the same compiled kernel."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ccik._jit import announce_compilation
+from ccik._kernels.solve_batch import solve_parallel, solve_serial
+from ccik._validation import int_option, segment_array, transforms
+from ccik.errors import InputTypeError, ShapeError
+from ccik.robot import Robot
+from ccik.solvers.options import (
+    DEFAULT_BETA,
+    DEFAULT_DAMPING,
+    DEFAULT_LENGTH_RATIO,
+    DEFAULT_MAX_ITER,
+    DEFAULT_RCOND,
+    DEFAULT_TOL,
+    SolveOptions,
+)
+from ccik.solvers.result import COIL_ANGLE, BatchHistory, BatchResult, IKResult, frozen
+
+DEFAULT_METHOD = "vvl"
+
+# Work items per thread in the parallel kernel (load balancing).
+ITEMS_PER_THREAD = 16
+
+
+def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD, *,
+          kappa0: ArrayLike | None = None, phi0: ArrayLike | None = None,
+          beta: float = DEFAULT_BETA, damping: float = DEFAULT_DAMPING,
+          length_ratio: float = DEFAULT_LENGTH_RATIO, max_iter: int = DEFAULT_MAX_ITER,
+          tol: float = DEFAULT_TOL, tols: Sequence[float] | None = None,
+          history: bool = False, rcond: float = DEFAULT_RCOND) -> IKResult:
+    """Solve the IK of ``robot`` for one target pose.
+
+    Parameters
+    ----------
+    robot : the :class:`ccik.Robot`.
+    target : (4, 4) rigid transform T_D in the robot's base frame.
+    method : a registered method name (``ccik.method_names()``): ``"jacobian"``,
+        ``"dls"`` or ``"vvl"``.
+    kappa0, phi0 : (n,) start; default the straight configuration (zeros).
+    beta : step factor in (0, 2]; ``x += beta dx``. The paper does not state
+        its value; 0.5 is ccik's default.
+    damping : DLS damping lambda >= 0 (the paper's 0.01).
+    length_ratio : VVL only, virtual lengths start at ``length_ratio * L``
+        (the paper's "about one third").
+    max_iter : maximum number of steps (>= 0).
+    tol : success tolerance: final ``e_V < tol`` and, for methods with virtual
+        lengths, ``max |l - L| < tol``.
+    tols : further tolerances to record; the recorded set is ``tols`` plus
+        ``tol``, and the run stops when every one is met or at ``max_iter``.
+    history : record the configuration and e_V of every iteration.
+    rcond : pseudo-inverse cutoff, NumPy's: singular values
+        ``<= rcond * max`` count as zero.
+
+    Non-convergence is reported in the result (``status``), never raised.
+    """
+    TD = transforms(target, "target")
+    if TD.shape != (4, 4):
+        raise ShapeError(f"target must have shape (4, 4); got shape {TD.shape} "
+                         "(use solve_batch for several targets)")
+    opts = SolveOptions.create(method, beta=beta, damping=damping, length_ratio=length_ratio,
+                               max_iter=max_iter, tol=tol, tols=tols, rcond=rcond)
+    return _run(robot, TD[None], opts, kappa0, phi0, history, threads=None)[0]
+
+
+def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD, *,
+                kappa0: ArrayLike | None = None, phi0: ArrayLike | None = None,
+                beta: float = DEFAULT_BETA, damping: float = DEFAULT_DAMPING,
+                length_ratio: float = DEFAULT_LENGTH_RATIO, max_iter: int = DEFAULT_MAX_ITER,
+                tol: float = DEFAULT_TOL, tols: Sequence[float] | None = None,
+                history: bool = False, rcond: float = DEFAULT_RCOND,
+                threads: int | None = None) -> BatchResult:
+    """Solve the IK of ``robot`` for N targets in parallel.
+
+    ``targets`` is (N, 4, 4); ``kappa0``, ``phi0`` are (n,) shared or (N, n)
+    per target. ``threads`` caps numba's threads for this call (default: all
+    of numba's). Other options as in :func:`solve`. A target's result is
+    bitwise identical to :func:`solve` on it alone, whatever N, its position
+    and the thread count. History costs O(N * max_iter) memory.
+    """
+    TD = transforms(targets, "targets")
+    if TD.ndim != 3:
+        raise ShapeError(f"targets must have shape (N, 4, 4); got shape {TD.shape}")
+    opts = SolveOptions.create(method, beta=beta, damping=damping, length_ratio=length_ratio,
+                               max_iter=max_iter, tol=tol, tols=tols, rcond=rcond)
+    if threads is not None:
+        threads = int_option(threads, "threads", low=1)
+    return _run(robot, TD, opts, kappa0, phi0, history, threads)
+
+
+def start_configurations(robot: Robot, n_targets: int, opts: SolveOptions,
+                         kappa0: ArrayLike | None, phi0: ArrayLike | None) -> np.ndarray:
+    """Start configurations ``x0`` (N, 3n); lengths at ``length_ratio * L`` for VVL-type methods."""
+    n = robot.n_segments
+    x0 = np.zeros((n_targets, 3 * n))
+    for name, value, col in (("kappa0", kappa0, 0), ("phi0", phi0, n)):
+        if value is None:
+            continue
+        arr = segment_array(value, name, n)
+        if arr.shape not in ((n,), (n_targets, n)):
+            raise ShapeError(f"{name} must have shape ({n},) or ({n_targets}, {n}); "
+                             f"got shape {arr.shape}")
+        x0[:, col:col + n] = arr
+    ratio = opts.length_ratio if opts.method.uses_virtual_lengths else 1.0
+    x0[:, 2 * n:] = ratio * robot.lengths
+    return x0
+
+
+def _run(robot: Robot, targets: np.ndarray, opts: SolveOptions,
+         kappa0: ArrayLike | None, phi0: ArrayLike | None, history: bool,
+         threads: int | None) -> BatchResult:
+    if not isinstance(robot, Robot):
+        raise InputTypeError(f"robot must be a ccik.Robot; got {type(robot).__name__}")
+    if not isinstance(history, bool | np.bool_):
+        raise InputTypeError(f"history must be True or False; got {history!r}")
+    n = robot.n_segments
+    N = targets.shape[0]
+    T = len(opts.tols)
+    x0 = start_configurations(robot, N, opts, kappa0, phi0)
+    x = np.empty((N, 3 * n))
+    first_hit = np.empty((N, T), dtype=np.int64)
+    pose_first_hit = np.empty((N, T), dtype=np.int64)
+    hist = np.empty((N, opts.max_iter + 1, 3 * n + 1)) if history else np.empty((1, 0, 3 * n + 1))
+    status = np.empty(N, dtype=np.int64)
+    iterations = np.empty(N, dtype=np.int64)
+    error = np.empty(N)
+    length_error = np.empty(N)
+    args = (opts.method.kernel_id, robot.lengths, np.ascontiguousarray(targets), x0,
+            opts.beta, opts.damping, opts.rcond, opts.max_iter, opts.tols_array, opts.tol,
+            x, first_hit, pose_first_hit, hist, status, iterations, error, length_error)
+    if N == 1:
+        announce_compilation(solve_serial, "the IK solver")
+        solve_serial(*args)
+    elif N > 1:
+        announce_compilation(solve_parallel, "the parallel IK solver")
+        previous = numba.get_num_threads()
+        use = previous if threads is None else min(threads, numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+        numba.set_num_threads(use)
+        try:
+            solve_parallel(*args, min(N, use * ITEMS_PER_THREAD))
+        finally:
+            numba.set_num_threads(previous)
+    kappa, phi, lengths = x[:, :n], x[:, n:2 * n], x[:, 2 * n:]
+    max_bending = np.abs(kappa * lengths).max(axis=1) if N else np.empty(0)
+    batch_history = None
+    if history:
+        batch_history = BatchHistory(frozen(hist[:, :, :n]), frozen(hist[:, :, n:2 * n]),
+                                     frozen(hist[:, :, 2 * n:3 * n]), frozen(hist[:, :, 3 * n]))
+    return BatchResult(
+        method=opts.method.name, tol=opts.tol, tols=opts.tols,
+        kappa=frozen(kappa), phi=frozen(phi), lengths=frozen(lengths),
+        success=frozen(status == 0), status=frozen(status), iterations=frozen(iterations),
+        error=frozen(error), length_error=frozen(length_error),
+        max_bending=frozen(max_bending), coiled=frozen(max_bending > COIL_ANGLE),
+        first_hit=frozen(first_hit), pose_first_hit=frozen(pose_first_hit),
+        history=batch_history)

@@ -1,0 +1,18 @@
+"""Outcome of an IK solve."""
+
+from __future__ import annotations
+
+import enum
+
+from ccik._kernels import solver as _kernel
+
+
+class Status(enum.IntEnum):
+    """How an IK run ended (the values are the kernel's status codes)."""
+
+    CONVERGED = _kernel.STATUS_CONVERGED
+    """The final configuration meets the success criterion at ``tol``."""
+    MAX_ITERATIONS = _kernel.STATUS_MAX_ITERATIONS
+    """``max_iter`` steps were taken without meeting it."""
+    NON_FINITE = _kernel.STATUS_NON_FINITE
+    """A step produced NaN or infinity; the last finite configuration is returned."""
