@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -96,7 +98,7 @@ SPECIAL = {
 @pytest.mark.parametrize("case", sorted(SPECIAL))
 @pytest.mark.parametrize("length_scale", [0.01, 1.0, 100.0])
 def test_jacobian_matches_finite_differences(case: str, length_scale: float) -> None:
-    rng = np.random.default_rng(abs(hash(case)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(case.encode()))
     worst = 0.0
     for n in (1, 2, 3, 4, 7):
         for _ in range(3):
@@ -124,7 +126,7 @@ def test_jacobian_columns_match_complex_step(case: str) -> None:
     finite-difference test: the arc formula's own d/dkappa of sin(theta)/kappa
     cancels catastrophically near kappa = 0, so complex steps cannot check them.
     """
-    rng = np.random.default_rng(abs(hash(case)) % 2**32 + 1)
+    rng = np.random.default_rng(zlib.crc32(case.encode()) + 1)
     for n in (1, 3, 5):
         lengths = rng.uniform(0.5, 1.5, n)
         theta = SPECIAL[case](rng, n)

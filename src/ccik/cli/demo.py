@@ -9,7 +9,14 @@ import tyro
 from rich.console import Console
 from rich.table import Table
 
+import ccik
 from ccik import paper_case
+
+# A start bending the other way: half the target curvatures in the opposite
+# planes (the paper's Fig. "mechanism" (c): "the initial guess is oriented in
+# the opposite direction to the target pose").
+OPPOSITE_KAPPA0 = paper_case.KAPPA / 2
+OPPOSITE_PHI0 = paper_case.PHI + np.pi
 
 
 def _matrix_table(title: str, M: np.ndarray, fmt: str = "{: .6f}") -> Table:
@@ -51,9 +58,34 @@ def run(console: Console) -> None:
                   + np.array2string(s0, precision=3))
 
 
+def solve_table(console: Console) -> None:
+    """Solve the validation target with every method from two starts."""
+    robot, target = paper_case.robot(), paper_case.target()
+    starts = (("straight", None, None), ("opposite", OPPOSITE_KAPPA0, OPPOSITE_PHI0))
+    table = Table(title="\nIK of the validation target (beta 0.5, tol 1e-8, at most 500 "
+                        "iterations; vvl lengths start at L/3)")
+    for col in ("start", "method", "status", "iterations", "final e_V",
+                "max |l-L|", "max |kappa l|", "coiled"):
+        table.add_column(col, justify="left" if col in ("start", "method", "status") else "right")
+    for label, kappa0, phi0 in starts:
+        for name in ccik.method_names():
+            res = ccik.solve(robot, target, name, kappa0=kappa0, phi0=phi0)
+            table.add_row(label, name, res.status.name, str(res.iterations), f"{res.error:.3g}",
+                          f"{res.length_error:.3g}", f"{res.max_bending:.3g}",
+                          "yes" if res.coiled else "no")
+    console.print(table)
+    console.print("starts: straight = all kappa, phi zero; opposite = kappa*/2 in the planes "
+                  "phi* + pi (bending away from the target). max |kappa l| in rad; coiled = "
+                  "some segment bent past 2 pi.", markup=False, highlight=False)
+
+
 def demo() -> None:
-    """The paper's 4-segment validation case: kinematics."""
-    run(Console())
+    """The paper's 4-segment validation case: kinematics and IK by each method."""
+    console = Console()
+    if not console.is_terminal and console.width < 110:
+        console = Console(width=110)
+    run(console)
+    solve_table(console)
 
 
 def main(argv: Sequence[str], prog: str) -> int:

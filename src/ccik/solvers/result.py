@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import SupportsIndex
 
 import numpy as np
 from numpy.typing import NDArray
@@ -132,8 +134,9 @@ class BatchResult:
         """Fraction of targets solved."""
         return float(np.mean(self.success)) if len(self) else math.nan
 
-    def __getitem__(self, i: int) -> IKResult:
-        """The :class:`IKResult` of target ``i``."""
+    def __getitem__(self, index: SupportsIndex) -> IKResult:
+        """The :class:`IKResult` of target ``index``."""
+        i = operator.index(index)
         n_targets = len(self)
         if not -n_targets <= i < n_targets:
             raise IndexError(f"target index {i} out of range for a batch of {n_targets}")

@@ -1,0 +1,89 @@
+"""Bad inputs to solve / solve_batch raise typed errors with clear messages."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ccik
+
+ROBOT = ccik.Robot([1.0, 1.0, 1.0])
+TARGET = ROBOT.fk([0.3, 0.2, 0.1], [0.0, 1.0, 2.0])
+
+
+def rotated(angle: float) -> np.ndarray:
+    T = TARGET.copy()
+    c, s = np.cos(angle), np.sin(angle)
+    T[:3, :3] = T[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    return T
+
+
+@pytest.mark.parametrize(("target", "error", "pattern"), [
+    (np.eye(3), ccik.ShapeError, r"\(\.\.\., 4, 4\)"),
+    (np.zeros((2, 4, 4)) + np.eye(4), ccik.ShapeError, r"shape \(4, 4\).*solve_batch"),
+    (np.where(np.eye(4) > 0, np.nan, 0.0), ccik.NonFiniteError, "finite"),
+    (np.diag([1.0, 1.0, -1.0, 1.0]), ccik.InvalidTransformError, "det"),
+    (np.diag([1.0, 1.0, 1.001, 1.0]), ccik.InvalidTransformError, r"R\^T R"),
+    (np.vstack([np.eye(4)[:3], [0.1, 0, 0, 1]]), ccik.InvalidTransformError, "last row"),
+    ("pose", ccik.InputTypeError, "real numbers"),
+])
+def test_bad_targets(target: object, error: type[Exception], pattern: str) -> None:
+    with pytest.raises(error, match=pattern):
+        ccik.solve(ROBOT, target)  # type: ignore[arg-type]
+
+
+def test_nearly_rigid_targets_are_accepted() -> None:
+    T = rotated(0.3)
+    T[:3, :3] += 1e-11
+    ccik.solve(ROBOT, T, "jacobian", max_iter=2)
+
+
+@pytest.mark.parametrize(("options", "error", "pattern"), [
+    ({"beta": 0.0}, ccik.InvalidOptionError, r"beta must be in \(0, 2\]; got 0\.0"),
+    ({"beta": 2.5}, ccik.InvalidOptionError, r"beta must be in \(0, 2\]"),
+    ({"beta": np.nan}, ccik.InvalidOptionError, "beta"),
+    ({"beta": "half"}, ccik.InputTypeError, "beta must be a real number"),
+    ({"damping": -0.1}, ccik.InvalidOptionError, r"damping must be in \[0, inf\)"),
+    ({"length_ratio": 0.0}, ccik.InvalidOptionError, r"length_ratio must be in \(0, inf\)"),
+    ({"max_iter": -1}, ccik.InvalidOptionError, "max_iter must be >= 0; got -1"),
+    ({"max_iter": 2.5}, ccik.InputTypeError, "max_iter must be an integer"),
+    ({"tol": 0.0}, ccik.InvalidOptionError, "tol must be in"),
+    ({"tol": -1e-8}, ccik.InvalidOptionError, "tol must be in"),
+    ({"tols": []}, ccik.InvalidOptionError, "at least one"),
+    ({"tols": [1e-4, -1.0]}, ccik.InvalidOptionError, r"tols\[1\]"),
+    ({"tols": "1e-4"}, ccik.InputTypeError, "sequence"),
+    ({"kappa0": [0.0, 0.0]}, ccik.ShapeError, r"kappa0 must have shape \(\.\.\., 3\)"),
+    ({"phi0": [0.0, np.inf, 0.0]}, ccik.NonFiniteError, "phi0 must be finite"),
+    ({"kappa0": np.zeros((2, 3))}, ccik.ShapeError, r"kappa0 must have shape \(3,\) or \(1, 3\)"),
+    ({"history": "yes"}, ccik.InputTypeError, "history"),
+])
+def test_bad_options(options: dict[str, object], error: type[Exception], pattern: str) -> None:
+    with pytest.raises(error, match=pattern):
+        ccik.solve(ROBOT, TARGET, "jacobian", **options)  # type: ignore[arg-type]
+
+
+def test_unknown_method_lists_the_valid_ones() -> None:
+    with pytest.raises(ccik.UnknownMethodError, match=r"'newton'.*jacobian, dls, vvl"):
+        ccik.solve(ROBOT, TARGET, "newton")
+
+
+def test_robot_must_be_a_robot() -> None:
+    with pytest.raises(ccik.InputTypeError, match=r"ccik\.Robot"):
+        ccik.solve([1.0, 1.0], TARGET)  # type: ignore[arg-type]
+
+
+def test_batch_shapes() -> None:
+    targets = np.stack([TARGET, rotated(0.1)])
+    with pytest.raises(ccik.ShapeError, match=r"\(N, 4, 4\)"):
+        ccik.solve_batch(ROBOT, TARGET)
+    with pytest.raises(ccik.ShapeError, match=r"\(3,\) or \(2, 3\)"):
+        ccik.solve_batch(ROBOT, targets, kappa0=np.zeros((3, 3)))
+    with pytest.raises(ccik.InvalidOptionError, match="threads must be >= 1"):
+        ccik.solve_batch(ROBOT, targets, threads=0)
+    out = ccik.solve_batch(ROBOT, targets, "jacobian", kappa0=np.zeros((2, 3)))
+    assert len(out) == 2
+    with pytest.raises(IndexError):
+        out[2]
+    empty = ccik.solve_batch(ROBOT, np.empty((0, 4, 4)), "jacobian")
+    assert len(empty) == 0
+    assert empty.kappa.shape == (0, 3)

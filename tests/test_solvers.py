@@ -1,0 +1,221 @@
+"""The paper's three IK methods: steps against NumPy, convergence rates, results."""
+
+from __future__ import annotations
+
+import zlib
+
+import numpy as np
+import pytest
+
+import ccik
+from ccik import paper_case
+from tests.oracles import fk_expm
+from tests.solver_oracles import reference_step
+
+METHODS = ("jacobian", "dls", "vvl")
+
+
+def random_targets(robot: ccik.Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    n = robot.n_segments
+    theta = rng.uniform(0, np.pi / 2, (count, n))
+    phi = rng.uniform(-np.pi, np.pi, (count, n))
+    kappa = theta / robot.lengths
+    return robot.fk(kappa, phi), np.concatenate([kappa, phi], axis=1)
+
+
+def one_step(robot: ccik.Robot, target: np.ndarray, method: str, x0: np.ndarray,
+             beta: float = 0.5) -> np.ndarray:
+    n = robot.n_segments
+    ratio = float(x0[2 * n] / robot.lengths[0])
+    res = ccik.solve(robot, target, method, kappa0=x0[:n], phi0=x0[n:2 * n], beta=beta,
+                     length_ratio=ratio, max_iter=1, tol=1e-300)
+    assert res.iterations == 1
+    return np.concatenate([res.kappa, res.phi, res.lengths])
+
+
+def start(n: int, kind: str, rng: np.random.Generator, method: str) -> np.ndarray:
+    ratio = 0.4 if method == "vvl" else 1.0
+    if kind == "straight":
+        return np.concatenate([np.zeros(n), np.zeros(n), np.full(n, ratio)])
+    if kind == "straight, random planes":
+        return np.concatenate([np.zeros(n), rng.uniform(-np.pi, np.pi, n), np.full(n, ratio)])
+    return np.concatenate([rng.uniform(-1.5, 1.5, n), rng.uniform(-np.pi, np.pi, n),
+                           np.full(n, ratio)])
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("kind", ["random", "straight", "straight, random planes"])
+def test_step_matches_pinv_of_finite_difference_jacobian(method: str, kind: str) -> None:
+    rng = np.random.default_rng(zlib.crc32(f'{method}/{kind}'.encode()))
+    for n in (2, 3, 4, 7):
+        robot = ccik.Robot(np.ones(n))
+        targets, _ = random_targets(robot, 3, seed=n)
+        for target in targets:
+            x0 = start(n, kind, rng, method)
+            got = one_step(robot, target, method, x0)
+            rcond = 1e-15 if kind == "random" else 1e-7  # see reference_step
+            want = reference_step(method, target, x0, robot.lengths, 0.5, 0.01, rcond=rcond)
+            scale = max(1.0, np.abs(want - x0).max())
+            # differences are good to ~1e-9; a pseudo-inverse amplifies that by cond(J)
+            s = np.linalg.svd(robot.jacobian(x0[:n], x0[n:2 * n], x0[2 * n:]), compute_uv=False)
+            cond = s[0] / s[s > 1e-7 * s[0]].min()
+            np.testing.assert_allclose(got, want, rtol=0, atol=(1e-7 + 1e-8 * cond) * scale)
+
+
+@pytest.mark.parametrize("method", ["jacobian", "vvl"])
+@pytest.mark.parametrize("curvature", [1e-6, 1e-4])
+def test_step_keeps_numpy_pinv_semantics_near_singular(method: str, curvature: float) -> None:
+    """Nearly straight starts: tiny singular values, huge steps, same as np.linalg.pinv.
+
+    The reference uses np.linalg.pinv on ccik's analytic Jacobian (itself checked
+    against finite differences), because differences cannot resolve singular
+    values of 1e-12; agreement is expected to the conditioning limit.
+    """
+    rng = np.random.default_rng(int(curvature * 1e7))
+    for n in (3, 5, 7):
+        robot = ccik.Robot(np.ones(n))
+        targets, _ = random_targets(robot, 4, seed=10 + n)
+        for target in targets:
+            x0 = start(n, "random", rng, method)
+            x0[:n] = curvature * rng.choice([-1.0, 1.0], n)
+            J = robot.jacobian(x0[:n], x0[n:2 * n], x0[2 * n:], wrt_lengths=True)
+            A = J if method == "vvl" else J[:, :2 * n]
+            M = A
+            if method == "vvl":
+                M = np.vstack([A, np.hstack([np.zeros((n, 2 * n)), np.eye(n)])])
+            s = np.linalg.svd(M, compute_uv=False)
+            cond = s[0] / s[s > 1e-15 * s[0]].min()
+            got = one_step(robot, target, method, x0)
+            want = reference_step(method, target, x0, robot.lengths, 0.5, 0.01, J=J)
+            scale = np.abs(want - x0).max()
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * cond * scale + 1e-9)
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 6, 7])
+def test_reported_success_reproduces_the_target(method: str, n: int) -> None:
+    robot = ccik.Robot(np.ones(n))
+    targets, _ = random_targets(robot, 60, seed=100 + n)
+    batch = ccik.solve_batch(robot, targets, method, tol=1e-8)
+    assert batch.success.any()
+    for i in np.flatnonzero(batch.success):
+        res = batch[i]
+        T = fk_expm(res.kappa, res.phi, res.lengths)
+        assert ccik.pose_error(targets[i], T) < 1e-8
+        np.testing.assert_allclose(res.lengths, robot.lengths, rtol=0, atol=1e-8)
+        assert res.status is ccik.Status.CONVERGED
+        assert res.error < 1e-8
+        assert res.length_error < 1e-8
+    failed = ~batch.success
+    assert np.all(batch.status[failed] != ccik.Status.CONVERGED)
+
+
+def near_solution_errors(method: str, beta: float, n: int = 4, seed: int = 0,
+                         offset: float = 3e-3) -> np.ndarray:
+    robot = ccik.Robot(np.ones(n))
+    targets, x_star = random_targets(robot, 1, seed)
+    rng = np.random.default_rng(seed)
+    kappa0 = x_star[0, :n] + offset * rng.normal(size=n)
+    phi0 = x_star[0, n:] + offset * rng.normal(size=n)
+    res = ccik.solve(robot, targets[0], method, kappa0=kappa0, phi0=phi0, beta=beta,
+                     length_ratio=1.0 - offset, max_iter=60, tol=1e-14, history=True)
+    assert res.history is not None
+    return res.history.error
+
+
+@pytest.mark.parametrize("method", ["jacobian", "vvl"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_full_steps_converge_quadratically(method: str, seed: int) -> None:
+    trace = near_solution_errors(method, beta=1.0, seed=seed)
+    e = trace[trace > 1e-13]  # above the rounding floor
+    assert len(e) >= 3
+    ratios = e[1:] / e[:-1] ** 2
+    assert np.all(ratios < 50.0), ratios
+    assert np.nanmin(trace) < 1e-13
+    assert len(e) <= 6
+
+
+def test_dls_full_steps_converge_linearly_at_the_damping_rate() -> None:
+    """DLS is not quadratic: near a solution it contracts by about
+    lambda^2 / (sigma_min^2 + lambda^2) per step (sigma of J at the solution)."""
+    n, seed = 4, 0
+    robot = ccik.Robot(np.ones(n))
+    _, x_star = random_targets(robot, 1, seed)
+    s = np.linalg.svd(robot.jacobian(x_star[0, :n], x_star[0, n:]), compute_uv=False)
+    bound = 0.01**2 / (s[-1] ** 2 + 0.01**2)
+    e = near_solution_errors("dls", beta=1.0, seed=seed)
+    e = e[e > 1e-13]
+    ratios = e[1:] / e[:-1]
+    assert np.all(ratios[2:] < 1.5 * bound)
+    assert np.any(e[1:] / e[:-1] ** 2 > 50.0)  # not quadratic
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("beta", [0.5, 0.25])
+def test_damped_steps_converge_linearly_at_one_minus_beta(method: str, beta: float) -> None:
+    e = near_solution_errors(method, beta=beta)
+    e = e[e > 1e-12]
+    ratios = e[1:] / e[:-1]
+    np.testing.assert_allclose(ratios[3:], 1.0 - beta, atol=0.03)
+
+
+def test_first_hits_are_ordered_and_consistent() -> None:
+    robot = paper_case.robot()
+    res = ccik.solve(robot, paper_case.target(), "jacobian", tols=[1e-4, 1e-6], tol=1e-8,
+                     history=True)
+    assert res.success
+    assert list(res.first_hit) == [1e-4, 1e-6, 1e-8]
+    hits = [res.first_hit[t] for t in (1e-4, 1e-6, 1e-8)]
+    assert all(h is not None for h in hits)
+    assert hits == sorted(hits)  # type: ignore[type-var]
+    assert hits[-1] == res.iterations
+    assert res.history is not None
+    for tol, hit in res.first_hit.items():
+        assert hit is not None
+        assert res.history.error[hit] < tol
+        assert np.all(res.history.error[:hit] >= tol)
+    assert res.pose_first_hit == res.first_hit  # lengths never vary
+
+
+def test_vvl_pose_hit_precedes_length_restoration() -> None:
+    """VVL can match the pose before its virtual lengths are back at L."""
+    robot = ccik.Robot(np.ones(5))
+    targets, _ = random_targets(robot, 200, seed=7)
+    batch = ccik.solve_batch(robot, targets, "vvl", tols=[1e-4, 1e-8])
+    ok = batch.first_hit[:, 1] >= 0
+    assert np.all(batch.pose_first_hit[ok, 1] <= batch.first_hit[ok, 1])
+    assert np.all(batch.pose_first_hit[:, 0][batch.first_hit[:, 0] >= 0] >= 0)
+
+
+def test_non_convergence_is_a_result() -> None:
+    robot = paper_case.robot()
+    res = ccik.solve(robot, paper_case.target(), "jacobian",
+                     kappa0=paper_case.KAPPA / 2, phi0=paper_case.PHI + np.pi)
+    assert res.status is ccik.Status.MAX_ITERATIONS
+    assert not res.success
+    assert res.iterations == 500
+    assert res.coiled
+    assert res.max_bending > 2 * np.pi
+    assert res.first_hit == {1e-8: None}
+
+
+def test_max_iter_zero_evaluates_the_start() -> None:
+    robot = ccik.Robot([1.0, 1.0])
+    T = robot.fk([0.5, 0.2], [0.1, 0.3])
+    res = ccik.solve(robot, T, "vvl", kappa0=[0.5, 0.2], phi0=[0.1, 0.3], max_iter=0,
+                     length_ratio=1.0)
+    assert res.iterations == 0
+    assert res.success
+    assert res.first_hit[1e-8] == 0
+
+
+def test_results_are_frozen() -> None:
+    robot = ccik.Robot([1.0, 1.0, 1.0])
+    res = ccik.solve(robot, robot.fk([0.3, 0.2, 0.1], [0, 1, 2]), "jacobian")
+    with pytest.raises(AttributeError):
+        res.error = 0.0  # type: ignore[misc]
+    with pytest.raises(ValueError, match="read-only"):
+        res.kappa[0] = 1.0
+    with pytest.raises(TypeError):
+        res.first_hit[1e-8] = 3  # type: ignore[index]
