@@ -14,17 +14,19 @@ def error_twist(target: np.ndarray, kappa, phi, lengths) -> np.ndarray:
 
 def reference_step(method: str, target: np.ndarray, x: np.ndarray, L: np.ndarray,
                    beta: float, damping: float, J: np.ndarray | None = None,
-                   rcond: float = 1e-15) -> np.ndarray:
+                   rcond: float = 1e-15, V: np.ndarray | None = None) -> np.ndarray:
     """x after one step of ``method``, with np.linalg.pinv(..., rcond) on J.
 
     ``J`` defaults to the finite-difference Jacobian of scipy-expm kinematics.
     At an exactly singular configuration the differences leave noise of about
     1e-10 where the true singular values are 0, so there ``rcond`` must be
     set above the differences' accuracy (1e-7 does) to find the true rank.
+    ``V`` defaults to the error twist from scipy-expm kinematics.
     """
     n = L.size
     kappa, phi, lengths = x[:n], x[n:2 * n], x[2 * n:]
-    V = error_twist(target, kappa, phi, lengths)
+    if V is None:
+        V = error_twist(target, kappa, phi, lengths)
     if J is None:
         J = jacobian_fd(kappa, phi, lengths, wrt_lengths=(method == "vvl"))
     if method == "jacobian":

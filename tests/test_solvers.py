@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import ccik
-from ccik import paper_case
+from ccik import paper_case, se3
+from ccik._kernels.kinematics_batch import frames_batch, jacobian_batch
 from tests.oracles import fk_expm
 from tests.solver_oracles import reference_step
 
@@ -219,3 +220,46 @@ def test_results_are_frozen() -> None:
         res.kappa[0] = 1.0
     with pytest.raises(TypeError):
         res.first_hit[1e-8] = 3  # type: ignore[index]
+
+
+@pytest.mark.parametrize("method", ["jacobian", "vvl"])
+@pytest.mark.parametrize("n", [2, 3, 4, 7])
+def test_steps_along_failing_runs_match_numpy_pinv(method: str, n: int) -> None:
+    """Replays recorded runs, including diverged states with huge curvatures where
+    the singular values sit near NumPy's cutoff (and, for VVL, J_a's rank decision
+    differs from A's): step k -> k + 1 against np.linalg.pinv on the analytic
+    Jacobian (J, or J_a for VVL), to the conditioning limit. Once a segment has
+    coiled 1e14 times no independent forward kinematics is meaningful (sin of
+    1e14 rad is known to 0.01 rad), so V_D comes from ccik's own kinematics:
+    this test is about the linear algebra of the step."""
+    robot = ccik.Robot(np.ones(n))
+    targets, _ = random_targets(robot, 24, seed=500 + n)
+    batch = ccik.solve_batch(robot, targets, method, history=True)
+    assert batch.history is not None
+    hist = batch.history
+    checked = diverged = 0
+    for i in range(len(batch)):
+        for k in range(0, int(batch.iterations[i]), 23):
+            x = np.concatenate([hist.kappa[i, k], hist.phi[i, k], hist.lengths[i, k]])
+            x_next = np.concatenate([hist.kappa[i, k + 1], hist.phi[i, k + 1],
+                                     hist.lengths[i, k + 1]])
+            J = np.empty((1, 6, 3 * n))  # the kernel: virtual lengths may turn <= 0
+            jacobian_batch(x[None].copy(), n, 3 * n, J)
+            frames = np.empty((1, n, 4, 4))
+            frames_batch(x[None].copy(), n, frames)
+            V = se3.log(targets[i] @ se3.inverse(frames[0, -1]))
+            M = J[0, :, :2 * n]
+            if method == "vvl":
+                M = np.vstack([J[0], np.hstack([np.zeros((n, 2 * n)), np.eye(n)])])
+            s = np.linalg.svd(M, compute_uv=False)
+            cond = s[0] / s[s > 1e-15 * s[0]].min()
+            want = reference_step(method, targets[i], x, robot.lengths, 0.5, 0.01, J=J[0], V=V)
+            scale = np.abs(want - x).max()
+            # rounding scales with cond(J_a) and with the size of the state (|kappa| ~ 1e8)
+            atol = 1e-12 * cond * scale + 1e-9 * max(scale, 1.0) + 1e-13 * np.abs(x).max()
+            np.testing.assert_allclose(x_next, want, rtol=0, atol=atol)
+            checked += 1
+            diverged += int(np.abs(x[:n] * x[2 * n:]).max() > 100.0)
+    assert checked > 30
+    if n > 2:
+        assert diverged > 5  # the test reaches the hard states

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ccik._kernels.rigid_check import rigid_deviation
 from ccik.errors import (
     InputTypeError,
     InvalidLengthError,
@@ -66,27 +67,33 @@ def positive_lengths(value: ArrayLike, name: str) -> NDArray[np.float64]:
 
 
 def transforms(value: ArrayLike, name: str) -> NDArray[np.float64]:
-    """A finite (..., 4, 4) array of rigid transforms (checked to 1e-9)."""
+    """A finite (..., 4, 4) array of rigid transforms (checked to 1e-9), as a copy."""
     arr = as_float_array(value, name)
     if arr.ndim < 2 or arr.shape[-2:] != (4, 4):
         raise ShapeError(f"{name} must have shape (..., 4, 4); got shape {arr.shape}")
-    check_finite(arr, name)
-    R = arr[..., :3, :3]
-    last = arr[..., 3, :]
-    row_dev = np.abs(last - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=-1)
-    orth_dev = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max(axis=(-2, -1))
-    det = np.linalg.det(R)
-    for dev, what in ((row_dev, "its last row differs from [0, 0, 0, 1]"),
-                      (orth_dev, "R^T R differs from the identity"),
-                      (np.abs(det - 1.0), "det(R) differs from +1")):
-        if np.any(dev > RIGID_TOLERANCE):
-            idx = np.unravel_index(int(np.argmax(dev)), dev.shape) if dev.ndim else ()
-            at = f" at index {tuple(int(i) for i in idx)}" if idx else ""
-            detail = f" (det = {float(det[idx]):.6g})" if "det" in what else ""
-            raise InvalidTransformError(
-                f"{name} must be a rigid transform{at}: {what} by {float(dev[idx]):.3g}"
-                f"{detail}, more than the tolerance {RIGID_TOLERANCE:g}")
+    flat = arr.reshape(-1, 4, 4)
+    dev = np.empty((flat.shape[0], 4))
+    rigid_deviation(flat, dev)
+    if dev.size and (dev[:, 0].any() or dev[:, 1:].max() > RIGID_TOLERANCE):
+        _explain_non_rigid(arr, dev.reshape((*arr.shape[:-2], 4)), name)
     return arr
+
+
+def _explain_non_rigid(arr: NDArray[np.float64], dev: NDArray[np.float64], name: str) -> None:
+    check_finite(arr, name)
+    for col, what in ((1, "its last row differs from [0, 0, 0, 1]"),
+                      (2, "R^T R differs from the identity"),
+                      (3, "det(R) differs from +1")):
+        d = dev[..., col]
+        if np.any(d > RIGID_TOLERANCE):
+            idx = np.unravel_index(int(np.argmax(d)), d.shape) if d.ndim else ()
+            at = f" at index {tuple(int(i) for i in idx)}" if idx else ""
+            detail = ""
+            if col == 3:
+                detail = f" (det = {float(np.linalg.det(arr[idx][:3, :3])):.6g})"
+            raise InvalidTransformError(
+                f"{name} must be a rigid transform{at}: {what} by {float(d[idx]):.3g}"
+                f"{detail}, more than the tolerance {RIGID_TOLERANCE:g}")
 
 
 def real_option(value: Any, name: str, *, low: float | None = None,

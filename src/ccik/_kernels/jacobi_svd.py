@@ -145,28 +145,29 @@ def thin_svd(A, p, m, Q, W, norms, Ut, s, Vt):
 
 
 @njit(cache=True)
-def jacobi_pinv_solve(M, p, rhs, rcond, W, c, norms, out):
-    """``out = M^+ rhs`` for a square ``M`` (p, p), with NumPy's rank rule.
+def jacobi_rows_with_rhs(M, p, rhs, W, c, norms):
+    """Orthogonalise the rows of ``W = G M`` (M square, p x p), carrying ``c = G rhs``.
 
-    The rows of ``W = G M`` are orthogonalised by rotations G, which are
-    applied to ``c = G rhs`` alongside instead of being accumulated; then
-    ``M^+ rhs = sum_{s_k > rcond max s} W_k c_k / s_k^2`` with ``s_k = |W_k|``.
-    ``W`` (p, p), ``c`` (p, 1), ``norms`` (p,) are scratch.
+    The rotations G are applied to ``c`` (p, 1) instead of being accumulated.
+    On return ``norms[k] = |W_k|^2`` (the squared singular values of M) and
+    ``M^+ rhs = sum_{s_k > cut} W_k c_k / s_k^2`` (:func:`truncated_solve`).
     """
     for i in range(p):
         c[i, 0] = rhs[i]
         for k in range(p):
             W[i, k] = M[i, k]
     orthogonalize_rows(W, c, p, p, 1, norms)
-    smax2 = 0.0
     for i in range(p):
         acc = 0.0
         for k in range(p):
             acc += W[i, k] * W[i, k]
         norms[i] = acc
-        if acc > smax2:
-            smax2 = acc
-    cut2 = rcond * rcond * smax2
+
+
+@njit(cache=True)
+def truncated_solve(W, c, norms, p, cut, out):
+    """``out = sum_{s_k > cut} W_k c_k / s_k^2`` after :func:`jacobi_rows_with_rhs`."""
+    cut2 = cut * cut
     for k in range(p):
         out[k] = 0.0
     for i in range(p):
@@ -174,3 +175,16 @@ def jacobi_pinv_solve(M, p, rhs, rcond, W, c, norms, out):
             f = c[i, 0] / norms[i]
             for k in range(p):
                 out[k] += f * W[i, k]
+
+
+@njit(cache=True)
+def jacobi_pinv_solve(M, p, rhs, rcond, W, c, norms, out):
+    """``out = M^+ rhs`` for a square ``M`` (p, p), with NumPy's rank rule.
+
+    ``W`` (p, p), ``c`` (p, 1), ``norms`` (p,) are scratch.
+    """
+    jacobi_rows_with_rhs(M, p, rhs, W, c, norms)
+    smax2 = 0.0
+    for i in range(p):
+        smax2 = max(smax2, norms[i])
+    truncated_solve(W, c, norms, p, rcond * math.sqrt(smax2), out)

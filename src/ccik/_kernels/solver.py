@@ -95,9 +95,10 @@ def solve_one(method, L, target, x0, beta, damping, rcond, max_iter, tols, succe
     mw = m if wide else 6
     ws6 = (np.empty((6, mw)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)),
            np.empty(6), np.empty(6), np.empty(6), np.empty((6, 1)), np.empty((6, 6)))
-    pg = 6 + n if is_vvl else 1
-    wsg = (np.empty((pg, pg)), np.empty((pg, pg)), np.empty((pg, 1)), np.empty(pg),
-           np.empty(pg), np.empty(pg))
+    nv = n if is_vvl else 1
+    wsv = (np.empty((6, 6 + nv)), np.empty((6, 6 + nv)), np.empty((6, 6)), np.empty((6, 6)),
+           np.empty((6, 6)), np.empty((6, 6)), np.empty(6), np.empty(6), np.empty(6),
+           np.empty(6), np.empty(6), np.empty(6), np.empty((6, 1)), np.empty(nv), np.empty(nv))
     # Step of a tall Jacobian (m < 6): thin SVDs of A and, for VVL, of J_a.
     mt = 6 if wide else m
     Qt = np.empty((mt, mt))
@@ -167,7 +168,7 @@ def solve_one(method, L, target, x0, beta, damping, rcond, max_iter, tols, succe
         chain_jacobian(x, n, Rs, ps, cache, n_cols, J, local, glob)
         use_damping = is_dls and damping > 0.0
         if wide:
-            wide_step(is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, wsg, dy, dl)
+            wide_step(is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, wsv, dy, dl)
         elif is_vvl:
             augmented_pinv_step(J, n, V, d, rcond, Ja, Qa, Wa, norms_a, Uta, sa, Vta,
                                 rhs_a, dx_a, dy, dl)

@@ -17,12 +17,26 @@ orders of magnitude away), the pseudo-inverse keeps every singular value
 and equals the minimum-norm solution, computed from R directly:
 ``A^+ V = Q R^-T V`` and, for VVL, ``dl = d``, ``dy = Q R^-T (V - B d)``
 (the virtual lengths then return to L geometrically, at rate 1 - beta).
-Otherwise the rank is decided by a Jacobi SVD of a small square matrix
-with exactly the same singular values: ``R^T`` (6 x 6), since
-``A = R^T Q^T``; for VVL ``G = [[R^T, B], [0, I]]`` ((6 + n) square), since
-``J_a = G diag(Q^T, I)`` and so ``J_a^+ = diag(Q, I) G^+``. DLS with
-lambda > 0 needs no rank decision: ``R^T R + lambda^2 I`` is factorised by
-Givens rotations without forming ``R^T R``.
+Otherwise the rank is decided by a Jacobi SVD of a 6 x 6 matrix:
+
+* benchmark Jacobian: ``R^T``, which has the singular values of A since
+  ``A = R^T Q^T``, so ``A^+ V = Q (R^T)^+ V``;
+* VVL: ``J_a = G diag(Q^T, I)`` with ``G = [[S, C], [0, I]]``, ``S = R^T``,
+  ``C = B``, so ``J_a^+ = diag(Q, I) G^+`` and J_a has G's singular values.
+  Eliminating the lengths in closed form (``min_l |S u + C l - w|^2 +
+  |l - d|^2 = (S u - w0)^T (I + C C^T)^-1 (S u - w0)``, ``w0 = V - C d``)
+  leaves the 6 x 6 problem ``min |L^-1 (S u - w0)|`` with
+  ``L L^T = I + C C^T``, whose solution and null space are G's, and whose
+  small singular values equal G's to second order; the lengths follow as
+  ``l = d + C^T (I + C C^T)^-1 (w0 - S u)``. The cutoff is NumPy's,
+  ``rcond * sigma_max(G)``; sigma_max(G) is bracketed between G's largest
+  column norm and its Frobenius norm, and refined by a converged power
+  iteration only when a singular value falls inside the bracket. ``L``
+  comes from a Householder QR of ``[I; C^T]``, never from forming
+  ``I + C C^T`` (whose identity is lost when C is huge).
+
+DLS with lambda > 0 needs no rank decision: ``R^T R + lambda^2 I`` is
+factorised by Givens rotations without forming ``R^T R``.
 
 Tall Jacobians (n <= 2): a thin SVD of A (or of J_a for VVL) directly.
 """
@@ -39,7 +53,7 @@ from ccik._kernels.householder import (
     solve_upper_transpose,
     tikhonov_factor,
 )
-from ccik._kernels.jacobi_svd import jacobi_pinv_solve
+from ccik._kernels.jacobi_svd import jacobi_pinv_solve, jacobi_rows_with_rhs, truncated_solve
 
 # Certified condition-number bound below which the QR solution is used.
 QR_COND_LIMIT = 1e10
@@ -89,14 +103,14 @@ def dls_apply(Ut, s, Vt, r, m, rhs, damping, out):
 
 
 @njit(cache=True)
-def wide_step(method_is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, wsg,
+def wide_step(method_is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, wsv,
               dy, dl):
     """Step of a method for a wide Jacobian (m = 2n >= 6); see the module doc.
 
     ``J`` (6, 2n or 3n) holds ``[A B]``. ``ws6`` is a tuple of scratch
     ``(H (6, m), R, Rinv, Rh (6, 6), tau, w, z (6,), C6 (6, 1), W6 (6, 6))``;
-    ``wsg`` of ``(G, Wg (6+n, 6+n), cg (6+n, 1), rhs_g, out_g, norms_g (6+n,))``
-    (VVL only). Writes ``dy`` (m,) and, for VVL, ``dl`` (n,).
+    ``wsv`` (VVL only) is scratch for :func:`reduced_vvl_step`. Writes ``dy``
+    (m,) and, for VVL, ``dl`` (n,).
     Returns True if the certified QR solution was used.
     """
     H, R, Rinv, Rh, tau, w, z, C6, W6 = ws6
@@ -165,25 +179,137 @@ def wide_step(method_is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, ws
         jacobi_pinv_solve(Rh, 6, V, rcond, W6, C6, z, w)
         apply_q(H, tau, m, w, dy)
         return False
+    reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, w, dl)
+    apply_q(H, tau, m, w, dy)
+    return False
 
-    G, Wg, cg, rhs_g, out_g, norms_g = wsg
-    p = 6 + n
-    for i in range(p):
-        for k in range(p):
-            G[i, k] = 0.0
+
+@njit(cache=True)
+def _g_times(S, C, n, xu, xl, y1, y2):
+    """``[y1; y2] = G [xu; xl]`` for ``G = [[S, C], [0, I]]``."""
+    for i in range(6):
+        acc = 0.0
+        for k in range(6):
+            acc += S[i, k] * xu[k]
+        for j in range(n):
+            acc += C[i, j] * xl[j]
+        y1[i] = acc
+    for j in range(n):
+        y2[j] = xl[j]
+
+
+@njit(cache=True)
+def sigma_max_g(S, C, n, xu, xl, y1, y2):
+    """Largest singular value of ``G = [[S, C], [0, I]]`` by power iteration on G^T G.
+
+    Iterates until the estimate |G x| (a lower bound) changes by less than
+    1e-10 relative, at most 200 times; starts from the all-ones vector.
+    """
+    for k in range(6):
+        xu[k] = 1.0
+    for j in range(n):
+        xl[j] = 1.0
+    est = 0.0
+    for _ in range(200):
+        norm = 0.0
+        for k in range(6):
+            norm += xu[k] * xu[k]
+        for j in range(n):
+            norm += xl[j] * xl[j]
+        norm = math.sqrt(norm)
+        if norm == 0.0:
+            return est
+        for k in range(6):
+            xu[k] /= norm
+        for j in range(n):
+            xl[j] /= norm
+        _g_times(S, C, n, xu, xl, y1, y2)
+        new = 0.0
+        for i in range(6):
+            new += y1[i] * y1[i]
+        for j in range(n):
+            new += y2[j] * y2[j]
+        new = math.sqrt(new)
+        converged = abs(new - est) <= 1e-10 * new
+        est = new
+        if converged:
+            break
+        # x = G^T y
+        for k in range(6):
+            acc = 0.0
+            for i in range(6):
+                acc += S[i, k] * y1[i]
+            xu[k] = acc
+        for j in range(n):
+            acc = y2[j]
+            for i in range(6):
+                acc += C[i, j] * y1[i]
+            xl[j] = acc
+    return est
+
+
+@njit(cache=True)
+def reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, u, dl):
+    """``[u; dl] = G^+ [V; d]`` for ``G = [[R^T, B], [0, I]]`` through the 6 x 6
+    reduced problem (see the module doc). ``u`` (6,) is in the basis of Q.
+
+    ``wsv`` = ``(AC (6, 6+n), H2 (6, 6+n), R2, S, Sh, W6 (6, 6), tau2, w0, wh,
+    t, y1, xu (6,), c6 (6, 1), xl, y2 (n,))``.
+    """
+    AC, H2, R2, S, Sh, W6, tau2, w0, wh, t, y1, xu, c6, xl, y2 = wsv
+    C = J[:, m:]
     for i in range(6):
         for k in range(6):
-            G[i, k] = R[k, i]
+            S[i, k] = R[k, i]
+            AC[i, k] = 1.0 if i == k else 0.0
         for j in range(n):
-            G[i, 6 + j] = J[i, m + j]
-        rhs_g[i] = V[i]
-    for j in range(n):
-        G[6 + j, 6 + j] = 1.0
-        rhs_g[6 + j] = d[j]
-    jacobi_pinv_solve(G, p, rhs_g, rcond, Wg, cg, norms_g, out_g)
+            AC[i, 6 + j] = C[i, j]
+    # [I, C]^T = Q2 R2, so R2^T R2 = I + C C^T: L = R2^T.
+    qr_of_transpose(AC, 6 + n, H2, R2, tau2)
     for i in range(6):
-        w[i] = out_g[i]
-    apply_q(H, tau, m, w, dy)
+        acc = V[i]
+        for j in range(n):
+            acc -= C[i, j] * d[j]
+        w0[i] = acc
+    solve_upper_transpose(R2, w0, wh)
+    for k in range(6):
+        for i in range(6):
+            y1[i] = S[i, k]
+        solve_upper_transpose(R2, y1, t)
+        for i in range(6):
+            Sh[i, k] = t[i]
+    jacobi_rows_with_rhs(Sh, 6, wh, W6, c6, t)
+    # sigma_max(G) lies between G's largest column norm and its Frobenius norm.
+    low2 = 1.0
+    fro2 = float(n)
+    for k in range(6):
+        col = 0.0
+        for i in range(6):
+            col += S[i, k] * S[i, k]
+        low2 = max(low2, col)
+        fro2 += col
     for j in range(n):
-        dl[j] = out_g[6 + j]
-    return False
+        col = 1.0
+        for i in range(6):
+            col += C[i, j] * C[i, j]
+        low2 = max(low2, col)
+        fro2 += col - 1.0
+    smax = math.sqrt(low2)
+    for k in range(6):
+        if low2 * rcond * rcond < t[k] <= fro2 * rcond * rcond:
+            smax = max(smax, sigma_max_g(S, C, n, xu, xl, y1, y2))
+            break
+    truncated_solve(W6, c6, t, 6, rcond * smax, u)
+    # l = d + C^T (R2^T R2)^-1 (w0 - S u)
+    for i in range(6):
+        acc = w0[i]
+        for k in range(6):
+            acc -= S[i, k] * u[k]
+        y1[i] = acc
+    solve_upper_transpose(R2, y1, t)
+    solve_upper(R2, t, y1)
+    for j in range(n):
+        acc = d[j]
+        for i in range(6):
+            acc += C[i, j] * y1[i]
+        dl[j] = acc

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -65,3 +67,28 @@ def _recorded_tolerances(tols: Sequence[float] | None, tol: float) -> tuple[floa
         if v not in out:
             out.append(v)
     return tuple(out)
+
+
+@functools.lru_cache(maxsize=512, typed=True)
+def _cached_options(method: str, beta: float, damping: float, length_ratio: float,
+                    max_iter: int, tol: float, tols: tuple[float, ...] | None,
+                    rcond: float) -> SolveOptions:
+    return SolveOptions.create(method, beta=beta, damping=damping, length_ratio=length_ratio,
+                               max_iter=max_iter, tol=tol, tols=tols, rcond=rcond)
+
+
+def solve_options(method: str, *, beta: Any, damping: Any, length_ratio: Any, max_iter: Any,
+                  tol: Any, tols: Any, rcond: Any) -> SolveOptions:
+    """:meth:`SolveOptions.create`, memoised for repeated calls with the same options."""
+    key_tols = tols
+    if isinstance(tols, list | tuple | np.ndarray):
+        key_tols = tuple(tols.tolist() if isinstance(tols, np.ndarray) else tols)
+    try:
+        return _cached_options(method, beta, damping, length_ratio, max_iter, tol, key_tols,
+                               rcond)
+    except TypeError as exc:
+        if "unhashable" not in str(exc):
+            raise
+        return SolveOptions.create(method, beta=beta, damping=damping,
+                                   length_ratio=length_ratio, max_iter=max_iter, tol=tol,
+                                   tols=tols, rcond=rcond)

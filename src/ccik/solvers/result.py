@@ -159,14 +159,15 @@ class BatchResult:
             error=float(self.error[i]),
             length_error=float(self.length_error[i]),
             tol=self.tol,
-            first_hit=_hits(self.tols, self.first_hit[i]),
-            pose_first_hit=_hits(self.tols, self.pose_first_hit[i]),
+            first_hit=hits_mapping(self.tols, self.first_hit[i]),
+            pose_first_hit=hits_mapping(self.tols, self.pose_first_hit[i]),
             max_bending=float(self.max_bending[i]),
             coiled=bool(self.coiled[i]),
             history=hist,
         )
 
 
-def _hits(tols: tuple[float, ...], row: IntArray) -> Mapping[float, int | None]:
+def hits_mapping(tols: tuple[float, ...], row: IntArray) -> Mapping[float, int | None]:
+    """Read-only ``{tol: first iteration or None}`` from a row of first hits (-1 = never)."""
     hits = {t: (int(h) if h >= 0 else None) for t, h in zip(tols, row, strict=True)}
     return MappingProxyType(hits)

@@ -21,8 +21,18 @@ from ccik.solvers.options import (
     DEFAULT_RCOND,
     DEFAULT_TOL,
     SolveOptions,
+    solve_options,
 )
-from ccik.solvers.result import COIL_ANGLE, BatchHistory, BatchResult, IKResult, frozen
+from ccik.solvers.result import (
+    COIL_ANGLE,
+    BatchHistory,
+    BatchResult,
+    IKHistory,
+    IKResult,
+    frozen,
+    hits_mapping,
+)
+from ccik.solvers.status import Status
 
 DEFAULT_METHOD = "vvl"
 
@@ -65,9 +75,27 @@ def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD, *,
     if TD.shape != (4, 4):
         raise ShapeError(f"target must have shape (4, 4); got shape {TD.shape} "
                          "(use solve_batch for several targets)")
-    opts = SolveOptions.create(method, beta=beta, damping=damping, length_ratio=length_ratio,
-                               max_iter=max_iter, tol=tol, tols=tols, rcond=rcond)
-    return _run(robot, TD[None], opts, kappa0, phi0, history, threads=None)[0]
+    opts = solve_options(method, beta=beta, damping=damping, length_ratio=length_ratio,
+                         max_iter=max_iter, tol=tol, tols=tols, rcond=rcond)
+    out = _execute(robot, TD[None], opts, kappa0, phi0, history, threads=None)
+    x, first_hit, pose_first_hit, hist, status, iterations, error, length_error = out
+    n = robot.n_segments
+    kappa, phi, lengths = x[0, :n], x[0, n:2 * n], x[0, 2 * n:]
+    max_bending = float(np.abs(kappa * lengths).max())
+    trace = None
+    if history:
+        k = int(iterations[0]) + 1
+        h = hist[0, :k]
+        trace = IKHistory(frozen(h[:, :n]), frozen(h[:, n:2 * n]), frozen(h[:, 2 * n:3 * n]),
+                          frozen(h[:, 3 * n]))
+    return IKResult(
+        method=opts.method.name, kappa=frozen(kappa), phi=frozen(phi), lengths=frozen(lengths),
+        success=bool(status[0] == Status.CONVERGED), status=Status(int(status[0])),
+        iterations=int(iterations[0]), error=float(error[0]),
+        length_error=float(length_error[0]), tol=opts.tol,
+        first_hit=hits_mapping(opts.tols, first_hit[0]),
+        pose_first_hit=hits_mapping(opts.tols, pose_first_hit[0]),
+        max_bending=max_bending, coiled=max_bending > COIL_ANGLE, history=trace)
 
 
 def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD, *,
@@ -88,11 +116,12 @@ def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD, 
     TD = transforms(targets, "targets")
     if TD.ndim != 3:
         raise ShapeError(f"targets must have shape (N, 4, 4); got shape {TD.shape}")
-    opts = SolveOptions.create(method, beta=beta, damping=damping, length_ratio=length_ratio,
-                               max_iter=max_iter, tol=tol, tols=tols, rcond=rcond)
+    opts = solve_options(method, beta=beta, damping=damping, length_ratio=length_ratio,
+                         max_iter=max_iter, tol=tol, tols=tols, rcond=rcond)
     if threads is not None:
         threads = int_option(threads, "threads", low=1)
-    return _run(robot, TD, opts, kappa0, phi0, history, threads)
+    out = _execute(robot, TD, opts, kappa0, phi0, history, threads)
+    return _batch_result(robot, opts, history, *out)
 
 
 def start_configurations(robot: Robot, n_targets: int, opts: SolveOptions,
@@ -113,9 +142,15 @@ def start_configurations(robot: Robot, n_targets: int, opts: SolveOptions,
     return x0
 
 
-def _run(robot: Robot, targets: np.ndarray, opts: SolveOptions,
-         kappa0: ArrayLike | None, phi0: ArrayLike | None, history: bool,
-         threads: int | None) -> BatchResult:
+KernelOutputs = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                      np.ndarray, np.ndarray]
+
+
+def _execute(robot: Robot, targets: np.ndarray, opts: SolveOptions,
+             kappa0: ArrayLike | None, phi0: ArrayLike | None, history: bool,
+             threads: int | None) -> KernelOutputs:
+    """Run the kernel; returns ``(x, first_hit, pose_first_hit, history, status,
+    iterations, error, length_error)`` arrays over the N targets."""
     if not isinstance(robot, Robot):
         raise InputTypeError(f"robot must be a ccik.Robot; got {type(robot).__name__}")
     if not isinstance(history, bool | np.bool_):
@@ -141,14 +176,23 @@ def _run(robot: Robot, targets: np.ndarray, opts: SolveOptions,
     elif N > 1:
         announce_compilation(solve_parallel, "the parallel IK solver")
         previous = numba.get_num_threads()
-        use = previous if threads is None else min(threads, numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+        limit = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+        use = previous if threads is None else min(threads, limit)
         numba.set_num_threads(use)
         try:
             solve_parallel(*args, min(N, use * ITEMS_PER_THREAD))
         finally:
             numba.set_num_threads(previous)
+    return x, first_hit, pose_first_hit, hist, status, iterations, error, length_error
+
+
+def _batch_result(robot: Robot, opts: SolveOptions, history: bool, x: np.ndarray,
+                  first_hit: np.ndarray, pose_first_hit: np.ndarray, hist: np.ndarray,
+                  status: np.ndarray, iterations: np.ndarray, error: np.ndarray,
+                  length_error: np.ndarray) -> BatchResult:
+    n = robot.n_segments
     kappa, phi, lengths = x[:, :n], x[:, n:2 * n], x[:, 2 * n:]
-    max_bending = np.abs(kappa * lengths).max(axis=1) if N else np.empty(0)
+    max_bending = np.abs(kappa * lengths).max(axis=1) if len(x) else np.empty(0)
     batch_history = None
     if history:
         batch_history = BatchHistory(frozen(hist[:, :, :n]), frozen(hist[:, :, n:2 * n]),
@@ -156,8 +200,8 @@ def _run(robot: Robot, targets: np.ndarray, opts: SolveOptions,
     return BatchResult(
         method=opts.method.name, tol=opts.tol, tols=opts.tols,
         kappa=frozen(kappa), phi=frozen(phi), lengths=frozen(lengths),
-        success=frozen(status == 0), status=frozen(status), iterations=frozen(iterations),
-        error=frozen(error), length_error=frozen(length_error),
+        success=frozen(status == Status.CONVERGED), status=frozen(status),
+        iterations=frozen(iterations), error=frozen(error), length_error=frozen(length_error),
         max_bending=frozen(max_bending), coiled=frozen(max_bending > COIL_ANGLE),
         first_hit=frozen(first_hit), pose_first_hit=frozen(pose_first_hit),
         history=batch_history)

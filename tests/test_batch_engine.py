@@ -1,0 +1,74 @@
+"""solve and solve_batch run one kernel: results are bitwise independent of batching."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ccik
+
+FIELDS = ("kappa", "phi", "lengths", "status", "iterations", "error", "length_error",
+          "first_hit", "pose_first_hit", "max_bending")
+
+
+def targets_for(n: int, count: int, seed: int) -> tuple[ccik.Robot, np.ndarray]:
+    robot = ccik.Robot(np.ones(n))
+    rng = np.random.default_rng(seed)
+    return robot, robot.fk(rng.uniform(0, np.pi / 2, (count, n)),
+                           rng.uniform(-np.pi, np.pi, (count, n)))
+
+
+def assert_bitwise_equal(a: ccik.BatchResult, ia: int, b: ccik.BatchResult, ib: int) -> None:
+    for field in FIELDS:
+        x, y = getattr(a, field)[ia], getattr(b, field)[ib]
+        assert np.array_equal(x, y), (field, x, y)
+        assert np.asarray(x).tobytes() == np.asarray(y).tobytes(), field
+
+
+@pytest.mark.parametrize("method", ["jacobian", "dls", "vvl"])
+@pytest.mark.parametrize("n", [2, 3, 5, 7])
+def test_result_independent_of_batch_size_position_and_threads(method: str, n: int) -> None:
+    robot, targets = targets_for(n, 97, seed=n)
+    full = ccik.solve_batch(robot, targets, method, tols=[1e-4, 1e-6])
+    one_thread = ccik.solve_batch(robot, targets, method, tols=[1e-4, 1e-6], threads=1)
+    rng = np.random.default_rng(0)
+    order = rng.permutation(len(targets))
+    shuffled = ccik.solve_batch(robot, targets[order], method, tols=[1e-4, 1e-6])
+    chunk = ccik.solve_batch(robot, targets[40:45], method, tols=[1e-4, 1e-6])
+    for i in range(len(targets)):
+        assert_bitwise_equal(full, i, one_thread, i)
+        assert_bitwise_equal(full, order[i], shuffled, i)
+    for j in range(5):
+        assert_bitwise_equal(full, 40 + j, chunk, j)
+    for i in (0, 13, 96):
+        single = ccik.solve(robot, targets[i], method, tols=[1e-4, 1e-6])
+        got = full[i]
+        for field in ("kappa", "phi", "lengths"):
+            assert getattr(single, field).tobytes() == getattr(got, field).tobytes()
+        assert single.error == got.error
+        assert single.iterations == got.iterations
+        assert single.first_hit == got.first_hit
+        assert single.status is got.status
+
+
+def test_history_does_not_change_the_result() -> None:
+    robot, targets = targets_for(4, 20, seed=1)
+    plain = ccik.solve_batch(robot, targets, "vvl")
+    traced = ccik.solve_batch(robot, targets, "vvl", history=True)
+    assert traced.history is not None
+    for i in range(20):
+        assert_bitwise_equal(plain, i, traced, i)
+        k = int(traced.iterations[i])
+        np.testing.assert_array_equal(traced.history.kappa[i, k], traced.kappa[i])
+        assert traced.history.error[i, k] == traced.error[i]
+        assert np.all(np.isnan(traced.history.error[i, k + 1:]))
+
+
+def test_per_target_starts() -> None:
+    robot, targets = targets_for(3, 6, seed=2)
+    rng = np.random.default_rng(3)
+    kappa0 = rng.uniform(-1, 1, (6, 3))
+    batch = ccik.solve_batch(robot, targets, "jacobian", kappa0=kappa0)
+    for i in range(6):
+        single = ccik.solve(robot, targets[i], "jacobian", kappa0=kappa0[i])
+        assert single.kappa.tobytes() == batch.kappa[i].tobytes()
