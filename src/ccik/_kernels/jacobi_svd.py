@@ -44,6 +44,7 @@ def orthogonalize_rows(W, Q, n_rows, n_cols, n_q, norms):
             total += W[i, k] * W[i, k]
     tiny = TINY_REL * total
     tol = n_cols * EPS
+    tol2 = tol * tol
     sweeps = 0
     for sweep in range(MAX_SWEEPS):
         sweeps = sweep + 1
@@ -62,7 +63,7 @@ def orthogonalize_rows(W, Q, n_rows, n_cols, n_q, norms):
                 g = 0.0
                 for k in range(n_cols):
                     g += W[i, k] * W[j, k]
-                if abs(g) <= tol * math.sqrt(a * b):
+                if g * g <= tol2 * a * b:
                     continue
                 rotated = True
                 zeta = (b - a) / (2.0 * g)

@@ -203,7 +203,9 @@ def sigma_max_g(S, C, n, xu, xl, y1, y2):
     """Largest singular value of ``G = [[S, C], [0, I]]`` by power iteration on G^T G.
 
     Iterates until the estimate |G x| (a lower bound) changes by less than
-    1e-10 relative, at most 200 times; starts from the all-ones vector.
+    1e-7 relative, at most 200 times; starts from the all-ones vector. (A
+    singular value within 1e-6 of NumPy's cutoff is decided by rounding in
+    LAPACK too.)
     """
     for k in range(6):
         xu[k] = 1.0
@@ -230,7 +232,7 @@ def sigma_max_g(S, C, n, xu, xl, y1, y2):
         for j in range(n):
             new += y2[j] * y2[j]
         new = math.sqrt(new)
-        converged = abs(new - est) <= 1e-10 * new
+        converged = abs(new - est) <= 1e-7 * new
         est = new
         if converged:
             break

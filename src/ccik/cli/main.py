@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 COMMANDS = {
     "demo": ("ccik.cli.demo", "the paper's 4-segment validation case: kinematics and IK runs"),
+    "bench": ("ccik.cli.bench", "speed of the compiled engine against a NumPy loop"),
 }
 
 

@@ -1,0 +1,1 @@
+"""``ccik bench``: speed of the compiled engine against a plain NumPy implementation."""

@@ -1,0 +1,116 @@
+"""``ccik bench``: speed of the compiled engine, side by side with a plain NumPy loop."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Annotated
+
+import numba
+import tyro
+from rich.console import Console
+from rich.table import Table
+
+import ccik
+from ccik.bench import measure
+
+
+def bench(segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7),
+          methods: tuple[str, ...] = (),
+          targets: int = 1000,
+          baseline_targets: int = 8,
+          scaling_targets: int = 10_000,
+          seed: int = 0,
+          cold: bool = True,
+          out: Annotated[Path | None, tyro.conf.arg(help="also write the figures as JSON")] = None,
+          ) -> None:
+    """Microseconds per IK iteration per core of the compiled kernel and of a NumPy loop.
+
+    Args:
+        segments: robots to measure (unit segment lengths).
+        methods: methods to measure (default: every registered method).
+        targets: seeded study targets per (n, method) for the kernel timing.
+        baseline_targets: first targets of the same batch solved by the NumPy baseline.
+        scaling_targets: batch size of the 1-vs-2-thread and memory measurements (n = 7).
+        seed: seed of the targets.
+        cold: also time a cold numba cache and a warm start in fresh processes.
+        out: write every figure to this JSON file.
+    """
+    console = Console()
+    if not console.is_terminal and console.width < 110:
+        console = Console(width=110)
+    names = methods or ccik.method_names()
+    for name in names:
+        ccik.get_method(name)
+    threads = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+    record: dict[str, object] = {"threads_available": threads}
+
+    table = Table(title="Microseconds per IK iteration per core (one thread; best of 3), "
+                        "study targets theta ~ U(0, pi/2), straight start, 500 iterations")
+    for col in ("n", "method", "kernel us/it", "NumPy us/it", "speed-up",
+                "same iterations", "success @1e-8"):
+        table.add_column(col, justify="right")
+    rows = []
+    with console.status("timing the kernel and the NumPy baseline..."):
+        for n in segments:
+            robot, batch = measure.study_targets(n, targets, seed)
+            for name in names:
+                k = measure.time_kernel(robot, batch, name)
+                b = measure.time_baseline(robot, batch[:baseline_targets], name)
+                rows.append({"n": n, "method": name, "kernel": dataclasses.asdict(k),
+                             "baseline": dataclasses.asdict(b)})
+                table.add_row(str(n), name, f"{k.us_per_iteration:.2f}",
+                              f"{b.us_per_iteration:.0f}",
+                              f"{b.us_per_iteration / k.us_per_iteration:.0f}x",
+                              f"{b.same_iterations}/{b.targets}", f"{100 * k.success_rate:.1f}%")
+    console.print(table)
+    record["per_iteration"] = rows
+
+    n_big = max(segments)
+    method_big = "vvl" if "vvl" in names else names[0]
+    robot, batch = measure.study_targets(n_big, scaling_targets, seed + 1)
+    with console.status(f"thread scaling and memory on {scaling_targets} targets..."):
+        scaling = measure.thread_scaling(robot, batch, method_big)
+        memory = measure.memory_use(robot, batch, method_big)
+    console.print(f"\nThread scaling, n = {n_big}, {method_big}, {scaling.targets} targets: "
+                  f"1 thread {scaling.seconds_1:.2f} s, 2 threads {scaling.seconds_2:.2f} s, "
+                  f"speed-up {scaling.speedup:.2f}x", markup=False)
+    console.print(f"Peak traced memory of that batch: {memory.peak_bytes / 1e6:.1f} MB "
+                  f"({memory.bytes_per_target:.0f} bytes per target); with history "
+                  f"{memory.peak_bytes_with_history / 1e6:.0f} MB", markup=False)
+    record["thread_scaling"] = {**dataclasses.asdict(scaling), "speedup": scaling.speedup}
+    record["memory"] = dataclasses.asdict(memory)
+
+    robot4, batch4 = measure.study_targets(4, 200, seed + 2)
+    singles: list[dict[str, object]] = []
+    for name in names:
+        try:
+            single = measure.single_solve(robot4, batch4, name)
+        except RuntimeError as exc:
+            console.print(str(exc), markup=False)
+            continue
+        console.print(f"ccik.solve, one typical converging 4-segment target ({name}, median "
+                      f"{single.iterations} iterations): {single.microseconds:.0f} us in total",
+                      markup=False)
+        singles.append(dataclasses.asdict(single))
+    record["single_solve"] = singles
+
+    if cold:
+        with console.status("compiling with an empty numba cache in a fresh process..."):
+            start = measure.cold_start()
+        console.print(f"Cold numba cache: {start.compile_seconds:.1f} s to import, compile and "
+                      f"solve (announced: {'yes' if start.announced else 'no'}); new process "
+                      f"with the cache: import + first solve {start.warm_seconds:.2f} s",
+                      markup=False)
+        record["cold_start"] = dataclasses.asdict(start)
+    if out is not None:
+        out.write_text(json.dumps(record, indent=2))
+        console.print(f"figures written to {out}", markup=False)
+
+
+def main(argv: Sequence[str], prog: str) -> int:
+    """Parse ``argv`` and run the benchmark."""
+    tyro.cli(bench, args=list(argv), prog=prog)
+    return 0

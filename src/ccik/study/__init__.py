@@ -1,0 +1,1 @@
+"""The paper's statistical study: protocol, sampling, execution, storage and summaries."""
