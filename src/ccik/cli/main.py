@@ -12,6 +12,7 @@ import sys
 from collections.abc import Sequence
 
 COMMANDS = {
+    "study": ("ccik.cli.study", "the paper's statistical study: run, store, resume, summarize"),
     "demo": ("ccik.cli.demo", "the paper's 4-segment validation case: kinematics and IK runs"),
     "bench": ("ccik.cli.bench", "speed of the compiled engine against a NumPy loop"),
 }

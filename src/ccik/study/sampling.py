@@ -13,11 +13,13 @@ def joint_space_samples(rng: np.random.Generator, count: int, n: int,
                         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Bending angles ``theta`` and planes ``phi`` (count, n), independent and uniform.
 
-    Draws all thetas first, then all phis, from ``rng`` (the order is part of
-    the protocol: the same generator state gives the same targets).
+    Draws one row of 2n uniforms per trial, ``[theta_1..theta_n, phi_1..phi_n]``,
+    so trial t's values depend only on the generator state and t (a longer
+    draw extends a shorter one).
     """
-    theta = rng.uniform(theta_range[0], theta_range[1], size=(count, n))
-    phi = rng.uniform(phi_range[0], phi_range[1], size=(count, n))
+    u = rng.random((count, 2 * n))
+    theta = theta_range[0] + (theta_range[1] - theta_range[0]) * u[:, :n]
+    phi = phi_range[0] + (phi_range[1] - phi_range[0]) * u[:, n:]
     return theta, phi
 
 

@@ -1,0 +1,113 @@
+"""``ccik study``: the paper's statistical study, stored, resumable, local or on Dask."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import tyro
+from rich.console import Console
+
+from ccik.errors import InvalidOptionError
+from ccik.study.executors import DaskExecutor, LocalExecutor
+from ccik.study.protocol import PRESETS, Protocol
+from ccik.study.runner import DEFAULT_CHUNK_TRIALS, run_study
+from ccik.study.summary import summarize
+from ccik.study.tables import print_summary
+
+SUMMARY_FILE = "summary.csv"
+
+
+@dataclass(frozen=True)
+class StudyCommand:
+    """Run the paper's study (a preset, with overrides) into a results directory.
+
+    A rerun with the same options resumes: finished chunks are kept, missing
+    or corrupt ones recomputed. The summary (success rates with 95% Wilson
+    intervals) is printed and saved as summary.csv in the results directory.
+    """
+
+    preset: Literal["quick", "paper"] = "quick"
+    """quick: 1 group x 1,000 trials per n; paper: 15 x 10,000 (2.7 million solves)."""
+    groups: int | None = None
+    """Groups per n (overrides the preset)."""
+    trials: int | None = None
+    """Trials per group (overrides the preset)."""
+    segments: tuple[int, ...] | None = None
+    """Numbers of segments, e.g. --segments 2 3 4."""
+    methods: tuple[str, ...] | None = None
+    """IK methods, e.g. --methods jacobian vvl."""
+    beta: float | None = None
+    """Step factor."""
+    theta_range: tuple[float, float] | None = None
+    """Range of the target bending angles [rad], e.g. --theta-range 0 3.14159."""
+    seed: int | None = None
+    """Root seed of the random targets."""
+    out: Path | None = None
+    """Results directory (default results/<preset>)."""
+    chunk_size: int = DEFAULT_CHUNK_TRIALS
+    """Trials per chunk (one Parquet file; the unit of work)."""
+    dask: str | None = None
+    """Address of a running Dask scheduler to send the chunks to (e.g. tcp://host:8786)."""
+    workers: int | None = None
+    """Start a local Dask cluster with this many worker processes."""
+    threads: int | None = None
+    """Threads of the local kernel (default: numba's)."""
+    report: bool = True
+    """Write report.md and the figures after the run."""
+    progress: bool = True
+    """Show the progress bar."""
+
+    def protocol(self) -> Protocol:
+        """The preset with the overrides applied (validated)."""
+        changes = {k: v for k, v in (("groups", self.groups), ("trials", self.trials),
+                                     ("segments", self.segments), ("methods", self.methods),
+                                     ("beta", self.beta), ("theta_range", self.theta_range),
+                                     ("seed", self.seed)) if v is not None}
+        return PRESETS[self.preset].replace(**changes)
+
+
+def run(cmd: StudyCommand, console: Console) -> Path:
+    """Run the study of ``cmd``; returns the results directory."""
+    protocol = cmd.protocol()
+    if cmd.chunk_size < 1:
+        raise InvalidOptionError(f"--chunk-size must be >= 1; got {cmd.chunk_size}")
+    if cmd.dask is not None and cmd.workers is not None:
+        raise InvalidOptionError("give either --dask ADDRESS or --workers K, not both")
+    if cmd.workers is not None and cmd.workers < 1:
+        raise InvalidOptionError(f"--workers must be >= 1; got {cmd.workers}")
+    out = cmd.out or Path("results") / cmd.preset
+    executor: LocalExecutor | DaskExecutor
+    if cmd.dask is not None:
+        executor = DaskExecutor(address=cmd.dask)
+    elif cmd.workers is not None:
+        executor = DaskExecutor(workers=cmd.workers)
+    else:
+        executor = LocalExecutor(threads=cmd.threads)
+    console.print(f"ccik study: {protocol.solves:,} solves ({protocol.groups} x "
+                  f"{protocol.trials:,} trials x {len(protocol.segments)} n x "
+                  f"{len(protocol.methods)} methods) into {out}", markup=False, highlight=False)
+    result = run_study(protocol, out, executor, cmd.chunk_size, show_progress=cmd.progress)
+    console.print(f"{result.chunks - result.skipped} chunk(s) solved, {result.skipped} already "
+                  f"done, in {result.seconds:.1f} s", markup=False, highlight=False)
+    summary = summarize(result.store.read(columns=["n_segments", "method", "first_hit",
+                                                   "pose_first_hit"]), protocol)
+    summary.to_csv(out / SUMMARY_FILE, index=False)
+    print_summary(console, summary, protocol)
+    console.print(f"results: {out}/chunks/*.parquet (schema in the README), protocol: "
+                  f"{out}/protocol.json, summary: {out / SUMMARY_FILE}",
+                  markup=False, highlight=False)
+    return out
+
+
+def main(argv: Sequence[str], prog: str) -> int:
+    """Parse ``argv`` and run the study."""
+    cmd = tyro.cli(StudyCommand, args=list(argv), prog=prog)
+    console = Console()
+    if not console.is_terminal and console.width < 130:
+        console = Console(width=130)
+    run(dataclasses.replace(cmd), console)
+    return 0

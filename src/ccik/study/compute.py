@@ -1,0 +1,62 @@
+"""Solve one chunk: the pure function every executor runs (locally or on a Dask worker)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyarrow as pa
+
+import ccik
+from ccik.study.chunks import ChunkKey, chunk_joints
+from ccik.study.protocol import Protocol
+from ccik.study.sampling import targets_from_joints
+
+SCHEMA_VERSION = 1
+
+
+def _lists(values: np.ndarray, dtype: pa.DataType) -> pa.ListArray:
+    """(rows, k) array -> list column of length-k lists."""
+    rows, k = values.shape
+    offsets = pa.array(np.arange(0, rows * k + 1, k, dtype=np.int32))
+    return pa.ListArray.from_arrays(offsets, pa.array(values.ravel(), type=dtype))
+
+
+def solve_chunk(protocol: Protocol, key: ChunkKey, threads: int | None = None) -> pa.Table:
+    """Rows ``(trial, method)`` of one chunk: every method on the chunk's targets.
+
+    Each method runs once per target up to the largest iteration limit,
+    recording the first iteration at which every tolerance is met under
+    ccik's criterion (pose and lengths) and the paper's (pose only).
+    """
+    n = key.n_segments
+    robot = ccik.Robot(np.full(n, protocol.segment_length))
+    theta, phi = chunk_joints(protocol, key)
+    targets = targets_from_joints(robot, theta, phi)
+    trials = np.arange(key.start, key.stop, dtype=np.int32)
+    tols = tuple(protocol.tolerances)  # columns of first_hit, in the protocol's order
+    parts = []
+    for name in protocol.methods:
+        res = ccik.solve_batch(robot, targets, name, beta=protocol.beta, damping=protocol.damping,
+                               length_ratio=protocol.length_ratio, max_iter=protocol.max_iter,
+                               tol=min(tols), tols=tols, threads=threads)
+        status = np.array([ccik.Status(int(s)).name for s in res.status])
+        parts.append(pa.table({
+            "n_segments": pa.array(np.full(key.trials, n, dtype=np.int8)),
+            "method": pa.array([name] * key.trials, type=pa.string()),
+            "group": pa.array(np.full(key.trials, key.group, dtype=np.int16)),
+            "trial": pa.array(trials),
+            "target_theta": _lists(theta, pa.float64()),
+            "target_phi": _lists(phi, pa.float64()),
+            "success": pa.array(res.success),
+            "status": pa.array(status, type=pa.string()),
+            "iterations": pa.array(res.iterations.astype(np.int32)),
+            "error": pa.array(res.error),
+            "length_error": pa.array(res.length_error),
+            "max_bending": pa.array(res.max_bending),
+            "coiled": pa.array(res.coiled),
+            "first_hit": _lists(res.first_hit.astype(np.int32), pa.int32()),
+            "pose_first_hit": _lists(res.pose_first_hit.astype(np.int32), pa.int32()),
+            "final_kappa": _lists(np.ascontiguousarray(res.kappa), pa.float64()),
+            "final_phi": _lists(np.ascontiguousarray(res.phi), pa.float64()),
+            "final_lengths": _lists(np.ascontiguousarray(res.lengths), pa.float64()),
+        }))
+    return pa.concat_tables(parts)

@@ -1,0 +1,101 @@
+"""Where chunks are solved: in this process, or on a Dask cluster.
+
+Both yield ``(chunk, table)`` as chunks finish; the caller stores them. A
+chunk's rows depend only on the protocol and the chunk, so every executor
+produces the same data.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator, Sequence
+from types import TracebackType
+from typing import Any
+
+import pyarrow as pa
+
+from ccik.errors import ClusterConnectionError
+from ccik.study.chunks import ChunkKey
+from ccik.study.compute import solve_chunk
+from ccik.study.protocol import Protocol
+
+
+class LocalExecutor:
+    """Solve chunks one after the other with the in-process parallel kernel."""
+
+    description = "local"
+
+    def __init__(self, threads: int | None = None) -> None:
+        self.threads = threads
+
+    def __enter__(self) -> LocalExecutor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def map(self, protocol: Protocol,
+            keys: Sequence[ChunkKey]) -> Iterator[tuple[ChunkKey, pa.Table]]:
+        for key in keys:
+            yield key, solve_chunk(protocol, key, self.threads)
+
+
+class DaskExecutor:
+    """Send chunks to a Dask cluster: a running scheduler, or a local one of K workers.
+
+    Each worker process solves one chunk at a time on one thread. The
+    workers must be able to import the same ccik; results come back to this
+    process, which stores them (the workers need no access to the results
+    directory).
+    """
+
+    def __init__(self, address: str | None = None, workers: int | None = None,
+                 connect_timeout: float = 5.0) -> None:
+        if (address is None) == (workers is None):
+            raise ValueError("give exactly one of address and workers")
+        self.address = address
+        self.workers = workers
+        self.connect_timeout = connect_timeout
+        self._client: Any = None
+        self._cluster: Any = None
+
+    @property
+    def description(self) -> str:
+        return f"Dask scheduler {self.address}" if self.address else \
+            f"local Dask cluster of {self.workers} workers"
+
+    def __enter__(self) -> DaskExecutor:
+        from distributed import Client, LocalCluster
+
+        if self.address is not None:
+            try:
+                self._client = Client(self.address, timeout=f"{self.connect_timeout}s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ClusterConnectionError(
+                    f"could not reach a Dask scheduler at {self.address!r} within "
+                    f"{self.connect_timeout:g} s ({type(exc).__name__}: {exc}); nothing was "
+                    "run. Check the address (e.g. tcp://host:8786) or use --workers K for a "
+                    "local cluster.") from exc
+        else:
+            self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                         processes=True, dashboard_address=None)
+            self._client = Client(self._cluster)
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        with contextlib.suppress(Exception):
+            if self._client is not None:
+                self._client.close()
+        with contextlib.suppress(Exception):
+            if self._cluster is not None:
+                self._cluster.close()
+
+    def map(self, protocol: Protocol,
+            keys: Sequence[ChunkKey]) -> Iterator[tuple[ChunkKey, pa.Table]]:
+        from distributed import as_completed
+
+        futures = {self._client.submit(solve_chunk, protocol, key, 1, pure=False,
+                                       key=f"ccik-{key.name}"): key for key in keys}
+        for future in as_completed(futures):
+            yield futures[future], future.result()

@@ -1,0 +1,149 @@
+"""The study's protocol: a typed, validated, JSON-serialisable configuration.
+
+Every field is stored with the results (``protocol.json``); a results
+directory only ever holds data of one protocol.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from ccik._validation import int_option, real_option
+from ccik.errors import InvalidOptionError
+from ccik.solvers.methods import get_method
+from ccik.solvers.options import DEFAULT_BETA, DEFAULT_DAMPING, DEFAULT_LENGTH_RATIO
+
+RNG_BLOCK = 1000
+"""Trials per random stream: block b of (n, group) draws from
+``SeedSequence(seed, spawn_key=(n, group, b))``, so targets do not depend on
+how the trials are chunked for execution or storage."""
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """The paper's numerical experiment (section "VVL Computational Performance").
+
+    For each number of segments n, ``groups`` groups of ``trials`` random
+    targets are drawn uniformly in joint space (bending angle
+    ``theta_i = kappa_i L_i`` in ``theta_range``, plane ``phi_i`` in
+    ``phi_range``; target = forward kinematics) and solved by every method
+    from the straight start, once, up to the largest iteration limit; the
+    first iteration meeting each tolerance gives the success at every
+    (iteration limit, tolerance) without rerunning.
+    """
+
+    segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7)
+    """Numbers of segments n."""
+    segment_length: float = 1.0
+    """Nominal length L_i of every segment (the paper's 1)."""
+    methods: tuple[str, ...] = ("jacobian", "dls", "vvl")
+    """Registered IK methods to compare."""
+    iteration_limits: tuple[int, ...] = (30, 60, 100, 160, 500)
+    """Iteration limits N_iter (the run goes to the largest)."""
+    tolerances: tuple[float, ...] = (1e-4, 1e-6, 1e-8)
+    """Tolerances epsilon on e_V (and on max |l - L| for ccik's criterion)."""
+    groups: int = 15
+    """Independent groups per n (the paper's 15)."""
+    trials: int = 10_000
+    """Random targets per group (the paper's 10,000)."""
+    theta_range: tuple[float, float] = (0.0, math.pi / 2)
+    """Range of the uniform bending angles [rad]; the paper does not state it."""
+    phi_range: tuple[float, float] = (-math.pi, math.pi)
+    """Range of the uniform bending-plane angles [rad]."""
+    beta: float = DEFAULT_BETA
+    """Step factor (not given by the paper)."""
+    damping: float = DEFAULT_DAMPING
+    """DLS damping lambda (the paper's 0.01)."""
+    length_ratio: float = DEFAULT_LENGTH_RATIO
+    """VVL's starting virtual lengths as a fraction of L (the paper's 1/3)."""
+    seed: int = 0
+    """Root of every random stream."""
+    rng_block: int = field(default=RNG_BLOCK)
+    """Trials per random stream (see :data:`RNG_BLOCK`)."""
+
+    def __post_init__(self) -> None:
+        _check(self)
+
+    @property
+    def max_iter(self) -> int:
+        """The largest iteration limit: every run goes this far."""
+        return max(self.iteration_limits)
+
+    @property
+    def solves(self) -> int:
+        """Total number of IK runs (trials x groups x segments x methods)."""
+        return self.trials * self.groups * len(self.segments) * len(self.methods)
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain-JSON form (tuples as lists)."""
+        return {k: list(v) if isinstance(v, tuple) else v
+                for k, v in dataclasses.asdict(self).items()}
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> Protocol:
+        """Inverse of :meth:`to_json`; unknown or missing fields are errors."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - names
+        if unknown:
+            raise InvalidOptionError(f"unknown protocol field(s): {sorted(unknown)}")
+        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
+                                  for k, v in data.items()}
+        return cls(**values)
+
+    def replace(self, **changes: Any) -> Protocol:
+        """A copy with some fields changed (validated)."""
+        return dataclasses.replace(self, **changes)
+
+
+def _positive_ints(values: tuple[int, ...], name: str, low: int) -> None:
+    if not values:
+        raise InvalidOptionError(f"{name} must not be empty")
+    for v in values:
+        int_option(v, f"{name} entry", low=low)
+    if len(set(values)) != len(values):
+        raise InvalidOptionError(f"{name} must not repeat values; got {list(values)}")
+
+
+def _range(values: tuple[float, float], name: str) -> None:
+    if len(values) != 2:
+        raise InvalidOptionError(f"{name} must be (low, high); got {values!r}")
+    lo = real_option(values[0], f"{name} low", low=None)
+    hi = real_option(values[1], f"{name} high", low=None)
+    if not lo < hi:
+        raise InvalidOptionError(f"{name} must have low < high; got ({lo:g}, {hi:g})")
+
+
+def _check(p: Protocol) -> None:
+    _positive_ints(p.segments, "segments", low=1)
+    real_option(p.segment_length, "segment_length", low=0.0)
+    if not p.methods:
+        raise InvalidOptionError("methods must not be empty")
+    for name in p.methods:
+        get_method(name)
+    if len(set(p.methods)) != len(p.methods):
+        raise InvalidOptionError(f"methods must not repeat; got {list(p.methods)}")
+    _positive_ints(p.iteration_limits, "iteration_limits", low=0)
+    if not p.tolerances:
+        raise InvalidOptionError("tolerances must not be empty")
+    for t in p.tolerances:
+        real_option(t, "tolerances entry", low=0.0)
+    int_option(p.groups, "groups", low=1)
+    int_option(p.trials, "trials", low=1)
+    _range(p.theta_range, "theta_range")
+    _range(p.phi_range, "phi_range")
+    real_option(p.beta, "beta", low=0.0, high=2.0)
+    real_option(p.damping, "damping", low=0.0, low_open=False)
+    real_option(p.length_ratio, "length_ratio", low=0.0)
+    int_option(p.seed, "seed", low=0)
+    int_option(p.rng_block, "rng_block", low=1)
+
+
+PRESETS: dict[str, Protocol] = {
+    "quick": Protocol(groups=1, trials=1000),
+    "paper": Protocol(groups=15, trials=10_000),
+}
+"""Named protocols: ``quick`` (1 x 1,000 trials per n, minutes) and ``paper``
+(the paper's 15 x 10,000 per n: 2.7 million solves with three methods)."""

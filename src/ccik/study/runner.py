@@ -1,0 +1,76 @@
+"""Run a study into a results directory: plan, skip finished chunks, execute, store."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    ProgressColumn,
+    Task,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.text import Text
+
+from ccik.study.chunks import plan
+from ccik.study.executors import DaskExecutor, LocalExecutor
+from ccik.study.protocol import Protocol
+from ccik.study.storage import ResultsStore
+
+DEFAULT_CHUNK_TRIALS = 1000
+
+
+class _RateColumn(ProgressColumn):
+    """Trials per second."""
+
+    def render(self, task: Task) -> Text:
+        speed = task.finished_speed or task.speed
+        return Text("-- trials/s" if speed is None else f"{speed:,.0f} trials/s")
+
+
+@dataclass(frozen=True)
+class StudyRun:
+    """What a run did."""
+
+    store: ResultsStore
+    chunks: int
+    skipped: int
+    seconds: float
+
+
+def run_study(protocol: Protocol, out: Path, executor: LocalExecutor | DaskExecutor,
+              chunk_trials: int = DEFAULT_CHUNK_TRIALS, console: Console | None = None,
+              show_progress: bool = True) -> StudyRun:
+    """Solve every missing chunk of ``protocol`` into ``out``; returns the run's record."""
+    import time
+
+    if console is None:
+        console = Console(stderr=True)
+        if not console.is_terminal and console.width < 110:
+            console = Console(stderr=True, width=110)
+    store = ResultsStore(out, protocol, chunk_trials)
+    start = time.perf_counter()
+    progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                        MofNCompleteColumn(), TextColumn("trials"), _RateColumn(),
+                        TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                        console=console, disable=not show_progress)
+    with executor:  # connect first: a failure leaves the directory untouched
+        store.open()
+        store.clean_temporaries()
+        keys = plan(protocol, chunk_trials)
+        pending = [k for k in keys if not store.is_complete(k)]
+        total = sum(k.trials for k in keys)
+        done = total - sum(k.trials for k in pending)
+        with progress:
+            task = progress.add_task(f"study ({executor.description})", total=total,
+                                     completed=done)
+            for key, table in executor.map(protocol, pending):
+                store.write_chunk(key, table)
+                progress.advance(task, key.trials)
+    return StudyRun(store, len(keys), len(keys) - len(pending), time.perf_counter() - start)

@@ -1,0 +1,76 @@
+"""The ccik command line: demo, study options and errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from ccik.cli.main import main
+
+
+def test_help_lists_the_commands(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for command in ("demo", "study", "bench"):
+        assert command in out
+
+
+def test_unknown_command(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["frobnicate"]) == 2
+    assert "valid commands are" in capsys.readouterr().err
+
+
+def test_demo_prints_the_validation_case(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo"]) == 0
+    out = capsys.readouterr().out
+    assert "kappa = [pi/2, pi/3, pi/4, pi/5]" in out
+    assert "rank 6" in out
+    assert "singular values" in out
+    for method in ("jacobian", "dls", "vvl"):
+        assert method in out
+    assert "CONVERGED" in out
+    assert "MAX_ITERATIONS" in out
+
+
+def test_study_writes_results_and_summary(tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "res"
+    args = ["study", "--trials", "12", "--segments", "2", "3", "--methods", "jacobian", "vvl",
+            "--out", str(out), "--no-report", "--no-progress"]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "Success rate %" in text
+    assert "vvl against jacobian" in text
+    summary = pd.read_csv(out / "summary.csv")
+    assert set(summary.n_segments) == {2, 3}
+    assert set(summary.criterion) == {"success", "pose"}
+    assert (out / "protocol.json").exists()
+    assert main(args) == 0  # resumes: nothing left to do
+    assert "0 chunk(s) solved, 2 already done" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--methods", "newton"], "unknown IK method 'newton'"),
+    (["--trials", "0"], "trials must be >= 1"),
+    (["--segments", "0"], "segments entry must be >= 1"),
+    (["--theta-range", "2", "1"], "low < high"),
+    (["--chunk-size", "0"], "--chunk-size must be >= 1"),
+    (["--workers", "2", "--dask", "tcp://x:1"], "either --dask ADDRESS or --workers K"),
+])
+def test_study_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                           args: list[str], message: str) -> None:
+    out = tmp_path / "bad"
+    assert main(["study", "--out", str(out), "--no-progress", *args]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_study_unknown_preset(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["study", "--preset", "huge"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "huge" in err
+    assert "quick" in err
