@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import tyro
@@ -11,6 +12,7 @@ from rich.table import Table
 
 import ccik
 from ccik import paper_case
+from ccik.solvers.options import DEFAULT_BETA
 
 # A start bending the other way: half the target curvatures in the opposite
 # planes (the paper's Fig. "mechanism" (c): "the initial guess is oriented in
@@ -79,13 +81,29 @@ def solve_table(console: Console) -> None:
                   "some segment bent past 2 pi.", markup=False, highlight=False)
 
 
-def demo() -> None:
-    """The paper's 4-segment validation case: kinematics and IK by each method."""
+def demo(gif: Path | None = None, gif_method: str = "vvl",
+         gif_beta: float = DEFAULT_BETA) -> None:
+    """The paper's 4-segment validation case: kinematics and IK by each method.
+
+    Args:
+        gif: also write an animated GIF of one IK run in 3D to this path.
+        gif_method: the method of the animated run.
+        gif_beta: its step factor (ccik's default; at 0.5 vvl does not converge on this
+            case, at 0.3 it does: see the report's beta table).
+    """
     console = Console()
     if not console.is_terminal and console.width < 110:
         console = Console(width=110)
     run(console)
     solve_table(console)
+    if gif is not None:
+        from ccik.report.animation import ik_animation
+
+        ccik.get_method(gif_method)
+        res = ik_animation(gif, gif_method, gif_beta)
+        console.print(f"\nanimation of {gif_method} (beta {gif_beta:g}, {res.status.name}, "
+                      f"{res.iterations} iterations) written to {gif}", markup=False,
+                      highlight=False)
 
 
 def main(argv: Sequence[str], prog: str) -> int:

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 COMMANDS = {
     "study": ("ccik.cli.study", "the paper's statistical study: run, store, resume, summarize"),
     "demo": ("ccik.cli.demo", "the paper's 4-segment validation case: kinematics and IK runs"),
+    "report": ("ccik.cli.report", "report.md and the figures of a stored study"),
     "bench": ("ccik.cli.bench", "speed of the compiled engine against a NumPy loop"),
 }
 

@@ -100,6 +100,12 @@ def run(cmd: StudyCommand, console: Console) -> Path:
     console.print(f"results: {out}/chunks/*.parquet (schema in the README), protocol: "
                   f"{out}/protocol.json, summary: {out / SUMMARY_FILE}",
                   markup=False, highlight=False)
+    if cmd.report:
+        from ccik.report.writer import write_report
+
+        with Console(stderr=True).status("writing the report and its figures..."):
+            path = write_report(out)
+        console.print(f"report: {path} (figures beside it)", markup=False, highlight=False)
     return out
 
 

@@ -1,0 +1,29 @@
+"""``ccik report DIR``: report.md and the PNG figures of a stored study."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Annotated
+
+import tyro
+from rich.console import Console
+
+from ccik.report.writer import write_report
+
+
+def report(directory: Annotated[Path, tyro.conf.Positional], figures: bool = True) -> None:
+    """Write DIRECTORY/report.md and its figures from the stored results.
+
+    Args:
+        directory: a results directory written by ``ccik study``.
+        figures: also render the PNG figures (otherwise only the tables and claims).
+    """
+    path = write_report(directory, figures=figures)
+    Console().print(f"report written to {path}", markup=False, highlight=False)
+
+
+def main(argv: Sequence[str], prog: str) -> int:
+    """Parse ``argv`` and write the report."""
+    tyro.cli(report, args=list(argv), prog=prog)
+    return 0

@@ -1,0 +1,1 @@
+"""``ccik report``: the paper's figures regenerated from stored results, and the claims table."""

@@ -1,0 +1,57 @@
+"""An animated GIF of one IK run in 3D (``ccik demo --gif``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+
+import ccik
+from ccik import paper_case
+from ccik.report.style import FAILURE_COLOR, TARGET_COLOR, method_color, new_figure, styled
+
+
+@styled
+def ik_animation(path: Path, method: str = "vvl", beta: float = 0.5, frames: int = 60,
+                 fps: int = 8) -> ccik.IKResult:
+    """Write a GIF of ``method`` solving the paper's validation case from the straight start.
+
+    The backbone is drawn at every iteration (up to ``frames``), the target in green,
+    segments bent past 2 pi in red; the title gives the iteration, e_V and the
+    virtual lengths. Returns the traced result.
+    """
+    robot, target = paper_case.robot(), paper_case.target()
+    res = ccik.solve(robot, target, method, beta=beta, history=True)
+    h = res.history
+    assert h is not None
+    count = min(frames, res.iterations + 1)
+    fig = new_figure(5.0, 5.0)
+    ax = fig.add_subplot(projection="3d")
+    goal = robot.backbone(paper_case.KAPPA, paper_case.PHI, points_per_segment=40)
+    reach = 3.0
+
+    def draw(k: int) -> None:
+        ax.clear()
+        for line in goal:
+            ax.plot(*line.T, color=TARGET_COLOR, linewidth=2.2)
+        pts = robot.backbone(h.kappa[k], h.phi[k], np.maximum(h.lengths[k], 1e-9),
+                             points_per_segment=40)
+        for seg, line in enumerate(pts):
+            coiled = abs(h.kappa[k, seg] * h.lengths[k, seg]) > 2 * np.pi
+            ax.plot(*line.T, color=FAILURE_COLOR if coiled else method_color(method),
+                    linewidth=2.0)
+        ax.set_xlim(-reach, reach)
+        ax.set_ylim(-reach, reach)
+        ax.set_zlim(-reach, reach)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_xlabel("x [L]")
+        ax.set_ylabel("y [L]")
+        ax.set_zlabel("z [L]")
+        lengths = np.array2string(h.lengths[k], precision=2)
+        ax.set_title(f"{method}, beta {beta:g}: iteration {k}, e_V = {h.error[k]:.2e}\n"
+                     f"lengths {lengths} L", fontsize=8)
+
+    anim = FuncAnimation(fig, draw, frames=count, interval=1000 / fps)
+    anim.save(str(path), writer=PillowWriter(fps=fps))
+    return res

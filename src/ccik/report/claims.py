@@ -1,0 +1,368 @@
+"""The paper's quantitative claims, each measured from stored results with a verdict.
+
+Rules are fixed in code, before any result is seen, and stated in each
+claim's "rule" field. Methods are compared on the same targets, so
+differences of success rates are paired: significance is McNemar's exact
+test on the discordant trials (p < 0.01), and intervals are 95% normal
+intervals of the paired difference. Claims are measured under the paper's
+own criterion (pose only) and, where it differs, also under ccik's (pose and
+lengths back at L).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import binomtest, wilcoxon
+
+import ccik
+from ccik.report.data import StudyData
+from ccik.report.validation_case import BETAS, beta_sweep, mechanism_runs
+
+HOLDS, PARTLY, FAILS, NA = "holds", "partly", "does not hold", "not testable"
+ALPHA = 0.01
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One row of the claims table."""
+
+    source: str
+    claim: str
+    measurement: str
+    rule: str
+    verdict: str
+
+
+@dataclass(frozen=True)
+class Paired:
+    """Paired comparison of two methods' successes on the same trials."""
+
+    delta_pp: float
+    low_pp: float
+    high_pp: float
+    p_value: float
+
+    @property
+    def better(self) -> bool:
+        return self.delta_pp > 0 and self.p_value < ALPHA
+
+    @property
+    def worse(self) -> bool:
+        return self.delta_pp < 0 and self.p_value < ALPHA
+
+    def text(self) -> str:
+        return f"{self.delta_pp:+.1f} pp [{self.low_pp:+.1f}, {self.high_pp:+.1f}]"
+
+
+def paired(a: np.ndarray, b: np.ndarray) -> Paired:
+    """a minus b on the same trials: difference [pp], 95% interval, McNemar p."""
+    n = a.size
+    only_a = int(np.sum(a & ~b))
+    only_b = int(np.sum(~a & b))
+    d = (only_a - only_b) / n
+    var = max((only_a + only_b) / n - d * d, 0.0) / n
+    half = 1.959963984540054 * math.sqrt(var)
+    p = binomtest(only_a, only_a + only_b).pvalue if only_a + only_b else 1.0
+    return Paired(100 * d, 100 * (d - half), 100 * (d + half), float(p))
+
+
+class ClaimMeasures:
+    """Shared measurements for the claims of one study."""
+
+    def __init__(self, data: StudyData) -> None:
+        self.data = data
+        self.p = data.protocol
+        self.limits = sorted(self.p.iteration_limits)
+        self.tols = list(self.p.tolerances)
+        self.big = max(self.limits)
+        self.loose = self.tols.index(max(self.tols))
+
+    def ok(self, n: int, method: str, limit: int, j: int, criterion: str = "pose") -> np.ndarray:
+        return self.data.runs(n, method).solved(limit, j, criterion)
+
+    def compare(self, n: int, a: str, b: str, limit: int, j: int,
+                criterion: str = "pose") -> Paired:
+        return paired(self.ok(n, a, limit, j, criterion), self.ok(n, b, limit, j, criterion))
+
+    def rate(self, n: int, method: str, limit: int, j: int, criterion: str = "pose") -> float:
+        return 100 * float(self.ok(n, method, limit, j, criterion).mean())
+
+    def _both(self, n: int, a: str, b: str, j: int,
+              criterion: str) -> tuple[np.ndarray, np.ndarray]:
+        ra, rb = self.data.runs(n, a), self.data.runs(n, b)
+        ha = (ra.first_hit if criterion == "success" else ra.pose_first_hit)[:, j]
+        hb = (rb.first_hit if criterion == "success" else rb.pose_first_hit)[:, j]
+        both = (ha >= 0) & (hb >= 0)
+        return ha[both], hb[both]
+
+    def iteration_change(self, n: int, a: str, b: str, j: int, criterion: str = "pose") -> float:
+        """Mean iterations of a vs b [%] on the trials both solved within the largest limit."""
+        ha, hb = self._both(n, a, b, j, criterion)
+        if ha.size == 0:
+            return math.nan
+        return float(100 * (ha.mean() - hb.mean()) / hb.mean())
+
+    def fewer_iterations(self, n: int, a: str, b: str, j: int, criterion: str = "pose") -> bool:
+        """a needs significantly fewer iterations than b on the trials both solved
+        (Wilcoxon signed-rank, one-sided, p < ALPHA)."""
+        ha, hb = self._both(n, a, b, j, criterion)
+        diff = ha - hb
+        if ha.size < 10 or not np.any(diff):
+            return False
+        return bool(wilcoxon(ha, hb, alternative="less", zero_method="wilcox").pvalue < ALPHA)
+
+
+def _has(p: StudyData, *methods: str) -> bool:
+    return all(m in p.protocol.methods for m in methods)
+
+
+def claim_success_gain(m: ClaimMeasures) -> Claim:
+    cells = [(n, lim, j, m.compare(n, "vvl", "jacobian", lim, j)) for n in m.p.segments
+             for lim in m.limits for j in range(len(m.tols))]
+    best = max(cells, key=lambda c: c[3].delta_pp)
+    worse = [c for c in cells if c[3].worse]
+    ours = max(m.compare(n, "vvl", "jacobian", lim, j, "success").delta_pp
+               for n in m.p.segments for lim in m.limits for j in range(len(m.tols)))
+    n, lim, j, d = best
+    measurement = (f"largest gain {d.text()} at n = {n}, {lim} iterations, tol {m.tols[j]:g} "
+                   f"(ccik's criterion: {ours:+.1f} pp); vvl significantly worse than jacobian "
+                   f"in {len(worse)} of {len(cells)} settings"
+                   + (f", e.g. n = {worse[0][0]}: {worse[0][3].text()}" if worse else ""))
+    verdict = (HOLDS if d.delta_pp >= 15 and not worse else
+               PARTLY if d.delta_pp >= 5 else FAILS)
+    return Claim("abstract", "VVL gives up to a 20% increase in success rate over the benchmark "
+                 "Jacobian", measurement,
+                 "holds: largest gain >= 15 pp and vvl never significantly worse; partly: "
+                 "largest gain >= 5 pp; else does not hold", verdict)
+
+
+def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
+    changes = {(n, j): m.iteration_change(n, "vvl", "jacobian", j)
+               for n in m.p.segments for j in range(len(m.tols))}
+    vals = np.array([v for v in changes.values() if not math.isnan(v)])
+    in_range = int(np.sum((vals <= -40) & (vals >= -80)))
+    reduced = int(np.sum(vals <= -20))
+    increased = int(np.sum(vals > 0))
+    measurement = (f"mean iterations of vvl vs jacobian on trials both solve (<= {m.big} "
+                   f"iterations): median change {np.median(vals):+.0f}% (range "
+                   f"{vals.min():+.0f}% to {vals.max():+.0f}%); a 40-80% reduction in "
+                   f"{in_range} of {vals.size} (n, tol) settings, an increase in {increased}")
+    verdict = (HOLDS if in_range >= vals.size / 2 and increased == 0 else
+               PARTLY if reduced > 0 else FAILS)
+    return Claim("abstract", "40-80% fewer iterations on average at equal accuracy "
+                 "(1e-4 to 1e-8)", measurement,
+                 "holds: a 40-80% reduction in at least half of the (n, tol) settings and no "
+                 "increase; partly: a >= 20% reduction somewhere", verdict)
+
+
+def claim_three_segments_dls(m: ClaimMeasures) -> Claim:
+    j, lim = m.loose, m.big
+    gains = {n: m.compare(n, "dls", "jacobian", lim, j) for n in m.p.segments}
+    if 3 not in gains:
+        return Claim("results", "the 3-segment case is an outlier where DLS helps most",
+                     "n = 3 not in the study", "-", NA)
+    top = max(gains, key=lambda n: gains[n].delta_pp)
+    vs_vvl = m.compare(3, "dls", "vvl", lim, j)
+    measurement = (f"dls vs jacobian at {lim} iterations, tol {m.tols[j]:g}: n = 3 "
+                   f"{gains[3].text()}; largest gain at n = {top}; dls vs vvl at n = 3 "
+                   f"{vs_vvl.text()}")
+    verdict = (HOLDS if top == 3 and gains[3].better and vs_vvl.better else
+               PARTLY if gains[3].better else FAILS)
+    return Claim("results", "the 3-segment case is an outlier where DLS improves success "
+                 "most, over both the benchmark and VVL", measurement,
+                 "holds: n = 3 has dls's largest gain, significant against jacobian and vvl; "
+                 "partly: significant against jacobian only", verdict)
+
+
+def claim_monotone_in_n(m: ClaimMeasures) -> Claim:
+    j, lim = m.loose, m.big
+    ns = [n for n in m.p.segments if n >= 3]
+    mono = []
+    texts = []
+    for method in m.p.methods:
+        drops = [(a, b) for a, b in itertools.pairwise(ns)
+                 if m.rate(b, method, lim, j) < m.rate(a, method, lim, j)
+                 and _significant_drop(m, method, a, b, lim, j)]
+        mono.append(not drops)
+        rates = ", ".join(f"{m.rate(n, method, lim, j):.1f}" for n in ns)
+        texts.append(f"{method}: {rates}" + (f" (drop {drops[0][0]}->{drops[0][1]})"
+                                             if drops else ""))
+    measurement = (f"success [%] at {lim} iterations, tol {m.tols[j]:g}, n = "
+                   f"{ns[0]}..{ns[-1]}: " + "; ".join(texts))
+    verdict = HOLDS if all(mono) else PARTLY if any(mono) else FAILS
+    return Claim("results", "success rises monotonically with the number of segments for "
+                 "n >= 3", measurement,
+                 "holds: no significant drop from n to n + 1 for any method; partly: for some "
+                 "methods", verdict)
+
+
+def _significant_drop(m: ClaimMeasures, method: str, a: int, b: int, lim: int, j: int) -> bool:
+    ka = int(m.ok(a, method, lim, j).sum())
+    kb = int(m.ok(b, method, lim, j).sum())
+    na, nb = m.ok(a, method, lim, j).size, m.ok(b, method, lim, j).size
+    pooled = (ka + kb) / (na + nb)
+    se = math.sqrt(pooled * (1 - pooled) * (1 / na + 1 / nb)) or 1e-12
+    return (ka / na - kb / nb) / se > 2.576  # one-sided z test at 0.5%
+
+
+def claim_two_segments(m: ClaimMeasures) -> Claim:
+    if 2 not in m.p.segments:
+        return Claim("results", "with 2 segments all methods do well, VVL with fewer "
+                     "iterations", "n = 2 not in the study", "-", NA)
+    j = m.loose
+    rates = {meth: m.rate(2, meth, m.big, j) for meth in m.p.methods}
+    its = [m.iteration_change(2, "vvl", "jacobian", jj) for jj in range(len(m.tols))]
+    fewer = [m.fewer_iterations(2, "vvl", "jacobian", jj) for jj in range(len(m.tols))]
+    cells = [m.compare(2, "vvl", "jacobian", lim, jj) for lim in m.limits
+             for jj in range(len(m.tols))]
+    worse = sum(c.worse for c in cells)
+    better = sum(c.better for c in cells)
+    high = all(r >= 90 for r in rates.values())
+    measurement = ("success at " + f"{m.big} iterations, tol {m.tols[j]:g}: "
+                   + ", ".join(f"{k} {v:.1f}%" for k, v in rates.items())
+                   + "; vvl vs jacobian mean iterations on trials both solve: "
+                   + ", ".join(f"{v:+.1f}%" + (" (significant)" if f else "")
+                               for v, f in zip(its, fewer, strict=True))
+                   + f" by tolerance; vvl success significantly higher in {better} and lower "
+                   f"in {worse} of {len(cells)} settings")
+    verdict = HOLDS if high and all(fewer) and better and not worse else \
+        PARTLY if high else FAILS
+    return Claim("results", "with 2 segments all methods do well, and VVL converges more "
+                 "often with fewer iterations", measurement,
+                 "holds: all >= 90%, vvl significantly fewer iterations (Wilcoxon, p < 0.01) at "
+                 "every tolerance, significantly higher success somewhere and lower nowhere; "
+                 "partly: all >= 90%", verdict)
+
+
+def claim_boundary(m: ClaimMeasures, quantile: float = 0.8) -> Claim:
+    from ccik.report.figures.workspace import target_tips
+
+    j, lim = m.loose, m.big
+    clusters, removed, texts = 0, 0, []
+    for n in m.p.segments:
+        tips = target_tips(m.data, n, "jacobian")
+        r = np.linalg.norm(tips, axis=1)
+        outer = r >= np.quantile(r, quantile)
+        fail_j = ~m.ok(n, "jacobian", lim, j)
+        fail_v = ~m.ok(n, "vvl", lim, j)
+        rate_out = fail_j[outer].mean()
+        rate_in = fail_j[~outer].mean()
+        clusters += int(rate_out > 1.5 * rate_in)
+        outer_j = int(fail_j[outer].sum())
+        if outer_j == 0:
+            texts.append(f"n = {n}: no outer failures")
+            continue
+        cut = 1 - fail_v[outer].sum() / outer_j
+        removed += int(cut >= 0.25)
+        texts.append(f"n = {n}: {100 * rate_out:.0f}% vs {100 * rate_in:.0f}%, vvl removes "
+                     f"{100 * cut:+.0f}%")
+    half = len(m.p.segments) / 2
+    measurement = (f"jacobian failure rate in the outer {100 * (1 - quantile):.0f}% of targets "
+                   f"by distance from the base vs the rest, and the share of those outer "
+                   f"failures vvl removes: " + "; ".join(texts))
+    verdict = (HOLDS if clusters > half and removed > half else
+               PARTLY if clusters > half or removed > half else FAILS)
+    return Claim("abstract, results", "failures cluster near the workspace boundary and VVL "
+                 "removes many of them", measurement,
+                 "boundary = the outer quintile of target distance from the base; holds: "
+                 "outer failure rate > 1.5x the inner one and vvl removes >= 25% of outer "
+                 "failures, each for most n; partly: one of the two", verdict)
+
+
+def claim_dls_no_help(m: ClaimMeasures) -> Claim:
+    j, lim = m.loose, m.big
+    better = [n for n in m.p.segments if m.compare(n, "dls", "jacobian", lim, j).better]
+    measurement = (f"dls significantly better than jacobian at {lim} iterations, tol "
+                   f"{m.tols[j]:g}, for n in {better or 'none'} of {list(m.p.segments)}")
+    verdict = HOLDS if len(better) <= len(m.p.segments) / 3 else \
+        PARTLY if len(better) <= 2 * len(m.p.segments) / 3 else FAILS
+    return Claim("results", "DLS does not significantly reduce failures for most segment "
+                 "numbers", measurement,
+                 "holds: significant gain for at most a third of the n; partly: at most two "
+                 "thirds", verdict)
+
+
+def claim_early_iterations(m: ClaimMeasures) -> Claim:
+    ns = [n for n in (2, 3, 5) if n in m.p.segments]
+    early = [lim for lim in m.limits if lim <= 60] or m.limits[:1]
+    cells = [m.compare(n, "vvl", "jacobian", lim, j) for n in ns for lim in early
+             for j in range(len(m.tols))]
+    better = sum(c.better for c in cells)
+    worse = sum(c.worse for c in cells)
+    measurement = (f"vvl vs jacobian at {early} iterations for n in {ns}, every tolerance: "
+                   f"significantly better in {better}, worse in {worse} of {len(cells)}")
+    verdict = HOLDS if better > 0 and worse == 0 else PARTLY if better > worse else FAILS
+    return Claim("results (fig1)", "VVL persistently achieves higher success at low iteration "
+                 "limits (n = 2, 3, 5)", measurement,
+                 "holds: better somewhere, never worse; partly: better more often than worse",
+                 verdict)
+
+
+def claim_all_but_three(m: ClaimMeasures) -> Claim:
+    j, lim = m.loose, m.big
+    ns = [n for n in m.p.segments if n != 3]
+    subst = [n for n in ns if m.compare(n, "vvl", "jacobian", lim, j).better
+             and m.compare(n, "vvl", "jacobian", lim, j).delta_pp >= 5]
+    texts = [f"n = {n}: {m.compare(n, 'vvl', 'jacobian', lim, j).text()}" for n in ns]
+    measurement = (f"vvl vs jacobian at {lim} iterations, tol {m.tols[j]:g}: " + "; ".join(texts))
+    verdict = HOLDS if len(subst) == len(ns) else PARTLY if subst else FAILS
+    return Claim("results", "except for 3 segments, VVL substantially improves success for "
+                 "every n", measurement,
+                 "holds: a significant gain >= 5 pp for every n except 3; partly: for some",
+                 verdict)
+
+
+def claim_validation(methods: tuple[str, ...]) -> list[Claim]:
+    runs = mechanism_runs()
+    sweep = beta_sweep(tuple(mm for mm in ("jacobian", "vvl") if mm in methods), BETAS)
+    jac = runs[0].result
+    deadlock = runs[1].result
+    vvl = runs[2].result
+    vvl30 = [b for b in BETAS if ("vvl", b) in sweep and sweep[("vvl", b)].success
+             and sweep[("vvl", b)].iterations <= 30]
+    out = [
+        Claim("validation", "the benchmark Jacobian reaches 1e-8 from rest in 81 iterations",
+              f"{jac.iterations} iterations at beta = 0.5, from the straight start; at beta "
+              + ", ".join(f"{b:g}: {_its(sweep.get(('jacobian', b)))}" for b in BETAS),
+              "the count depends on beta, which the paper does not give", NA),
+        Claim("validation", "from another start the Jacobian deadlocks (coils), residual 0.304",
+              f"from a start bending away from the target: coiled at the end = "
+              f"{deadlock.coiled} (max bending {deadlock.max_bending:.3g} rad), residual "
+              f"{deadlock.error:.3g} after {deadlock.iterations} iterations",
+              "holds: a start that coils and stalls exists (the paper's start is not given)",
+              HOLDS if deadlock.coiled and not deadlock.success else FAILS),
+        Claim("validation", "VVL (lengths L/3) converges within 30 iterations",
+              f"at beta = 0.5: {_its(vvl)}; at beta "
+              + ", ".join(f"{b:g}: {_its(sweep.get(('vvl', b)))}" for b in BETAS),
+              "holds: within 30 at beta = 0.5; partly: within 30 at some beta of the sweep",
+              HOLDS if vvl.success and vvl.iterations <= 30 else PARTLY if vvl30 else FAILS),
+    ]
+    return out
+
+
+def _its(res: ccik.IKResult | None) -> str:
+    if res is None:
+        return "-"
+    return f"{res.iterations}" if res.success else f"fails (e_V {res.error:.2g})"
+
+
+def all_claims(data: StudyData) -> list[Claim]:
+    """Every claim that the study's methods allow testing."""
+    m = ClaimMeasures(data)
+    claims: list[Claim] = []
+    if _has(data, "vvl", "jacobian"):
+        claims += [claim_success_gain(m), claim_fewer_iterations(m), claim_boundary(m),
+                   claim_early_iterations(m), claim_all_but_three(m)]
+    if _has(data, "dls", "jacobian", "vvl"):
+        claims.append(claim_three_segments_dls(m))
+    if _has(data, "dls", "jacobian"):
+        claims.append(claim_dls_no_help(m))
+    claims += [claim_monotone_in_n(m)]
+    if _has(data, "jacobian", "vvl", "dls"):
+        claims.append(claim_two_segments(m))
+    claims += claim_validation(data.protocol.methods)
+    return claims

@@ -1,0 +1,93 @@
+"""The stored rows of a study, as per-(n, method) NumPy arrays for the figures and claims."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+
+from ccik.study.protocol import Protocol
+from ccik.study.storage import ResultsStore, open_existing
+
+COLUMNS = ["n_segments", "method", "group", "trial", "target_theta", "target_phi", "success",
+           "iterations", "coiled", "max_bending", "first_hit", "pose_first_hit"]
+
+
+@dataclass(frozen=True)
+class Runs:
+    """Every trial of one (n, method), aligned across methods by (group, trial)."""
+
+    n_segments: int
+    method: str
+    group: np.ndarray
+    trial: np.ndarray
+    theta: np.ndarray
+    """(trials, n) target bending angles [rad]."""
+    phi: np.ndarray
+    """(trials, n) target planes [rad]."""
+    iterations: np.ndarray
+    coiled: np.ndarray
+    max_bending: np.ndarray
+    first_hit: np.ndarray
+    """(trials, tolerances) ccik's criterion, -1 = never."""
+    pose_first_hit: np.ndarray
+    """(trials, tolerances) the paper's pose-only criterion."""
+
+    def solved(self, limit: int, tol_index: int, criterion: str = "success") -> np.ndarray:
+        """Boolean (trials,): met tolerance ``tol_index`` within ``limit`` iterations."""
+        hits = self.first_hit if criterion == "success" else self.pose_first_hit
+        h = hits[:, tol_index]
+        return (h >= 0) & (h <= limit)
+
+
+class StudyData:
+    """A results directory, loaded once."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = Path(root)
+        self.store: ResultsStore = open_existing(self.root)
+        self.protocol: Protocol = self.store.protocol
+
+    @cached_property
+    def table(self) -> pa.Table:
+        return self.store.read(columns=COLUMNS)
+
+    @cached_property
+    def _runs(self) -> dict[tuple[int, str], Runs]:
+        out = {}
+        t = self.table
+        n_tols = len(self.protocol.tolerances)
+        for n in self.protocol.segments:
+            for method in self.protocol.methods:
+                mask = pc.and_(pc.equal(t["n_segments"], n), pc.equal(t["method"], method))
+                sub = t.filter(mask)
+                if sub.num_rows == 0:
+                    continue
+                order = np.lexsort((sub["trial"].to_numpy(), sub["group"].to_numpy()))
+                sub = sub.take(pa.array(order))
+
+                def lists(name: str, width: int, table: pa.Table = sub) -> np.ndarray:
+                    flat = table[name].combine_chunks().flatten().to_numpy(zero_copy_only=False)
+                    return np.asarray(flat).reshape(-1, width)
+
+                out[(n, method)] = Runs(
+                    n, method, sub["group"].to_numpy(), sub["trial"].to_numpy(),
+                    lists("target_theta", n), lists("target_phi", n),
+                    sub["iterations"].to_numpy(), sub["coiled"].to_numpy(zero_copy_only=False),
+                    sub["max_bending"].to_numpy(), lists("first_hit", n_tols),
+                    lists("pose_first_hit", n_tols))
+        return out
+
+    def runs(self, n: int, method: str) -> Runs:
+        """The trials of (n, method)."""
+        return self._runs[(n, method)]
+
+    def has(self, n: int, method: str) -> bool:
+        return (n, method) in self._runs
+
+    def tol_index(self, tol: float) -> int:
+        return list(self.protocol.tolerances).index(tol)

@@ -1,0 +1,222 @@
+"""Write ``report.md`` and its figures into a results directory."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+from ccik.report.claims import Claim, all_claims
+from ccik.report.data import StudyData
+from ccik.report.figures.failures import criteria_comparison, failure_split
+from ccik.report.figures.iterations import iterations_ecdf
+from ccik.report.figures.mechanism import mechanism
+from ccik.report.figures.success_bars import success_bars
+from ccik.report.figures.success_curves import success_curves
+from ccik.report.figures.workspace import workspace_failures
+from ccik.report.validation_case import BETAS, beta_sweep
+from ccik.study.summary import summarize
+
+REPORT_FILE = "report.md"
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """A figure of the report: file name, title, how to draw it, caption."""
+
+    file: str
+    title: str
+    draw: Callable[[StudyData], Figure]
+    caption: str
+
+
+def figure_specs(data: StudyData) -> list[FigureSpec]:
+    """Every figure of the report for this study."""
+    p = data.protocol
+    loose = max(p.tolerances)
+    strict = min(p.tolerances)
+    limits = tuple(sorted({min(p.iteration_limits), max(p.iteration_limits)}))
+    return [
+        FigureSpec("mechanism.png", "Mechanism (the paper's Fig. \"mechanism\")",
+                   lambda d: mechanism(p.beta),
+                   "The 4-segment validation case. Snapshots every 6 iterations (lighter = "
+                   "earlier), target in green, any segment bent past 2 pi in red. (b) "
+                   "benchmark Jacobian from the straight start; (c) from a start bending away "
+                   "from the target (half the target curvatures in the opposite planes); (d) "
+                   "its first coiled configuration; (e) VVL from the straight start with "
+                   "lengths L/3; (f) pose error per iteration and VVL's mean virtual length."),
+        FigureSpec("workspace.png", "Workspace failures (the paper's Figs. \"O\" and \"V\")",
+                   lambda d: workspace_failures(d, max(p.iteration_limits), loose),
+                   f"Tips of the targets of group 0 (blue) and the trials not solved within "
+                   f"{max(p.iteration_limits)} iterations at tol {loose:g} (red), per method "
+                   f"(rows) and n (columns)."),
+        FigureSpec("success_curves.png", "Success versus iterations (the paper's \"fig1\")",
+                   lambda d: success_curves(d, "success"),
+                   "Success rate against the iteration limit for every n, method (colour) "
+                   "and tolerance (line style), ccik's criterion (pose and lengths back at L); "
+                   "bands are 95% Wilson intervals; dotted lines mark the protocol's limits."),
+        FigureSpec("success_curves_pose.png", "Success versus iterations, the paper's criterion",
+                   lambda d: success_curves(d, "pose"),
+                   "As above with the paper's criterion (pose error only): for VVL it counts "
+                   "iterates whose virtual lengths are not yet back at L."),
+        FigureSpec("success_bars.png", "Success at the smallest and largest limit (the paper's "
+                   "\"Fig\")", lambda d: success_bars(d, limits, loose),
+                   f"Success within {limits[0]} and {limits[-1]} iterations at tol {loose:g} "
+                   "across n (ccik's criterion), with 95% Wilson error bars."),
+        FigureSpec("iterations_ecdf.png", "Beyond the paper: iterations to converge",
+                   lambda d: iterations_ecdf(d, strict),
+                   f"Share of all trials converged by each iteration at tol {strict:g}; each "
+                   "curve ends at the method's success rate; the legend gives the median of "
+                   "the converged trials."),
+        FigureSpec("failures.png", "Beyond the paper: coiled and other failures",
+                   lambda d: failure_split(d, max(p.iteration_limits), strict),
+                   "Trials not solved within the largest limit at the smallest tolerance, "
+                   "split into those ending coiled (some |kappa l| > 2 pi; hatched) and the "
+                   "rest."),
+        FigureSpec("criteria.png", "Beyond the paper: ccik's criterion against the paper's",
+                   lambda d: criteria_comparison(d, strict, limits),
+                   "Success under ccik's criterion (solid) and the paper's pose-only criterion "
+                   "(hatched): they differ only for methods with virtual lengths."),
+    ]
+
+
+def _protocol_section(data: StudyData) -> list[str]:
+    p = data.protocol
+    lines = [
+        "## Protocol", "",
+        "| field | value |", "| --- | --- |",
+        f"| segments n | {', '.join(map(str, p.segments))}, each of length L = "
+        f"{p.segment_length:g} |",
+        f"| methods | {', '.join(p.methods)} |",
+        f"| trials | {p.groups} groups x {p.trials:,} per n ({p.solves:,} solves) |",
+        f"| targets | FK of theta_i ~ U({p.theta_range[0]:.4g}, {p.theta_range[1]:.4g}) rad, "
+        f"phi_i ~ U({p.phi_range[0]:.4g}, {p.phi_range[1]:.4g}) rad (the paper does not "
+        "state its ranges) |",
+        f"| start | straight (kappa = phi = 0); vvl lengths at {p.length_ratio:.4g} L |",
+        f"| step factor beta | {p.beta:g} (not given by the paper) |",
+        f"| DLS damping | {p.damping:g} |",
+        "| pseudo-inverse | NumPy's rule, rcond = 1e-15 |",
+        f"| iteration limits | {', '.join(map(str, sorted(p.iteration_limits)))} |",
+        f"| tolerances | {', '.join(f'{t:g}' for t in p.tolerances)} |",
+        "| success (ccik) | e_V < tol and max abs(l - L) < tol within the limit |",
+        "| success (paper) | e_V < tol within the limit (pose only) |",
+        f"| seed | {p.seed} |", "",
+    ]
+    return lines
+
+
+def _claims_section(claims: list[Claim], data: StudyData) -> list[str]:
+    p = data.protocol
+    lines = ["## Which of the paper's claims hold", "",
+             f"Measured on this study (beta = {p.beta:g}, theta ~ U({p.theta_range[0]:.3g}, "
+             f"{p.theta_range[1]:.3g}), straight start, vvl lengths from "
+             f"{p.length_ratio:.3g} L), under the paper's pose-only criterion unless stated. "
+             "Differences between methods are paired (same targets): intervals are 95%, "
+             "significance is McNemar's exact test at p < 0.01. Each verdict follows the rule "
+             "listed below the table, fixed before the data were seen.", "",
+             "| # | source | claim | measured | verdict |", "| --- | --- | --- | --- | --- |"]
+    for i, c in enumerate(claims, 1):
+        lines.append(f"| {i} | {c.source} | {c.claim} | {c.measurement} | **{c.verdict}** |")
+    lines += ["", "Rules:", ""]
+    lines += [f"{i}. {c.rule}" for i, c in enumerate(claims, 1)]
+    lines.append("")
+    return lines
+
+
+def _summary_section(data: StudyData) -> list[str]:
+    p = data.protocol
+    summary = summarize(data.store.read(columns=["n_segments", "method", "first_hit",
+                                                 "pose_first_hit"]), p)
+    limits = sorted(p.iteration_limits)
+    lines = ["## Success rates", "",
+             "ccik's criterion, % of trials (95% Wilson interval); the full table is "
+             "`summary.csv`.", ""]
+    header = "| n | method | " + " | ".join(
+        f"tol {t:g}, <= {lim}" for t in p.tolerances for lim in (limits[0], limits[-1])) + " |"
+    lines += [header, "| --- " * (2 + 2 * len(p.tolerances)) + "|"]
+    s = summary[summary.criterion == "success"]
+    for n in p.segments:
+        for method in p.methods:
+            cells = []
+            for t in p.tolerances:
+                for lim in (limits[0], limits[-1]):
+                    r = s[(s.n_segments == n) & (s.method == method) & (s.tol == t)
+                          & (s.max_iter == lim)]
+                    if r.empty:
+                        cells.append("-")
+                        continue
+                    rate, lo, hi = (float(r.success_rate.iloc[0]), float(r.ci_low.iloc[0]),
+                                    float(r.ci_high.iloc[0]))
+                    cells.append(f"{100 * rate:.1f} ({100 * lo:.1f}-{100 * hi:.1f})")
+            lines.append(f"| {n} | {method} | " + " | ".join(cells) + " |")
+    lines.append("")
+    coiled_ok = []
+    for n in p.segments:
+        for method in p.methods:
+            runs = data.runs(n, method)
+            solved = runs.solved(max(limits), p.tolerances.index(min(p.tolerances)))
+            if solved.any():
+                coiled_ok.append(f"{method} n = {n}: {100 * runs.coiled[solved].mean():.1f}%")
+    lines += ["Solutions that are themselves coiled (a segment bent past 2 pi while the pose "
+              f"matches; share of the trials solved at tol {min(p.tolerances):g}): "
+              + ", ".join(coiled_ok) + ".", ""]
+    return lines
+
+
+def _validation_section(data: StudyData) -> list[str]:
+    methods = data.protocol.methods
+    sweep = beta_sweep(methods, BETAS)
+    lines = ["## The validation case against the step factor", "",
+             "The paper's iteration counts for its 4-segment example depend on beta, which it "
+             "does not give; ccik does not tune beta to them. Straight start, tol 1e-8, at "
+             "most 500 iterations (iterations, or the final e_V of a failure):", "",
+             "| method | " + " | ".join(f"beta {b:g}" for b in BETAS) + " |",
+             "| --- " * (1 + len(BETAS)) + "|"]
+    for m in methods:
+        cells = []
+        for b in BETAS:
+            r = sweep[(m, b)]
+            cells.append(f"{r.iterations}" if r.success else f"fails ({r.error:.2g})")
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    lines.append("")
+    return lines
+
+
+def write_report(root: Path, *, figures: bool = True) -> Path:
+    """Write ``root/report.md`` (and the PNG figures beside it); returns its path."""
+    data = StudyData(root)
+    p = data.protocol
+    claims = all_claims(data)
+    lines = [f"# ccik study report: {root.name}", "",
+             f"{p.solves:,} IK solves stored in `{root}` (chunks of Parquet, `protocol.json`); "
+             "this report is generated by `ccik report` from those files.", ""]
+    lines += _protocol_section(data)
+    lines += _claims_section(claims, data)
+    lines += _summary_section(data)
+    if figures:
+        lines += ["## Figures", ""]
+        for spec in figure_specs(data):
+            fig = spec.draw(data)
+            fig.savefig(root / spec.file, dpi=150)
+            lines += [f"### {spec.title}", "", f"![{spec.title}]({spec.file})", "",
+                      spec.caption, ""]
+    lines += _validation_section(data)
+    lines += ["## Notes", "",
+              "- The paper's printed V^kappa (eq. vk) has kappa^-1 where kappa^-2 is right, and "
+              "its kappa -> 0 limit is -(l^2/2) R(phi) e_x, not 0; ccik uses the corrected form "
+              "(checked against finite differences).",
+              "- e_V adds radians and lengths; with L = 1 both are of order one.",
+              f"- Every run goes to {p.max_iter} iterations (or until every tolerance is met); "
+              "the success at a smaller limit is read from the first iteration at which the "
+              "tolerance was met, so it is exactly what a run stopped at that limit would give.",
+              ""]
+    path = root / REPORT_FILE
+    path.write_text("\n".join(lines))
+    return path
+
+
+def _finite(x: float) -> bool:
+    return not math.isnan(x)
