@@ -25,7 +25,7 @@ def assert_bitwise_equal(a: ccik.BatchResult, ia: int, b: ccik.BatchResult, ib: 
         assert np.asarray(x).tobytes() == np.asarray(y).tobytes(), field
 
 
-@pytest.mark.parametrize("method", ["jacobian", "dls", "vvl"])
+@pytest.mark.parametrize("method", ["jacobian", "dls", "vvl", "lm"])
 @pytest.mark.parametrize("n", [2, 3, 5, 7])
 def test_result_independent_of_batch_size_position_and_threads(method: str, n: int) -> None:
     robot, targets = targets_for(n, 97, seed=n)

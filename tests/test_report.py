@@ -70,7 +70,7 @@ def test_other_figures_axes(study: StudyData) -> None:
         failure_split(study))
     assert ("number of segments n", "success rate [%]") in axis_labels(criteria_comparison(study))
     ws = workspace_failures(study)
-    assert len(ws.axes) == 3 * 3
+    assert len(ws.axes) == len(SMALL.methods) * len(SMALL.segments)
     assert all(ax.get_zlabel() == "z [L]" for ax in ws.axes)  # type: ignore[attr-defined]
     mech = mechanism()
     assert any(ax.get_ylabel() == "pose error e_V" for ax in mech.axes)

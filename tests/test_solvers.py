@@ -13,7 +13,8 @@ from ccik._kernels.kinematics_batch import frames_batch, jacobian_batch
 from tests.oracles import fk_expm
 from tests.solver_oracles import reference_step
 
-METHODS = ("jacobian", "dls", "vvl")
+PAPER_METHODS = ("jacobian", "dls", "vvl")
+METHODS = (*PAPER_METHODS, "lm")
 
 
 def random_targets(robot: ccik.Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -45,7 +46,7 @@ def start(n: int, kind: str, rng: np.random.Generator, method: str) -> np.ndarra
                            np.full(n, ratio)])
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", PAPER_METHODS)
 @pytest.mark.parametrize("kind", ["random", "straight", "straight, random planes"])
 def test_step_matches_pinv_of_finite_difference_jacobian(method: str, kind: str) -> None:
     rng = np.random.default_rng(zlib.crc32(f'{method}/{kind}'.encode()))
@@ -152,7 +153,7 @@ def test_dls_full_steps_converge_linearly_at_the_damping_rate() -> None:
     assert np.any(e[1:] / e[:-1] ** 2 > 50.0)  # not quadratic
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", PAPER_METHODS)
 @pytest.mark.parametrize("beta", [0.5, 0.25])
 def test_damped_steps_converge_linearly_at_one_minus_beta(method: str, beta: float) -> None:
     e = near_solution_errors(method, beta=beta)

@@ -34,8 +34,11 @@ def run_local(protocol: Protocol, out: Path, chunk: int) -> ResultsStore:
 
 
 def test_presets() -> None:
-    assert PRESETS["paper"].solves == 15 * 10_000 * 6 * 3 == 2_700_000
-    assert PRESETS["quick"].solves == 1000 * 6 * 3
+    paper = PRESETS["paper"]
+    assert paper.replace(methods=("jacobian", "dls", "vvl")).solves == 15 * 10_000 * 6 * 3
+    assert paper.solves == 15 * 10_000 * 6 * 4 == 3_600_000  # with lm
+    assert PRESETS["quick"].solves == 1000 * 6 * 4
+    assert paper.replace(methods=("auto", "jacobian")).methods == ("lm", "jacobian")
     assert PRESETS["quick"].theta_range == (0.0, math.pi / 2)
     assert Protocol.from_json(json.loads(json.dumps(SMALL.to_json()))) == SMALL
 

@@ -6,3 +6,29 @@ The NumPy-facing public API (``ccik.se3``, ``ccik.Robot``, ``ccik.solve``)
 validates inputs and then calls these kernels; there is no second
 implementation to keep in step.
 """
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ccik._kernels import (
+    chain,
+    counter_rng,
+    householder,
+    jacobi_svd,
+    kinematics_batch,
+    rigid_check,
+    se3,
+    se3_batch,
+    segment,
+    series,
+    solve_batch,
+    solver,
+    steps,
+)
+from ccik._kernels.cache_guard import drop_stale
+
+KERNEL_MODULES = [chain, counter_rng, householder, jacobi_svd, kinematics_batch, rigid_check,
+                  se3, se3_batch, segment, series, solve_batch, solver, steps]
+
+drop_stale(Path(__file__).parent, KERNEL_MODULES)

@@ -15,11 +15,11 @@ from ccik._kernels.solver import solve_one
 @njit(cache=True)
 def _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tols,
                   success_tol, x_out, first_hit, pose_first_hit, history, status,
-                  iterations, error, length_error):
+                  iterations, error, length_error, params):
     h = history[t] if history.shape[1] > 0 else history[0]
     st, it, err, lerr = solve_one(
         method, L, targets[t], x0[t], beta, damping, rcond, max_iter, tols, success_tol,
-        x_out[t], first_hit[t], pose_first_hit[t], h)
+        x_out[t], first_hit[t], pose_first_hit[t], h, params)
     status[t] = st
     iterations[t] = it
     error[t] = err
@@ -29,7 +29,7 @@ def _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tol
 @njit(cache=True, parallel=True)
 def solve_parallel(method, L, targets, x0, beta, damping, rcond, max_iter, tols, success_tol,
                    x_out, first_hit, pose_first_hit, history, status, iterations, error,
-                   length_error, n_items):
+                   length_error, params, n_items):
     """Solve every target; outputs are (N, ...) arrays filled in place.
 
     ``history`` is (N, max_iter + 1, 3n + 1), or (1, 0, 3n + 1) for none.
@@ -41,15 +41,15 @@ def solve_parallel(method, L, targets, x0, beta, damping, rcond, max_iter, tols,
         for t in range(item, n_targets, n_items):
             _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tols,
                           success_tol, x_out, first_hit, pose_first_hit, history, status,
-                          iterations, error, length_error)
+                          iterations, error, length_error, params)
 
 
 @njit(cache=True)
 def solve_serial(method, L, targets, x0, beta, damping, rcond, max_iter, tols, success_tol,
                  x_out, first_hit, pose_first_hit, history, status, iterations, error,
-                 length_error):
+                 length_error, params):
     """As :func:`solve_parallel`, on the calling thread."""
     for t in range(targets.shape[0]):
         _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tols,
                       success_tol, x_out, first_hit, pose_first_hit, history, status,
-                      iterations, error, length_error)
+                      iterations, error, length_error, params)

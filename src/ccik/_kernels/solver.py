@@ -3,8 +3,17 @@
 Configuration ``x = [kappa (n), phi (n), l (n)]``. Each iteration evaluates
 the frames at ``x``, the error twist ``V_D = log(T_D T_e^-1)`` and
 ``e_V = |V_D|``, records the first iteration at which each tolerance is
-met, and, unless finished, takes one step ``x += beta dx`` of the method.
-Iteration k means "after k steps"; at most ``max_iter`` steps are taken.
+met, and, unless finished, takes one step of the method. Iteration k means
+"after k steps"; at most ``max_iter`` steps are taken.
+
+The paper's methods step ``x += beta dx``. ccik's ``lm`` method (beyond the
+paper) takes full Levenberg-Marquardt steps ``dx = J^T (J J^T + lambda I)^-1 V``
+with damping ``lambda = scale * e_V^2 / 2 + floor`` (Sugihara's rule: strong
+far from a solution, vanishing near one, so the last steps are Gauss-Newton),
+clamps every bending angle to ``|kappa_i l_i| <= bending_limit`` (no coiling),
+and restarts from a seeded random configuration (bending angles within both
+``restart_range`` and the limit) when the error has not halved for
+``patience`` iterations; a restart counts as an iteration.
 """
 
 import math
@@ -13,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from ccik._kernels.chain import chain_frames, chain_jacobian
+from ccik._kernels.counter_rng import uniform
 from ccik._kernels.jacobi_svd import set_identity, thin_svd
 from ccik._kernels.se3 import error_twist
 from ccik._kernels.segment import N_CACHE
@@ -21,6 +31,16 @@ from ccik._kernels.steps import cutoff, dls_apply, pinv_apply, wide_step
 METHOD_JACOBIAN = 0
 METHOD_DLS = 1
 METHOD_VVL = 2
+METHOD_LM = 3
+
+# Layout of the ``params`` array of method-specific options.
+PARAM_SEED = 0
+PARAM_PATIENCE = 1
+PARAM_BENDING_LIMIT = 2
+PARAM_LM_SCALE = 3
+PARAM_LM_FLOOR = 4
+PARAM_RESTART_RANGE = 5
+N_PARAMS = 6
 
 STATUS_CONVERGED = 0
 STATUS_MAX_ITERATIONS = 1
@@ -52,8 +72,19 @@ def augmented_pinv_step(J, n, V, d, rcond, Ja, Qa, Wa, norms_a, Uta, sa, Vta, rh
 
 
 @njit(cache=True)
+def restart_configuration(x, n, L, seed, restart, restart_range):
+    """Overwrite kappa, phi of ``x`` with restart number ``restart`` of ``seed``:
+    bending angles uniform in [-restart_range, restart_range], planes in [-pi, pi)."""
+    base = restart * 2 * n
+    for i in range(n):
+        theta = restart_range * (2.0 * uniform(seed, base + 2 * i) - 1.0)
+        x[i] = theta / L[i]
+        x[n + i] = math.pi * (2.0 * uniform(seed, base + 2 * i + 1) - 1.0)
+
+
+@njit(cache=True)
 def solve_one(method, L, target, x0, beta, damping, rcond, max_iter, tols, success_tol,
-              x, first_hit, pose_first_hit, history):
+              x, first_hit, pose_first_hit, history, params):
     """Solve one target; returns ``(status, iterations, error, length_error)``.
 
     Parameters
@@ -68,11 +99,22 @@ def solve_one(method, L, target, x0, beta, damping, rcond, max_iter, tols, succe
     (resp. ``e_V < tol`` alone), -1 if never.
     history : (max_iter + 1, 3n + 1) rows ``[x, e_V]`` per iteration, or
     shape (0, *) to record nothing. Rows after the last iteration are NaN.
+    params : (N_PARAMS,) method-specific options (``PARAM_*``; used by lm).
     """
     n = L.shape[0]
     m = 2 * n
     is_vvl = method == METHOD_VVL
     is_dls = method == METHOD_DLS
+    is_lm = method == METHOD_LM
+    seed = int(params[PARAM_SEED])
+    patience = int(params[PARAM_PATIENCE])
+    bending_limit = params[PARAM_BENDING_LIMIT]
+    lm_scale = params[PARAM_LM_SCALE]
+    lm_floor = params[PARAM_LM_FLOOR]
+    restart_range = params[PARAM_RESTART_RANGE]
+    best = math.inf
+    stalled = 0
+    restarts = 0
     n_cols = 3 * n if is_vvl else m
     n_tols = tols.shape[0]
     record = history.shape[0] > 0
@@ -165,8 +207,25 @@ def solve_one(method, L, target, x0, beta, damping, rcond, max_iter, tols, succe
         if done or it >= max_iter:
             break
 
+        if is_lm and patience > 0:
+            if err < 0.5 * best:
+                best = err
+                stalled = 0
+            else:
+                stalled += 1
+            if stalled >= patience:
+                restarts += 1
+                restart_configuration(x, n, L, seed, restarts,
+                                      min(restart_range, bending_limit))
+                best = math.inf
+                stalled = 0
+                it += 1
+                continue
+
         chain_jacobian(x, n, Rs, ps, cache, n_cols, J, local, glob)
-        use_damping = is_dls and damping > 0.0
+        use_damping = (is_dls and damping > 0.0) or is_lm
+        if is_lm:
+            damping = math.sqrt(lm_scale * 0.5 * err * err + lm_floor)
         if wide:
             wide_step(is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, wsv, dy, dl)
         elif is_vvl:
@@ -181,10 +240,18 @@ def solve_one(method, L, target, x0, beta, damping, rcond, max_iter, tols, succe
                 pinv_apply(Ut, st, Vtt, r, 6, m, V, cutoff(st, r, rcond), dy)
 
         finite = True
+        step = 1.0 if is_lm else beta
         for j in range(m):
-            x_new[j] = x[j] + beta * dy[j]
+            x_new[j] = x[j] + step * dy[j]
             if not math.isfinite(x_new[j]):
                 finite = False
+        if is_lm:
+            for i in range(n):
+                limit = bending_limit / abs(L[i])
+                if x_new[i] > limit:
+                    x_new[i] = limit
+                elif x_new[i] < -limit:
+                    x_new[i] = -limit
         for i in range(n):
             x_new[m + i] = x[m + i] + beta * dl[i] if is_vvl else x[m + i]
             if not math.isfinite(x_new[m + i]):

@@ -19,7 +19,7 @@ METHOD_COLORS = {
     "jacobian": OKABE_ITO["blue"],
     "dls": OKABE_ITO["orange"],
     "vvl": OKABE_ITO["purple"],
-    "auto": OKABE_ITO["black"],
+    "lm": OKABE_ITO["black"],
 }
 TARGET_COLOR = OKABE_ITO["green"]
 FAILURE_COLOR = OKABE_ITO["vermillion"]

@@ -30,6 +30,7 @@ class Method:
 
 
 _REGISTRY: dict[str, Method] = {}
+_ALIASES: dict[str, str] = {}
 
 
 def register(method: Method) -> Method:
@@ -40,11 +41,21 @@ def register(method: Method) -> Method:
     return method
 
 
+def alias(name: str, target: str) -> None:
+    """Make ``name`` another name of the registered method ``target``."""
+    get_method(target)
+    _ALIASES[name] = target
+
+
 def get_method(name: str) -> Method:
-    """The registered method called ``name``; :class:`UnknownMethodError` otherwise."""
+    """The method called (or aliased) ``name``; :class:`UnknownMethodError` otherwise."""
+    if isinstance(name, str) and name in _ALIASES:
+        name = _ALIASES[name]
     if not isinstance(name, str) or name not in _REGISTRY:
+        aliases = ", ".join(f"{a} (= {t})" for a, t in _ALIASES.items())
         raise UnknownMethodError(
-            f"unknown IK method {name!r}; valid methods are: {', '.join(method_names())}")
+            f"unknown IK method {name!r}; valid methods are: {', '.join(method_names())}"
+            + (f", and {aliases}" if aliases else ""))
     return _REGISTRY[name]
 
 
@@ -62,3 +73,8 @@ register(Method("dls", _kernel.METHOD_DLS, False,
                 "damped least squares: dx = beta J^T (J J^T + lambda^2 I)^-1 V_D"))
 register(Method("vvl", _kernel.METHOD_VVL, True,
                 "virtual variable length: dx = beta J_a^+ [V_D; L - l] over x = [kappa; phi; l]"))
+register(Method("lm", _kernel.METHOD_LM, False,
+                "beyond the paper: Levenberg-Marquardt with error-scaled damping, bounded "
+                "bending and seeded restarts"))
+alias("auto", "lm")
+"""``auto`` names the recommended method."""

@@ -14,11 +14,17 @@ from ccik._validation import int_option, segment_array, transforms
 from ccik.errors import InputTypeError, ShapeError
 from ccik.robot import Robot
 from ccik.solvers.options import (
+    DEFAULT_BENDING_LIMIT,
     DEFAULT_BETA,
     DEFAULT_DAMPING,
     DEFAULT_LENGTH_RATIO,
+    DEFAULT_LM_FLOOR,
+    DEFAULT_LM_SCALE,
     DEFAULT_MAX_ITER,
+    DEFAULT_PATIENCE,
     DEFAULT_RCOND,
+    DEFAULT_RESTART_RANGE,
+    DEFAULT_SEED,
     DEFAULT_TOL,
     SolveOptions,
     solve_options,
@@ -34,7 +40,7 @@ from ccik.solvers.result import (
 )
 from ccik.solvers.status import Status
 
-DEFAULT_METHOD = "vvl"
+DEFAULT_METHOD = "auto"
 
 # Work items per thread in the parallel kernel (load balancing).
 ITEMS_PER_THREAD = 16
@@ -45,15 +51,19 @@ def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD, *,
           beta: float = DEFAULT_BETA, damping: float = DEFAULT_DAMPING,
           length_ratio: float = DEFAULT_LENGTH_RATIO, max_iter: int = DEFAULT_MAX_ITER,
           tol: float = DEFAULT_TOL, tols: Sequence[float] | None = None,
-          history: bool = False, rcond: float = DEFAULT_RCOND) -> IKResult:
+          history: bool = False, rcond: float = DEFAULT_RCOND, seed: int = DEFAULT_SEED,
+          patience: int = DEFAULT_PATIENCE, bending_limit: float = DEFAULT_BENDING_LIMIT,
+          lm_scale: float = DEFAULT_LM_SCALE, lm_floor: float = DEFAULT_LM_FLOOR,
+          restart_range: float = DEFAULT_RESTART_RANGE) -> IKResult:
     """Solve the IK of ``robot`` for one target pose.
 
     Parameters
     ----------
     robot : the :class:`ccik.Robot`.
     target : (4, 4) rigid transform T_D in the robot's base frame.
-    method : a registered method name (``ccik.method_names()``): ``"jacobian"``,
-        ``"dls"`` or ``"vvl"``.
+    method : a registered method name (``ccik.method_names()``): ``"auto"`` (the
+        recommended method, currently ``"lm"``), or the paper's ``"jacobian"``,
+        ``"dls"`` and ``"vvl"``.
     kappa0, phi0 : (n,) start; default the straight configuration (zeros).
     beta : step factor in (0, 2]; ``x += beta dx``. The paper does not state
         its value; 0.5 is ccik's default.
@@ -68,6 +78,14 @@ def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD, *,
     history : record the configuration and e_V of every iteration.
     rcond : pseudo-inverse cutoff, NumPy's: singular values
         ``<= rcond * max`` count as zero.
+    seed, patience, bending_limit, lm_scale, lm_floor, restart_range : ``lm``
+        only. It takes full steps ``J^T (J J^T + lambda I)^-1 V_D`` (``beta`` is
+        not used) with ``lambda = lm_scale * e_V^2 / 2 + lm_floor``, keeps every
+        ``|kappa_i l_i| <= bending_limit`` [rad], and restarts from a random
+        configuration (bending angles uniform in ``[-restart_range,
+        restart_range]``, planes uniform, drawn from ``seed`` and the restart
+        number) when e_V has not halved in ``patience`` iterations (0: never);
+        restarts count as iterations.
 
     Non-convergence is reported in the result (``status``), never raised.
     """
@@ -76,7 +94,9 @@ def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD, *,
         raise ShapeError(f"target must have shape (4, 4); got shape {TD.shape} "
                          "(use solve_batch for several targets)")
     opts = solve_options(method, beta=beta, damping=damping, length_ratio=length_ratio,
-                         max_iter=max_iter, tol=tol, tols=tols, rcond=rcond)
+                         max_iter=max_iter, tol=tol, tols=tols, rcond=rcond, seed=seed,
+                         patience=patience, bending_limit=bending_limit, lm_scale=lm_scale,
+                         lm_floor=lm_floor, restart_range=restart_range)
     out = _execute(robot, TD[None], opts, kappa0, phi0, history, threads=None)
     x, first_hit, pose_first_hit, hist, status, iterations, error, length_error = out
     n = robot.n_segments
@@ -104,6 +124,9 @@ def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD, 
                 length_ratio: float = DEFAULT_LENGTH_RATIO, max_iter: int = DEFAULT_MAX_ITER,
                 tol: float = DEFAULT_TOL, tols: Sequence[float] | None = None,
                 history: bool = False, rcond: float = DEFAULT_RCOND,
+                seed: int = DEFAULT_SEED, patience: int = DEFAULT_PATIENCE,
+                bending_limit: float = DEFAULT_BENDING_LIMIT, lm_scale: float = DEFAULT_LM_SCALE,
+                lm_floor: float = DEFAULT_LM_FLOOR, restart_range: float = DEFAULT_RESTART_RANGE,
                 threads: int | None = None) -> BatchResult:
     """Solve the IK of ``robot`` for N targets in parallel.
 
@@ -117,7 +140,9 @@ def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD, 
     if TD.ndim != 3:
         raise ShapeError(f"targets must have shape (N, 4, 4); got shape {TD.shape}")
     opts = solve_options(method, beta=beta, damping=damping, length_ratio=length_ratio,
-                         max_iter=max_iter, tol=tol, tols=tols, rcond=rcond)
+                         max_iter=max_iter, tol=tol, tols=tols, rcond=rcond, seed=seed,
+                         patience=patience, bending_limit=bending_limit, lm_scale=lm_scale,
+                         lm_floor=lm_floor, restart_range=restart_range)
     if threads is not None:
         threads = int_option(threads, "threads", low=1)
     out = _execute(robot, TD, opts, kappa0, phi0, history, threads)
@@ -169,7 +194,8 @@ def _execute(robot: Robot, targets: np.ndarray, opts: SolveOptions,
     length_error = np.empty(N)
     args = (opts.method.kernel_id, robot.lengths, np.ascontiguousarray(targets), x0,
             opts.beta, opts.damping, opts.rcond, opts.max_iter, opts.tols_array, opts.tol,
-            x, first_hit, pose_first_hit, hist, status, iterations, error, length_error)
+            x, first_hit, pose_first_hit, hist, status, iterations, error, length_error,
+            opts.params_array)
     if N == 1:
         announce_compilation(solve_serial, "the IK solver")
         solve_serial(*args)

@@ -35,9 +35,8 @@ def solve_chunk(protocol: Protocol, key: ChunkKey, threads: int | None = None) -
     tols = tuple(protocol.tolerances)  # columns of first_hit, in the protocol's order
     parts = []
     for name in protocol.methods:
-        res = ccik.solve_batch(robot, targets, name, beta=protocol.beta, damping=protocol.damping,
-                               length_ratio=protocol.length_ratio, max_iter=protocol.max_iter,
-                               tol=min(tols), tols=tols, threads=threads)
+        res = ccik.solve_batch(robot, targets, name, tol=min(tols), tols=tols, threads=threads,
+                               **protocol.solve_options())
         status = np.array([ccik.Status(int(s)).name for s in res.status])
         parts.append(pa.table({
             "n_segments": pa.array(np.full(key.trials, n, dtype=np.int8)),

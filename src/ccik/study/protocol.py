@@ -14,7 +14,18 @@ from typing import Any
 from ccik._validation import int_option, real_option
 from ccik.errors import InvalidOptionError
 from ccik.solvers.methods import get_method
-from ccik.solvers.options import DEFAULT_BETA, DEFAULT_DAMPING, DEFAULT_LENGTH_RATIO
+from ccik.solvers.options import (
+    DEFAULT_BENDING_LIMIT,
+    DEFAULT_BETA,
+    DEFAULT_DAMPING,
+    DEFAULT_LENGTH_RATIO,
+    DEFAULT_LM_FLOOR,
+    DEFAULT_LM_SCALE,
+    DEFAULT_PATIENCE,
+    DEFAULT_RESTART_RANGE,
+    DEFAULT_SEED,
+    SolveOptions,
+)
 
 RNG_BLOCK = 1000
 """Trials per random stream: block b of (n, group) draws from
@@ -39,8 +50,9 @@ class Protocol:
     """Numbers of segments n."""
     segment_length: float = 1.0
     """Nominal length L_i of every segment (the paper's 1)."""
-    methods: tuple[str, ...] = ("jacobian", "dls", "vvl")
-    """Registered IK methods to compare."""
+    methods: tuple[str, ...] = ("jacobian", "dls", "vvl", "lm")
+    """Registered IK methods to compare: the paper's three and ccik's lm (aliases such as
+    ``auto`` are stored as the method they name)."""
     iteration_limits: tuple[int, ...] = (30, 60, 100, 160, 500)
     """Iteration limits N_iter (the run goes to the largest)."""
     tolerances: tuple[float, ...] = (1e-4, 1e-6, 1e-8)
@@ -59,13 +71,37 @@ class Protocol:
     """DLS damping lambda (the paper's 0.01)."""
     length_ratio: float = DEFAULT_LENGTH_RATIO
     """VVL's starting virtual lengths as a fraction of L (the paper's 1/3)."""
+    lm_seed: int = DEFAULT_SEED
+    """lm: seed of the restart configurations."""
+    lm_patience: int = DEFAULT_PATIENCE
+    """lm: restart when e_V has not halved in this many iterations."""
+    lm_bending_limit: float = DEFAULT_BENDING_LIMIT
+    """lm: bound on every |kappa_i l_i| [rad]."""
+    lm_scale: float = DEFAULT_LM_SCALE
+    """lm: damping lambda = lm_scale * e_V^2 / 2 + lm_floor."""
+    lm_floor: float = DEFAULT_LM_FLOOR
+    """lm: damping floor."""
+    lm_restart_range: float = DEFAULT_RESTART_RANGE
+    """lm: restart bending angles are uniform in [-range, range] [rad]."""
     seed: int = 0
-    """Root of every random stream."""
+    """Root of every random stream of targets."""
     rng_block: int = field(default=RNG_BLOCK)
     """Trials per random stream (see :data:`RNG_BLOCK`)."""
 
     def __post_init__(self) -> None:
         _check(self)
+        resolved = tuple(get_method(m).name for m in self.methods)
+        if len(set(resolved)) != len(resolved):
+            raise InvalidOptionError(
+                f"methods name the same method twice; got {list(self.methods)}")
+        object.__setattr__(self, "methods", resolved)
+
+    def solve_options(self) -> dict[str, Any]:
+        """Keyword options of ``ccik.solve_batch`` for this protocol (tolerances aside)."""
+        return {"beta": self.beta, "damping": self.damping, "length_ratio": self.length_ratio,
+                "max_iter": self.max_iter, "seed": self.lm_seed, "patience": self.lm_patience,
+                "bending_limit": self.lm_bending_limit, "lm_scale": self.lm_scale,
+                "lm_floor": self.lm_floor, "restart_range": self.lm_restart_range}
 
     @property
     def max_iter(self) -> int:
@@ -123,8 +159,6 @@ def _check(p: Protocol) -> None:
         raise InvalidOptionError("methods must not be empty")
     for name in p.methods:
         get_method(name)
-    if len(set(p.methods)) != len(p.methods):
-        raise InvalidOptionError(f"methods must not repeat; got {list(p.methods)}")
     _positive_ints(p.iteration_limits, "iteration_limits", low=0)
     if not p.tolerances:
         raise InvalidOptionError("tolerances must not be empty")
@@ -139,11 +173,17 @@ def _check(p: Protocol) -> None:
     real_option(p.length_ratio, "length_ratio", low=0.0)
     int_option(p.seed, "seed", low=0)
     int_option(p.rng_block, "rng_block", low=1)
+    SolveOptions.create("lm", beta=p.beta, damping=p.damping, length_ratio=p.length_ratio,
+                        max_iter=max(p.iteration_limits), tol=min(p.tolerances), tols=None,
+                        rcond=1e-15, seed=p.lm_seed, patience=p.lm_patience,
+                        bending_limit=p.lm_bending_limit, lm_scale=p.lm_scale,
+                        lm_floor=p.lm_floor, restart_range=p.lm_restart_range)
 
 
 PRESETS: dict[str, Protocol] = {
     "quick": Protocol(groups=1, trials=1000),
     "paper": Protocol(groups=15, trials=10_000),
 }
-"""Named protocols: ``quick`` (1 x 1,000 trials per n, minutes) and ``paper``
-(the paper's 15 x 10,000 per n: 2.7 million solves with three methods)."""
+"""Named protocols: ``quick`` (1 x 1,000 trials per n) and ``paper`` (the paper's
+15 x 10,000 per n: 2.7 million solves with the paper's three methods, 3.6 million
+with lm)."""
