@@ -13,7 +13,7 @@ from ccik.bench import measure, numpy_baseline
 from ccik.cli.main import main
 
 
-@pytest.mark.parametrize("method", ["jacobian", "dls", "vvl"])
+@pytest.mark.parametrize("method", ["jacobian", "dls", "vvl", "lm"])
 def test_baseline_takes_the_kernels_iterations(method: str) -> None:
     """Same algorithm, different rounding (LAPACK against the kernel's QR and Jacobi):
     on runs that converge without a chaotic transient (<= 40 iterations) both take the

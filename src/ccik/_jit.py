@@ -36,5 +36,5 @@ def announce_compilation(dispatcher: Any, what: str) -> None:
         where = f" in {dispatcher._cache._cache_path}"
     except Exception:  # pragma: no cover
         where = ""
-    print(f"ccik: compiling {what} for first use (about a minute, once); "
+    print(f"ccik: compiling {what} for first use (seconds to a minute, once); "
           f"the machine code is then cached on disk{where}", file=sys.stderr, flush=True)

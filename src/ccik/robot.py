@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ccik._jit import announce_compilation
 from ccik._kernels import kinematics_batch
 from ccik._validation import int_option, positive_lengths, segment_array
 from ccik.errors import ShapeError
@@ -86,6 +87,7 @@ class Robot:
         x, lead = self._flat(kappa, phi, lengths)
         n = self.n_segments
         out = np.empty((x.shape[0], n, 4, 4))
+        announce_compilation(kinematics_batch.frames_batch, "the forward kinematics")
         kinematics_batch.frames_batch(x, n, out)
         return out.reshape((*lead, n, 4, 4))
 
@@ -107,6 +109,7 @@ class Robot:
         n = self.n_segments
         cols = 3 * n if wrt_lengths else 2 * n
         out = np.empty((x.shape[0], 6, cols))
+        announce_compilation(kinematics_batch.jacobian_batch, "the Jacobian")
         kinematics_batch.jacobian_batch(x, n, cols, out)
         return out.reshape((*lead, 6, cols))
 
@@ -122,5 +125,6 @@ class Robot:
         x, lead = self._flat(kappa, phi, lengths)
         n = self.n_segments
         out = np.empty((x.shape[0], n, pts, 3))
+        announce_compilation(kinematics_batch.backbone_batch, "the backbone points")
         kinematics_batch.backbone_batch(x, n, pts, out)
         return out.reshape((*lead, n, pts, 3))

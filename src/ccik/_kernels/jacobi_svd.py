@@ -7,9 +7,9 @@ through ``J J^T`` would square the condition number instead).
 
 Two entry points:
 
-* :func:`jacobi_pinv_solve`: ``M^+ b`` for a small square M (the triangular
-  factor of the Jacobian, or the reduced augmented VVL matrix), carrying
-  ``b`` through the rotations instead of accumulating them.
+* :func:`factor_rows` and :func:`transpose_pinv_apply`: ``(U^T)^+ b`` for a
+  small square upper-triangular U (the R of a QR of the Jacobian, or the
+  reduced augmented VVL matrix), from the row-orthogonalised U.
 * :func:`thin_svd`: the full thin SVD of a p x m matrix, used for robots of
   one or two segments, whose 6 x 2n Jacobian has more rows than columns.
   With m >= p it rotates the p rows (``W = Q A``, left vectors ``Q_k``,
@@ -22,6 +22,7 @@ Two entry points:
 
 import math
 
+import numpy as np
 from numba import njit
 
 EPS = 2.220446049250313e-16
@@ -37,6 +38,10 @@ def orthogonalize_rows(W, Q, n_rows, n_cols, n_q, norms):
 
     The same rotations are applied to the rows of ``Q`` (n_rows, n_q).
     ``norms`` (n_rows,) is scratch. Returns the number of sweeps used.
+
+    Each sweep visits every pair once in tournament (round-robin) order:
+    the pairs of a round are disjoint, so their rotations are independent
+    and the processor overlaps their square roots and divisions.
     """
     total = 0.0
     for i in range(n_rows):
@@ -45,6 +50,15 @@ def orthogonalize_rows(W, Q, n_rows, n_cols, n_q, norms):
     tiny = TINY_REL * total
     tol = n_cols * EPS
     tol2 = tol * tol
+    slots = n_rows + (n_rows % 2)  # an odd count gets a "bye" slot
+    half = slots // 2
+    last = slots - 1
+    pair_i = np.empty(half, np.int64)
+    pair_j = np.empty(half, np.int64)
+    cs = np.empty(half)
+    sn = np.empty(half)
+    shift = np.empty(half)
+    active = np.empty(half, np.bool_)
     sweeps = 0
     for sweep in range(MAX_SWEEPS):
         sweeps = sweep + 1
@@ -54,8 +68,18 @@ def orthogonalize_rows(W, Q, n_rows, n_cols, n_q, norms):
                 acc += W[i, k] * W[i, k]
             norms[i] = acc
         rotated = False
-        for i in range(n_rows - 1):
-            for j in range(i + 1, n_rows):
+        for r in range(last):
+            pair_i[0] = last
+            pair_j[0] = r
+            for k in range(1, half):
+                pair_i[k] = (r + k) % last
+                pair_j[k] = (r - k + last) % last
+            for q in range(half):
+                i = pair_i[q]
+                j = pair_j[q]
+                active[q] = False
+                if i >= n_rows or j >= n_rows:
+                    continue
                 a = norms[i]
                 b = norms[j]
                 if a <= tiny or b <= tiny:
@@ -65,11 +89,21 @@ def orthogonalize_rows(W, Q, n_rows, n_cols, n_q, norms):
                     g += W[i, k] * W[j, k]
                 if g * g <= tol2 * a * b:
                     continue
-                rotated = True
                 zeta = (b - a) / (2.0 * g)
                 t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
                 c = 1.0 / math.sqrt(1.0 + t * t)
-                s = c * t
+                cs[q] = c
+                sn[q] = c * t
+                shift[q] = t * g
+                active[q] = True
+            for q in range(half):
+                if not active[q]:
+                    continue
+                rotated = True
+                i = pair_i[q]
+                j = pair_j[q]
+                c = cs[q]
+                s = sn[q]
                 for k in range(n_cols):
                     wi = W[i, k]
                     wj = W[j, k]
@@ -80,8 +114,8 @@ def orthogonalize_rows(W, Q, n_rows, n_cols, n_q, norms):
                     qj = Q[j, k]
                     Q[i, k] = c * qi - s * qj
                     Q[j, k] = s * qi + c * qj
-                norms[i] = a - t * g
-                norms[j] = b + t * g
+                norms[i] -= shift[q]
+                norms[j] += shift[q]
         if not rotated:
             break
     return sweeps
@@ -146,18 +180,18 @@ def thin_svd(A, p, m, Q, W, norms, Ut, s, Vt):
 
 
 @njit(cache=True)
-def jacobi_rows_with_rhs(M, p, rhs, W, c, norms):
-    """Orthogonalise the rows of ``W = G M`` (M square, p x p), carrying ``c = G rhs``.
+def factor_rows(U, p, W, G, norms):
+    """One-sided Jacobi of the square ``U`` (p, p): ``W = G U`` with orthogonal rows.
 
-    The rotations G are applied to ``c`` (p, 1) instead of being accumulated.
-    On return ``norms[k] = |W_k|^2`` (the squared singular values of M) and
-    ``M^+ rhs = sum_{s_k > cut} W_k c_k / s_k^2`` (:func:`truncated_solve`).
+    ``G`` (p, p) receives the accumulated rotation; on return ``norms[k]`` is
+    ``|W_k|^2``, the squared singular values of U. Triangular matrices (the R
+    of a QR) are already close to row-orthogonal, so few sweeps are needed.
     """
     for i in range(p):
-        c[i, 0] = rhs[i]
         for k in range(p):
-            W[i, k] = M[i, k]
-    orthogonalize_rows(W, c, p, p, 1, norms)
+            W[i, k] = U[i, k]
+            G[i, k] = 1.0 if i == k else 0.0
+    orthogonalize_rows(W, G, p, p, p, norms)
     for i in range(p):
         acc = 0.0
         for k in range(p):
@@ -166,26 +200,32 @@ def jacobi_rows_with_rhs(M, p, rhs, W, c, norms):
 
 
 @njit(cache=True)
-def truncated_solve(W, c, norms, p, cut, out):
-    """``out = sum_{s_k > cut} W_k c_k / s_k^2`` after :func:`jacobi_rows_with_rhs`."""
+def transpose_pinv_apply(W, G, norms, p, rhs, cut, c, out):
+    """``out = (U^T)^+ rhs`` after :func:`factor_rows`, singular values ``<= cut`` as 0.
+
+    ``U^T = W^T G`` with W's rows orthogonal, so ``(U^T)^+ = G^T D^+ W``,
+    ``D = diag(|W_k|^2)``. ``c`` (p,) is scratch.
+    """
     cut2 = cut * cut
     for k in range(p):
-        out[k] = 0.0
+        if norms[k] > cut2:
+            acc = 0.0
+            for i in range(p):
+                acc += W[k, i] * rhs[i]
+            c[k] = acc / norms[k]
+        else:
+            c[k] = 0.0
     for i in range(p):
-        if norms[i] > cut2:
-            f = c[i, 0] / norms[i]
-            for k in range(p):
-                out[k] += f * W[i, k]
+        acc = 0.0
+        for k in range(p):
+            acc += G[k, i] * c[k]
+        out[i] = acc
 
 
 @njit(cache=True)
-def jacobi_pinv_solve(M, p, rhs, rcond, W, c, norms, out):
-    """``out = M^+ rhs`` for a square ``M`` (p, p), with NumPy's rank rule.
-
-    ``W`` (p, p), ``c`` (p, 1), ``norms`` (p,) are scratch.
-    """
-    jacobi_rows_with_rhs(M, p, rhs, W, c, norms)
+def largest_singular_value(norms, p):
+    """``max_k sqrt(norms[k])``."""
     smax2 = 0.0
-    for i in range(p):
-        smax2 = max(smax2, norms[i])
-    truncated_solve(W, c, norms, p, rcond * math.sqrt(smax2), out)
+    for k in range(p):
+        smax2 = max(smax2, norms[k])
+    return math.sqrt(smax2)

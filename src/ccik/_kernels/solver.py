@@ -139,8 +139,9 @@ def solve_one(method, L, target, x0, beta, damping, rcond, max_iter, tols, succe
            np.empty(6), np.empty(6), np.empty(6), np.empty((6, 1)), np.empty((6, 6)))
     nv = n if is_vvl else 1
     wsv = (np.empty((6, 6 + nv)), np.empty((6, 6 + nv)), np.empty((6, 6)), np.empty((6, 6)),
-           np.empty((6, 6)), np.empty((6, 6)), np.empty(6), np.empty(6), np.empty(6),
-           np.empty(6), np.empty(6), np.empty(6), np.empty((6, 1)), np.empty(nv), np.empty(nv))
+           np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty(6), np.empty(6),
+           np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(nv),
+           np.empty(nv))
     # Step of a tall Jacobian (m < 6): thin SVDs of A and, for VVL, of J_a.
     mt = 6 if wide else m
     Qt = np.empty((mt, mt))

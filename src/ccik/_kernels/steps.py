@@ -20,12 +20,14 @@ and equals the minimum-norm solution, computed from R directly:
 Otherwise the rank is decided by a Jacobi SVD of a 6 x 6 matrix:
 
 * benchmark Jacobian: ``R^T``, which has the singular values of A since
-  ``A = R^T Q^T``, so ``A^+ V = Q (R^T)^+ V``;
+  ``A = R^T Q^T``, so ``A^+ V = Q (R^T)^+ V`` (computed from a one-sided
+  Jacobi of R itself, see :func:`ccik._kernels.jacobi_svd.transpose_pinv_apply`);
 * VVL: ``J_a = G diag(Q^T, I)`` with ``G = [[S, C], [0, I]]``, ``S = R^T``,
   ``C = B``, so ``J_a^+ = diag(Q, I) G^+`` and J_a has G's singular values.
   Eliminating the lengths in closed form (``min_l |S u + C l - w|^2 +
   |l - d|^2 = (S u - w0)^T (I + C C^T)^-1 (S u - w0)``, ``w0 = V - C d``)
-  leaves the 6 x 6 problem ``min |L^-1 (S u - w0)|`` with
+  leaves the 6 x 6 problem ``min |L^-1 (S u - w0)|`` (solved from a one-sided
+  Jacobi of the upper-triangular ``(L^-1 S)^T``) with
   ``L L^T = I + C C^T``, whose solution and null space are G's, and whose
   small singular values equal G's to second order; the lengths follow as
   ``l = d + C^T (I + C C^T)^-1 (w0 - S u)``. The cutoff is NumPy's,
@@ -53,7 +55,7 @@ from ccik._kernels.householder import (
     solve_upper_transpose,
     tikhonov_factor,
 )
-from ccik._kernels.jacobi_svd import jacobi_pinv_solve, jacobi_rows_with_rhs, truncated_solve
+from ccik._kernels.jacobi_svd import factor_rows, largest_singular_value, transpose_pinv_apply
 
 # Certified condition-number bound below which the QR solution is used.
 QR_COND_LIMIT = 1e10
@@ -173,10 +175,9 @@ def wide_step(method_is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, ws
         return True
 
     if not method_is_vvl:
-        for i in range(6):
-            for k in range(6):
-                Rh[i, k] = R[k, i]  # R^T
-        jacobi_pinv_solve(Rh, 6, V, rcond, W6, C6, z, w)
+        factor_rows(R, 6, W6, Rh, z)
+        transpose_pinv_apply(W6, Rh, z, 6, V, rcond * largest_singular_value(z, 6), C6[:, 0],
+                             w)
         apply_q(H, tau, m, w, dy)
         return False
     reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, w, dl)
@@ -255,10 +256,10 @@ def reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, u, dl):
     """``[u; dl] = G^+ [V; d]`` for ``G = [[R^T, B], [0, I]]`` through the 6 x 6
     reduced problem (see the module doc). ``u`` (6,) is in the basis of Q.
 
-    ``wsv`` = ``(AC (6, 6+n), H2 (6, 6+n), R2, S, Sh, W6 (6, 6), tau2, w0, wh,
-    t, y1, xu (6,), c6 (6, 1), xl, y2 (n,))``.
+    ``wsv`` = ``(AC (6, 6+n), H2 (6, 6+n), R2, S, Sh, W6, G6 (6, 6), tau2, w0, wh,
+    t, y1, xu, c6 (6,), xl, y2 (n,))``.
     """
-    AC, H2, R2, S, Sh, W6, tau2, w0, wh, t, y1, xu, c6, xl, y2 = wsv
+    AC, H2, R2, S, Sh, W6, G6, tau2, w0, wh, t, y1, xu, c6, xl, y2 = wsv
     C = J[:, m:]
     for i in range(6):
         for k in range(6):
@@ -274,13 +275,14 @@ def reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, u, dl):
             acc -= C[i, j] * d[j]
         w0[i] = acc
     solve_upper_transpose(R2, w0, wh)
+    # Sh^T where Sh = L^-1 S (lower triangular): Sh^T is upper triangular.
     for k in range(6):
         for i in range(6):
             y1[i] = S[i, k]
         solve_upper_transpose(R2, y1, t)
         for i in range(6):
-            Sh[i, k] = t[i]
-    jacobi_rows_with_rhs(Sh, 6, wh, W6, c6, t)
+            Sh[k, i] = t[i]
+    factor_rows(Sh, 6, W6, G6, t)
     # sigma_max(G) lies between G's largest column norm and its Frobenius norm.
     low2 = 1.0
     fro2 = float(n)
@@ -301,7 +303,7 @@ def reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, u, dl):
         if low2 * rcond * rcond < t[k] <= fro2 * rcond * rcond:
             smax = max(smax, sigma_max_g(S, C, n, xu, xl, y1, y2))
             break
-    truncated_solve(W6, c6, t, 6, rcond * smax, u)
+    transpose_pinv_apply(W6, G6, t, 6, wh, rcond * smax, c6, u)
     # l = d + C^T (R2^T R2)^-1 (w0 - S u)
     for i in range(6):
         acc = w0[i]

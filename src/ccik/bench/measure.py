@@ -69,18 +69,21 @@ class BaselineTiming:
     targets: int
 
 
-def time_baseline(robot: ccik.Robot, targets: np.ndarray, method: str) -> BaselineTiming:
-    """Wall time per iteration of :mod:`ccik.bench.numpy_baseline` (one pass)."""
+def time_baseline(robot: ccik.Robot, targets: np.ndarray, method: str,
+                  repeats: int = 3) -> BaselineTiming:
+    """Best-of-``repeats`` wall time per iteration of :mod:`ccik.bench.numpy_baseline`."""
     kernel = ccik.solve_batch(robot, targets, method)
-    total_iters = 0
-    same = 0
-    start = time.perf_counter()
-    for i, target in enumerate(targets):
-        iters, _ = numpy_baseline.solve(robot.lengths, target, method)
-        total_iters += iters
-        same += int(iters == kernel.iterations[i])
-    elapsed = time.perf_counter() - start
-    return BaselineTiming(elapsed / max(total_iters, 1) * 1e6, total_iters, same, len(targets))
+    best = np.inf
+    total_iters = same = 0
+    for _ in range(repeats):
+        total_iters = same = 0
+        start = time.perf_counter()
+        for i, target in enumerate(targets):
+            iters, _ = numpy_baseline.solve(robot.lengths, target, method)
+            total_iters += iters
+            same += int(iters == kernel.iterations[i])
+        best = min(best, time.perf_counter() - start)
+    return BaselineTiming(best / max(total_iters, 1) * 1e6, total_iters, same, len(targets))
 
 
 @dataclass(frozen=True)

@@ -91,16 +91,34 @@ def _jacobian(x: Array, n: int, frames: list[Array], with_lengths: bool) -> Arra
     return J
 
 
+_MASK = (1 << 64) - 1
+
+
+def _splitmix64(z: int) -> int:
+    z = (z + 0x9E3779B97F4A7C15) & _MASK
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
+    return z ^ (z >> 31)
+
+
+def _uniform(seed: int, index: int) -> float:
+    return (_splitmix64(_splitmix64(seed) ^ index) >> 11) / 9007199254740992.0
+
+
 def solve(L: Array, target: Array, method: str, *, beta: float = 0.5, damping: float = 0.01,
           length_ratio: float = 1.0 / 3.0, max_iter: int = 500,
-          tol: float = 1e-8) -> tuple[int, float]:
+          tol: float = 1e-8, seed: int = 0, patience: int = 15,
+          bending_limit: float = 2 * np.pi, lm_scale: float = 0.1, lm_floor: float = 1e-12,
+          restart_range: float = np.pi) -> tuple[int, float]:
     """Solve one target from the straight start; returns ``(iterations, final e_V)``."""
     n = L.size
     vvl = method == "vvl"
     x = np.zeros(3 * n)
     x[2 * n:] = L * (length_ratio if vvl else 1.0)
     err = np.inf
-    for it in range(max_iter + 1):
+    best, stalled, restarts = np.inf, 0, 0
+    it = 0
+    while True:
         frames = [np.eye(4)]
         for i in range(n):
             frames.append(frames[-1] @ _segment(x[i], x[n + i], x[2 * n + i]))
@@ -109,6 +127,18 @@ def solve(L: Array, target: Array, method: str, *, beta: float = 0.5, damping: f
         d = L - x[2 * n:]
         if (err < tol and np.abs(d).max() < tol) or it == max_iter:
             return it, err
+        if method == "lm" and patience > 0:
+            best, stalled = (err, 0) if err < 0.5 * best else (best, stalled + 1)
+            if stalled >= patience:
+                restarts += 1
+                span = min(restart_range, bending_limit)
+                for i in range(n):
+                    k = restarts * 2 * n + 2 * i
+                    x[i] = span * (2 * _uniform(seed, k) - 1) / L[i]
+                    x[n + i] = np.pi * (2 * _uniform(seed, k + 1) - 1)
+                best, stalled = np.inf, 0
+                it += 1
+                continue
         J = _jacobian(x, n, frames, vvl)
         if method == "jacobian":
             x[:2 * n] += beta * (np.linalg.pinv(J) @ V)
@@ -117,6 +147,11 @@ def solve(L: Array, target: Array, method: str, *, beta: float = 0.5, damping: f
         elif vvl:
             Ja = np.vstack([J, np.hstack([np.zeros((n, 2 * n)), np.eye(n)])])
             x += beta * (np.linalg.pinv(Ja) @ np.concatenate([V, d]))
+        elif method == "lm":
+            lam = lm_scale * 0.5 * err * err + lm_floor
+            x[:2 * n] += J.T @ np.linalg.solve(J @ J.T + lam * np.eye(6), V)
+            limit = bending_limit / L
+            x[:n] = np.clip(x[:n], -limit, limit)
         else:
             raise ValueError(f"the NumPy baseline has no method {method!r}")
-    return max_iter, err
+        it += 1

@@ -47,8 +47,9 @@ def bench(segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7),
     threads = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
     record: dict[str, object] = {"threads_available": threads}
 
-    table = Table(title="Microseconds per IK iteration per core (one thread; best of 3), "
-                        "study targets theta ~ U(0, pi/2), straight start, 500 iterations")
+    table = Table(title="Microseconds per IK iteration per core (one thread; best of 3 for "
+                        "both), study targets theta ~ U(0, pi/2), straight start, 500 "
+                        "iterations")
     for col in ("n", "method", "kernel us/it", "NumPy us/it", "speed-up",
                 "same iterations", "success @1e-8"):
         table.add_column(col, justify="right")
@@ -67,6 +68,14 @@ def bench(segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7),
                               f"{b.same_iterations}/{b.targets}", f"{100 * k.success_rate:.1f}%")
     console.print(table)
     record["per_iteration"] = rows
+    cost = {(r["n"], r["method"]): r["kernel"]["us_per_iteration"] for r in rows}  # type: ignore[index]
+    if "vvl" in names:
+        for name in names:
+            if name == "vvl":
+                continue
+            ratios = ", ".join(f"n = {n}: {cost[(n, name)] / cost[(n, 'vvl')]:.2f}"
+                               for n in segments)
+            console.print(f"{name} cost per iteration relative to vvl: {ratios}", markup=False)
 
     n_big = max(segments)
     method_big = "vvl" if "vvl" in names else names[0]

@@ -106,6 +106,16 @@ class ClaimMeasures:
             return math.nan
         return float(100 * (ha.mean() - hb.mean()) / hb.mean())
 
+    def capped_iteration_change(self, n: int, a: str, b: str, j: int,
+                                criterion: str = "pose") -> float:
+        """Mean iterations of a vs b [%] over all trials, failures counted at the largest limit."""
+        means = []
+        for method in (a, b):
+            runs = self.data.runs(n, method)
+            hits = (runs.first_hit if criterion == "success" else runs.pose_first_hit)[:, j]
+            means.append(np.where(hits >= 0, hits, self.big).mean())
+        return float(100 * (means[0] - means[1]) / means[1])
+
     def fewer_iterations(self, n: int, a: str, b: str, j: int, criterion: str = "pose") -> bool:
         """a needs significantly fewer iterations than b on the trials both solved
         (Wilcoxon signed-rank, one-sided, p < ALPHA)."""
@@ -147,10 +157,15 @@ def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
     in_range = int(np.sum((vals <= -40) & (vals >= -80)))
     reduced = int(np.sum(vals <= -20))
     increased = int(np.sum(vals > 0))
+    capped = [m.capped_iteration_change(n, "vvl", "jacobian", j)
+               for n in m.p.segments for j in range(len(m.tols))]
     measurement = (f"mean iterations of vvl vs jacobian on trials both solve (<= {m.big} "
                    f"iterations): median change {np.median(vals):+.0f}% (range "
                    f"{vals.min():+.0f}% to {vals.max():+.0f}%); a 40-80% reduction in "
-                   f"{in_range} of {vals.size} (n, tol) settings, an increase in {increased}")
+                   f"{in_range} of {vals.size} (n, tol) settings, an increase in {increased}. "
+                   f"Counting every failure as {m.big} iterations instead: median change "
+                   f"{np.median(capped):+.0f}% (range {min(capped):+.0f}% to "
+                   f"{max(capped):+.0f}%)")
     verdict = (HOLDS if in_range >= vals.size / 2 and increased == 0 else
                PARTLY if reduced > 0 else FAILS)
     return Claim("abstract", "40-80% fewer iterations on average at equal accuracy "
@@ -183,7 +198,7 @@ def claim_monotone_in_n(m: ClaimMeasures) -> Claim:
     ns = [n for n in m.p.segments if n >= 3]
     mono = []
     texts = []
-    for method in m.p.methods:
+    for method in [mm for mm in ("jacobian", "dls", "vvl") if mm in m.p.methods]:
         drops = [(a, b) for a, b in itertools.pairwise(ns)
                  if m.rate(b, method, lim, j) < m.rate(a, method, lim, j)
                  and _significant_drop(m, method, a, b, lim, j)]

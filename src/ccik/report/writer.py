@@ -9,6 +9,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
+from ccik.report.beyond import section as beyond_section
 from ccik.report.claims import Claim, all_claims
 from ccik.report.data import StudyData
 from ccik.report.figures.failures import criteria_comparison, failure_split
@@ -18,6 +19,7 @@ from ccik.report.figures.success_bars import success_bars
 from ccik.report.figures.success_curves import success_curves
 from ccik.report.figures.workspace import workspace_failures
 from ccik.report.validation_case import BETAS, beta_sweep
+from ccik.study.protocol import Protocol
 from ccik.study.summary import summarize
 
 REPORT_FILE = "report.md"
@@ -116,7 +118,8 @@ def _claims_section(claims: list[Claim], data: StudyData) -> list[str]:
              f"{p.length_ratio:.3g} L), under the paper's pose-only criterion unless stated. "
              "Differences between methods are paired (same targets): intervals are 95%, "
              "significance is McNemar's exact test at p < 0.01. Each verdict follows the rule "
-             "listed below the table, fixed before the data were seen.", "",
+             "listed below the table: the rules are code (`ccik/report/claims.py`) applied to "
+             "the stored results, not a judgement made after looking at them.", "",
              "| # | source | claim | measured | verdict |", "| --- | --- | --- | --- | --- |"]
     for i, c in enumerate(claims, 1):
         lines.append(f"| {i} | {c.source} | {c.claim} | {c.measurement} | **{c.verdict}** |")
@@ -172,7 +175,8 @@ def _validation_section(data: StudyData) -> list[str]:
     lines = ["## The validation case against the step factor", "",
              "The paper's iteration counts for its 4-segment example depend on beta, which it "
              "does not give; ccik does not tune beta to them. Straight start, tol 1e-8, at "
-             "most 500 iterations (iterations, or the final e_V of a failure):", "",
+             "most 500 iterations (iterations, or the final e_V of a failure; lm ignores "
+             "beta):", "",
              "| method | " + " | ".join(f"beta {b:g}" for b in BETAS) + " |",
              "| --- " * (1 + len(BETAS)) + "|"]
     for m in methods:
@@ -183,6 +187,11 @@ def _validation_section(data: StudyData) -> list[str]:
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     lines.append("")
     return lines
+
+
+def ablation_targets(protocol: Protocol) -> int:
+    """Targets per n of the live experiments: 2,000, or half a group for small studies."""
+    return max(1, min(2000, protocol.trials // 2))
 
 
 def write_report(root: Path, *, figures: bool = True) -> Path:
@@ -204,6 +213,8 @@ def write_report(root: Path, *, figures: bool = True) -> Path:
             lines += [f"### {spec.title}", "", f"![{spec.title}]({spec.file})", "",
                       spec.caption, ""]
     lines += _validation_section(data)
+    if "lm" in p.methods:
+        lines += beyond_section(data, ablation_targets(p))
     lines += ["## Notes", "",
               "- The paper's printed V^kappa (eq. vk) has kappa^-1 where kappa^-2 is right, and "
               "its kappa -> 0 limit is -(l^2/2) R(phi) e_x, not 0; ccik uses the corrected form "
