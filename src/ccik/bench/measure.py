@@ -100,7 +100,7 @@ class ThreadScaling:
 
 
 def thread_scaling(robot: ccik.Robot, targets: np.ndarray, method: str,
-                   repeats: int = 2) -> ThreadScaling:
+                   repeats: int = 3) -> ThreadScaling:
     """Best-of-``repeats`` wall time of one ``solve_batch`` on 1 and 2 threads."""
     times = []
     for threads in (1, 2):

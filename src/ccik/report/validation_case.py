@@ -51,3 +51,14 @@ def first_coiled(result: ccik.IKResult) -> int | None:
     bend = np.abs(result.history.kappa * result.history.lengths).max(axis=1)
     over = np.flatnonzero(bend > 2 * np.pi)
     return int(over[0]) if over.size else None
+
+
+def perturbed_starts(method: str, beta: float = 0.5, count: int = 8,
+                     size: float = 1e-12) -> list[ccik.IKResult]:
+    """The straight start with its planes phi perturbed by ``size`` rad (seeded):
+    shows how far the outcome of the validation case depends on rounding-level
+    differences of the start."""
+    robot, target = paper_case.robot(), paper_case.target()
+    rng = np.random.default_rng(20251213)
+    return [ccik.solve(robot, target, method, beta=beta,
+                       phi0=size * rng.standard_normal(4)) for _ in range(count)]

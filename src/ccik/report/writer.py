@@ -18,7 +18,7 @@ from ccik.report.figures.mechanism import mechanism
 from ccik.report.figures.success_bars import success_bars
 from ccik.report.figures.success_curves import success_curves
 from ccik.report.figures.workspace import workspace_failures
-from ccik.report.validation_case import BETAS, beta_sweep
+from ccik.report.validation_case import BETAS, beta_sweep, perturbed_starts
 from ccik.study.protocol import Protocol
 from ccik.study.summary import summarize
 
@@ -185,6 +185,18 @@ def _validation_section(data: StudyData) -> list[str]:
             r = sweep[(m, b)]
             cells.append(f"{r.iterations}" if r.success else f"fails ({r.error:.2g})")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    lines += ["", f"Sensitivity at beta = {data.protocol.beta:g}: the same runs from the straight "
+              "start with its bending planes perturbed by 1e-12 rad (8 seeded draws). The "
+              "exactly straight start with equal planes has a Jacobian of rank exactly 2; "
+              "perturbing the planes leaves singular values of about 1e-12, which NumPy's "
+              "cutoff (1e-15) keeps, so the pseudo-inverse takes a first step of order 1e12 in "
+              "curvature. The paper's undamped methods then depend on rounding-level details "
+              "of the start; damped steps (dls, lm) are less or not affected:",
+              "", "| method | outcomes (iterations, or fails) |", "| --- | --- |"]
+    for m in methods:
+        runs = perturbed_starts(m, data.protocol.beta)
+        outcomes = ", ".join(str(r.iterations) if r.success else "fails" for r in runs)
+        lines.append(f"| {m} | {outcomes} |")
     lines.append("")
     return lines
 
