@@ -15,9 +15,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import ccik  # noqa: E402
-from ccik import se3  # noqa: E402
-from tests.oracles import (  # noqa: E402
+from tests.oracles import (
     axis_angle,
     fk_expm,
     fk_webster_jones,
@@ -25,6 +23,9 @@ from tests.oracles import (  # noqa: E402
     jacobian_complex_step,
     jacobian_fd,
 )
+
+import ccik
+from ccik import se3
 
 
 def main() -> None:
