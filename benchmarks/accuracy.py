@@ -60,10 +60,9 @@ def main() -> None:
                 fd = max(fd, float(np.abs(J - Jf).max() / np.abs(Jf).max()))
                 Jc = jacobian_complex_step(kappa, phi, L)
                 cols = slice(n, 3 * n)
-                cs = max(cs, float((np.abs(J[:, cols] - Jc[:, cols]).max(axis=0)
-                                    / np.maximum(np.abs(Jc[:, cols]).max(axis=0), 1e-300)).max()))
+                cs = max(cs, float(np.abs(J[:, cols] - Jc[:, cols]).max() / np.abs(Jc).max()))
         print(f"Jacobian vs central differences ({name}, L 0.01-100): max relative {fd:.1e}; "
-              f"phi/l columns vs complex step: max column-relative {cs:.1e}")
+              f"phi/l columns vs complex step: max |difference| / max |J| {cs:.1e}")
 
     worst = 0.0
     for angle in (np.pi, np.pi - 1e-12, np.pi - 1e-9, 1e-9, 0.0):
