@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from ccik.report.data import StudyData
 from ccik.report.style import method_color, new_figure, styled
@@ -25,6 +26,7 @@ def iterations_ecdf(data: StudyData, tol: float = 1e-8) -> Figure:
     for ax in axes.flat[len(ns):]:
         ax.set_visible(False)
     for ax, n in zip(axes.flat, ns, strict=False):
+        medians = []
         for method in p.methods:
             runs = data.runs(n, method)
             hits = runs.first_hit[:, j]
@@ -32,15 +34,16 @@ def iterations_ecdf(data: StudyData, tol: float = 1e-8) -> Figure:
             if done.size == 0:
                 continue
             frac = np.arange(1, done.size + 1) / len(hits)
-            ax.step(np.maximum(done, 1), 100 * frac, where="post", color=method_color(method),
-                    label=f"{method} (median {np.median(done):.0f})")
+            ax.step(np.maximum(done, 1), 100 * frac, where="post", color=method_color(method))
+            medians.append(f"{method} {np.median(done):.0f}")
         ax.set_xscale("log")
         ax.set_xlim(1, p.max_iter)
         ax.set_ylim(0, 100)
-        ax.set_title(f"{n} segments")
+        ax.set_title(f"{n} segments; medians: " + ", ".join(medians), fontsize=8)
         ax.set_xlabel("iterations to converge")
         ax.set_ylabel("trials converged [%]")
-        ax.legend(loc="upper left")
+    handles = [Line2D([], [], color=method_color(m), label=m) for m in p.methods]
+    fig.legend(handles=handles, loc="outside lower center", ncols=len(handles))
     fig.suptitle(f"Iterations to converge (tol {tol:g}, pose and lengths); the curves end at "
                  "each method's success rate")
     return fig

@@ -42,5 +42,6 @@ def success_bars(data: StudyData, limits: tuple[int, ...] = (30, 500), tol: floa
         ax.set_ylabel("success rate [%]")
         ax.set_ylim(0, 105)
         ax.set_title(f"({letter}) within {limit} iterations, tol {tol:g}")
-    axes[0].legend(loc="upper left", ncols=len(methods))
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(methods))
     return fig
