@@ -7,10 +7,19 @@ effector. Column ``a`` of segment i of the spatial Jacobian is
 ``Ad(T_{i-1}) dexp(V_i) dV_i/da`` (see :mod:`ccik._kernels.segment`).
 """
 
+import numpy as np
 from numba import njit
 
 from ccik._kernels.se3 import adjoint_apply
-from ccik._kernels.segment import segment_columns, segment_exp
+from ccik._kernels.segment import N_CACHE, segment_columns, segment_exp
+
+
+@njit(cache=True)
+def frames_workspace(n):
+    """Scratch of :func:`chain_frames`: ``(Rs (n+1, 3, 3), ps (n+1, 3), cache (n, 5),
+    Rseg (3, 3), pseg (3,))``."""
+    return (np.empty((n + 1, 3, 3)), np.empty((n + 1, 3)), np.empty((n, N_CACHE)),
+            np.empty((3, 3)), np.empty(3))
 
 
 @njit(cache=True)

@@ -6,19 +6,15 @@ Configurations arrive as ``x`` (N, 3n) = [kappa, phi, lengths] rows.
 import numpy as np
 from numba import njit, prange
 
-from ccik._kernels.chain import chain_frames, chain_jacobian
-from ccik._kernels.segment import N_CACHE, segment_exp
+from ccik._kernels.chain import chain_frames, chain_jacobian, frames_workspace
+from ccik._kernels.segment import segment_exp
 
 
 @njit(cache=True, parallel=True)
 def frames_batch(x, n, out):
     """Write the frames T_1..T_n of each configuration into ``out`` (N, n, 4, 4)."""
     for t in prange(x.shape[0]):
-        Rs = np.empty((n + 1, 3, 3))
-        ps = np.empty((n + 1, 3))
-        cache = np.empty((n, N_CACHE))
-        Rseg = np.empty((3, 3))
-        pseg = np.empty(3)
+        Rs, ps, cache, Rseg, pseg = frames_workspace(n)
         chain_frames(x[t], n, Rs, ps, cache, Rseg, pseg)
         for k in range(n):
             T = out[t, k]
@@ -34,11 +30,7 @@ def frames_batch(x, n, out):
 def jacobian_batch(x, n, n_cols, out):
     """Write the spatial Jacobian (6, n_cols) of each configuration into ``out``."""
     for t in prange(x.shape[0]):
-        Rs = np.empty((n + 1, 3, 3))
-        ps = np.empty((n + 1, 3))
-        cache = np.empty((n, N_CACHE))
-        Rseg = np.empty((3, 3))
-        pseg = np.empty(3)
+        Rs, ps, cache, Rseg, pseg = frames_workspace(n)
         local = np.empty((3, 6))
         glob = np.empty(6)
         chain_frames(x[t], n, Rs, ps, cache, Rseg, pseg)
@@ -53,11 +45,7 @@ def backbone_batch(x, n, n_points, out):
     segment's base, in the base (world) frame of the robot.
     """
     for t in prange(x.shape[0]):
-        Rs = np.empty((n + 1, 3, 3))
-        ps = np.empty((n + 1, 3))
-        cache = np.empty((n, N_CACHE))
-        Rseg = np.empty((3, 3))
-        pseg = np.empty(3)
+        Rs, ps, cache, Rseg, pseg = frames_workspace(n)
         chain_frames(x[t], n, Rs, ps, cache, Rseg, pseg)
         for k in range(n):
             kappa = x[t, k]

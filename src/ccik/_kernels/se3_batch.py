@@ -10,7 +10,6 @@ from ccik._kernels.se3 import (
     error_twist,
     se3_exp,
     se3_log,
-    so3_log,
 )
 
 
@@ -33,13 +32,6 @@ def log_batch(T, out):
         R = np.ascontiguousarray(T[t, :3, :3])
         p = np.ascontiguousarray(T[t, :3, 3])
         se3_log(R, p, out[t])
-
-
-@njit(cache=True, parallel=True)
-def so3_log_batch(R, out):
-    """``out[t] = vee(log(R[t]))``, R (N, 3, 3), out (N, 3)."""
-    for t in prange(R.shape[0]):
-        so3_log(R[t], out[t])
 
 
 @njit(cache=True, parallel=True)

@@ -21,11 +21,10 @@ import math
 import numpy as np
 from numba import njit
 
-from ccik._kernels.chain import chain_frames, chain_jacobian
+from ccik._kernels.chain import chain_frames, chain_jacobian, frames_workspace
 from ccik._kernels.counter_rng import uniform
 from ccik._kernels.jacobi_svd import set_identity, thin_svd
 from ccik._kernels.se3 import error_twist
-from ccik._kernels.segment import N_CACHE
 from ccik._kernels.steps import cutoff, dls_apply, pinv_apply, wide_step
 
 METHOD_JACOBIAN = 0
@@ -120,11 +119,7 @@ def solve_one(method, L, target, x0, beta, damping, rcond, max_iter, tols, succe
     record = history.shape[0] > 0
 
     # Kinematics.
-    Rs = np.empty((n + 1, 3, 3))
-    ps = np.empty((n + 1, 3))
-    cache = np.empty((n, N_CACHE))
-    Rseg = np.empty((3, 3))
-    pseg = np.empty(3)
+    Rs, ps, cache, Rseg, pseg = frames_workspace(n)
     local = np.empty((3, 6))
     glob = np.empty(6)
     J = np.empty((6, n_cols))

@@ -14,7 +14,9 @@ import sys
 import tempfile
 import time
 import tracemalloc
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
@@ -22,7 +24,21 @@ import ccik
 from ccik.bench import numpy_baseline
 from ccik.study.sampling import joint_space_samples, targets_from_joints
 
+T = TypeVar("T")
+
 THETA_RANGE = (0.0, np.pi / 2)
+
+
+def best_of(repeats: int, run: Callable[[], T]) -> tuple[float, T]:
+    """The smallest wall time of ``repeats`` (>= 1) calls of ``run``, and its last result."""
+    start = time.perf_counter()
+    result = run()
+    best = time.perf_counter() - start
+    for _ in range(repeats - 1):
+        start = time.perf_counter()
+        result = run()
+        best = min(best, time.perf_counter() - start)
+    return best, result
 PHI_RANGE = (-np.pi, np.pi)
 
 
@@ -47,13 +63,8 @@ def time_kernel(robot: ccik.Robot, targets: np.ndarray, method: str, *, threads:
                 repeats: int = 3) -> KernelTiming:
     """Best-of-``repeats`` wall time of ``solve_batch`` per iteration, on ``threads`` threads."""
     ccik.solve_batch(robot, targets[:2], method, threads=threads)  # compile / load
-    best = np.inf
-    batch = None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        batch = ccik.solve_batch(robot, targets, method, threads=threads)
-        best = min(best, time.perf_counter() - start)
-    assert batch is not None
+    best, batch = best_of(repeats, lambda: ccik.solve_batch(robot, targets, method,
+                                                            threads=threads))
     iters = int(batch.iterations.sum())
     return KernelTiming(best / max(iters, 1) * 1e6 * threads, iters, batch.success_rate)
 
@@ -73,17 +84,11 @@ def time_baseline(robot: ccik.Robot, targets: np.ndarray, method: str,
                   repeats: int = 3) -> BaselineTiming:
     """Best-of-``repeats`` wall time per iteration of :mod:`ccik.bench.numpy_baseline`."""
     kernel = ccik.solve_batch(robot, targets, method)
-    best = np.inf
-    total_iters = same = 0
-    for _ in range(repeats):
-        total_iters = same = 0
-        start = time.perf_counter()
-        for i, target in enumerate(targets):
-            iters, _ = numpy_baseline.solve(robot.lengths, target, method)
-            total_iters += iters
-            same += int(iters == kernel.iterations[i])
-        best = min(best, time.perf_counter() - start)
-    return BaselineTiming(best / max(total_iters, 1) * 1e6, total_iters, same, len(targets))
+    best, iters = best_of(repeats, lambda: [numpy_baseline.solve(robot.lengths, t, method)[0]
+                                            for t in targets])
+    total = sum(iters)
+    same = sum(int(i == k) for i, k in zip(iters, kernel.iterations, strict=True))
+    return BaselineTiming(best / max(total, 1) * 1e6, total, same, len(targets))
 
 
 @dataclass(frozen=True)
@@ -102,16 +107,13 @@ class ThreadScaling:
 def thread_scaling(robot: ccik.Robot, targets: np.ndarray, method: str,
                    repeats: int = 3) -> ThreadScaling:
     """Best-of-``repeats`` wall time of one ``solve_batch`` on 1 and 2 threads."""
-    times = []
-    for threads in (1, 2):
+    def timed(threads: int) -> float:
         ccik.solve_batch(robot, targets[:4], method, threads=threads)
-        best = np.inf
-        for _ in range(repeats):
-            start = time.perf_counter()
-            ccik.solve_batch(robot, targets, method, threads=threads)
-            best = min(best, time.perf_counter() - start)
-        times.append(best)
-    return ThreadScaling(len(targets), times[0], times[1])
+        best, _ = best_of(repeats, lambda: ccik.solve_batch(robot, targets, method,
+                                                            threads=threads))
+        return best
+
+    return ThreadScaling(len(targets), timed(1), timed(2))
 
 
 @dataclass(frozen=True)
@@ -160,13 +162,14 @@ def single_solve(robot: ccik.Robot, targets: np.ndarray, method: str,
     i = int(order[len(order) // 2])
     target = targets[i]
     ccik.solve(robot, target, method)
-    best = np.inf
-    for _ in range(5):
-        start = time.perf_counter()
+
+    def many() -> None:
         for _ in range(repeats):
             ccik.solve(robot, target, method)
-        best = min(best, (time.perf_counter() - start) / repeats)
-    return SingleSolve(method, robot.n_segments, int(batch.iterations[i]), best * 1e6)
+
+    best, _ = best_of(5, many)
+    return SingleSolve(method, robot.n_segments, int(batch.iterations[i]),
+                       best / repeats * 1e6)
 
 
 @dataclass(frozen=True)

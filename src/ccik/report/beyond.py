@@ -71,19 +71,25 @@ def study_targets(data: StudyData, n: int, count: int) -> np.ndarray:
     return targets_from_joints(robot, runs.theta[pick], runs.phi[pick])
 
 
+def _run(data: StudyData, robot: ccik.Robot, targets: np.ndarray, method: str,
+         options: dict[str, Any]) -> Outcome:
+    """One method with the protocol's options (and overrides) at the smallest tolerance."""
+    p = data.protocol
+    tol = min(p.tolerances)
+    batch = ccik.solve_batch(robot, targets, method, tol=tol, tols=[tol],
+                             **{**p.solve_options(), **options})
+    return _outcome(batch, 0, (100, max(p.iteration_limits)))
+
+
 def ablation(data: StudyData, count: int) -> dict[tuple[str, int], Outcome]:
     """Every variant on the first ``count`` stored targets per n (tol = the smallest)."""
     p = data.protocol
-    tol = min(p.tolerances)
-    limits = (100, max(p.iteration_limits))
     out = {}
     for n in p.segments:
         robot = ccik.Robot(np.full(n, p.segment_length))
         targets = study_targets(data, n, count)
         for v in VARIANTS:
-            options = {**p.solve_options(), **v.options}
-            batch = ccik.solve_batch(robot, targets, v.method, tol=tol, tols=[tol], **options)
-            out[(v.label, n)] = _outcome(batch, 0, limits)
+            out[(v.label, n)] = _run(data, robot, targets, v.method, v.options)
     return out
 
 
@@ -92,8 +98,6 @@ def harder_targets(data: StudyData, count: int,
                    ) -> dict[tuple[str, int], Outcome]:
     """Every study method on ``count`` fresh targets per n with theta ~ U(0, pi)."""
     p = data.protocol
-    tol = min(p.tolerances)
-    limits = (100, max(p.iteration_limits))
     out = {}
     for n in p.segments:
         robot = ccik.Robot(np.full(n, p.segment_length))
@@ -101,9 +105,7 @@ def harder_targets(data: StudyData, count: int,
         theta, phi = joint_space_samples(rng, count, n, theta_range, p.phi_range)
         targets = targets_from_joints(robot, theta, phi)
         for method in p.methods:
-            batch = ccik.solve_batch(robot, targets, method, tol=tol, tols=[tol],
-                                     **p.solve_options())
-            out[(method, n)] = _outcome(batch, 0, limits)
+            out[(method, n)] = _run(data, robot, targets, method, {})
     return out
 
 
