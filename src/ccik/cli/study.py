@@ -113,7 +113,7 @@ def main(argv: Sequence[str], prog: str) -> int:
     """Parse ``argv`` and run the study."""
     cmd = tyro.cli(StudyCommand, args=list(argv), prog=prog)
     console = Console()
-    if not console.is_terminal and console.width < 130:
-        console = Console(width=130)
+    if not console.is_terminal and console.width < 150:
+        console = Console(width=150)
     run(dataclasses.replace(cmd), console)
     return 0

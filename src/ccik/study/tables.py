@@ -13,7 +13,7 @@ from ccik.study.summary import versus
 
 
 def _pct(rate: float, lo: float, hi: float) -> str:
-    return f"{100 * rate:.1f} ({100 * lo:.0f}-{100 * hi:.0f})"
+    return f"{100 * rate:.1f} ({100 * lo:.1f}-{100 * hi:.1f})"
 
 
 def print_summary(console: Console, summary: pd.DataFrame, protocol: Protocol) -> None:
