@@ -137,3 +137,13 @@ def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
     out: np.ndarray = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
     return out
+
+
+def tip_errors(target: np.ndarray, T: np.ndarray) -> tuple[float, float]:
+    """Distance of T's origin from the target's [length] and the angle of
+    R_D R^T [rad] (scipy's Rotation)."""
+    from scipy.spatial.transform import Rotation
+
+    pos = float(np.linalg.norm(target[:3, 3] - T[:3, 3]))
+    R = target[:3, :3] @ T[:3, :3].T
+    return pos, float(Rotation.from_matrix(R).magnitude())

@@ -8,7 +8,7 @@ import pytest
 import ccik
 
 FIELDS = ("kappa", "phi", "lengths", "status", "iterations", "error", "length_error",
-          "first_hit", "pose_first_hit", "max_bending")
+          "first_hit", "pose_first_hit", "max_bending", "position_error", "rotation_error")
 
 
 def targets_for(n: int, count: int, seed: int) -> tuple[ccik.Robot, np.ndarray]:
@@ -53,8 +53,9 @@ def test_result_independent_of_batch_size_position_and_threads(method: str, n: i
 
 def test_history_does_not_change_the_result() -> None:
     robot, targets = targets_for(4, 20, seed=1)
-    plain = ccik.solve_batch(robot, targets, "vvl")
-    traced = ccik.solve_batch(robot, targets, "vvl", history=True)
+    plain = ccik.solve_batch(robot, targets, "vvl", canonical=False, best_iterate=False)
+    traced = ccik.solve_batch(robot, targets, "vvl", history=True, canonical=False,
+                              best_iterate=False)
     assert traced.history is not None
     for i in range(20):
         assert_bitwise_equal(plain, i, traced, i)

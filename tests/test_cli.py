@@ -57,6 +57,8 @@ def test_study_writes_results_and_summary(tmp_path: Path,
     (["--segments", "0"], "segments entry must be >= 1"),
     (["--theta-range", "2", "1"], "low < high"),
     (["--chunk-size", "0"], "--chunk-size must be >= 1"),
+    (["--length", "-1"], "segment_lengths entry must be in (0, inf)"),
+    (["--length", "0.3", "0.2", "--segments", "3"], "at least max(segments) = 3"),
     (["--workers", "2", "--dask", "tcp://x:1"], "either --dask ADDRESS or --workers K"),
 ])
 def test_study_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture[str],
@@ -74,3 +76,17 @@ def test_study_unknown_preset(capsys: pytest.CaptureFixture[str]) -> None:
     err = capsys.readouterr().err
     assert "huge" in err
     assert "quick" in err
+
+
+def test_study_length_option(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "mm"
+    args = ["study", "--trials", "10", "--segments", "3", "--methods", "lm", "--length", "30",
+            "25", "20", "--out", str(out), "--no-report", "--no-progress"]
+    assert main(args) == 0
+    import json
+
+    stored = json.loads((out / "protocol.json").read_text())
+    assert stored["protocol"]["segment_lengths"] == [30.0, 25.0, 20.0]
+    rows = pd.read_parquet(next((out / "chunks").glob("*.parquet")))
+    assert rows.success.all()
+    assert (rows.position_error < 1e-8 * 25 * 4).all()

@@ -8,7 +8,8 @@ from scipy.stats import kstest
 
 import ccik
 from ccik._kernels.counter_rng import uniform
-from tests.oracles import fk_expm, jacobian_fd
+from ccik.solvers.options import PAPER_CONVENTIONS
+from tests.oracles import fk_expm, jacobian_fd, tip_errors
 from tests.solver_oracles import error_twist
 
 
@@ -38,7 +39,7 @@ def test_one_step_matches_numpy(start: str) -> None:
             kappa0 = rng.uniform(-2, 2, n) if start == "random" else np.zeros(n)
             phi0 = rng.uniform(-np.pi, np.pi, n) if start == "random" else np.zeros(n)
             res = ccik.solve(robot, target, "lm", kappa0=kappa0, phi0=phi0, max_iter=1,
-                             tol=1e-300, patience=0)
+                             tol=1e-300, patience=0, **PAPER_CONVENTIONS)
             V = error_twist(target, kappa0, phi0, robot.lengths)
             J = jacobian_fd(kappa0, phi0, robot.lengths)
             lam = 0.1 * 0.5 * float(V @ V) + 1e-12
@@ -98,8 +99,9 @@ def test_lm_solves_reachable_targets(n: int) -> None:
     batch = ccik.solve_batch(robot, T, "lm", tol=1e-8)
     assert batch.success_rate >= 0.99
     for i in np.flatnonzero(batch.success)[:25]:
-        pose = fk_expm(batch.kappa[i], batch.phi[i], batch.lengths[i])
-        assert ccik.pose_error(T[i], pose) < 1e-8
+        pos, rot = tip_errors(T[i], fk_expm(batch.kappa[i], batch.phi[i], batch.lengths[i]))
+        assert pos < 1e-8 * n
+        assert rot < 1e-8
     nominal = np.broadcast_to(robot.lengths, batch.lengths.shape)
     np.testing.assert_array_equal(batch.lengths, nominal)
 

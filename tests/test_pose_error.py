@@ -47,3 +47,22 @@ def test_mismatched_batches_raise() -> None:
     with pytest.raises(ccik.ShapeError, match="broadcastable"):
         ccik.pose_error(np.broadcast_to(np.eye(4), (2, 4, 4)),
                         np.broadcast_to(np.eye(4), (3, 4, 4)))
+
+
+def test_length_unit_matches_the_kernels_error() -> None:
+    """pose_error(..., length_unit=robot.length_unit) is the IK's reported e_V, and
+    equals scipy's logm of the poses with translations divided by the unit."""
+    rng = np.random.default_rng(4)
+    A, B = random_pose(rng), random_pose(rng)
+    A2, B2 = A.copy(), B.copy()
+    A2[:3, 3] /= 25.0
+    B2[:3, 3] /= 25.0
+    expected = np.linalg.norm(log_se3(A2 @ np.linalg.inv(B2)))
+    assert ccik.pose_error(A, B, length_unit=25.0) == pytest.approx(expected, rel=1e-10)
+    robot = ccik.Robot([30.0, 25.0, 20.0])
+    target = robot.fk([0.02, 0.03, 0.01], [0.0, 1.0, 2.0])
+    res = ccik.solve(robot, target, max_iter=2)
+    got = ccik.pose_error(target, robot.fk(res.kappa, res.phi), length_unit=robot.length_unit)
+    assert got == pytest.approx(res.error, rel=1e-9, abs=1e-15)
+    with pytest.raises(ccik.InvalidOptionError, match="length_unit"):
+        ccik.pose_error(A, B, length_unit=0.0)

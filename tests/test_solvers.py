@@ -10,7 +10,8 @@ import pytest
 import ccik
 from ccik import paper_case, se3
 from ccik._kernels.kinematics_batch import frames_batch, jacobian_batch
-from tests.oracles import fk_expm
+from ccik.solvers.options import PAPER_CONVENTIONS
+from tests.oracles import fk_expm, tip_errors
 from tests.solver_oracles import reference_step
 
 PAPER_METHODS = ("jacobian", "dls", "vvl")
@@ -31,7 +32,7 @@ def one_step(robot: ccik.Robot, target: np.ndarray, method: str, x0: np.ndarray,
     n = robot.n_segments
     ratio = float(x0[2 * n] / robot.lengths[0])
     res = ccik.solve(robot, target, method, kappa0=x0[:n], phi0=x0[n:2 * n], beta=beta,
-                     length_ratio=ratio, max_iter=1, tol=1e-300)
+                     length_ratio=ratio, max_iter=1, tol=1e-300, **PAPER_CONVENTIONS)
     assert res.iterations == 1
     return np.concatenate([res.kappa, res.phi, res.lengths])
 
@@ -97,20 +98,45 @@ def test_step_keeps_numpy_pinv_semantics_near_singular(method: str, curvature: f
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("n", [2, 3, 4, 5, 6, 7])
 def test_reported_success_reproduces_the_target(method: str, n: int) -> None:
+    """Default (tip) criterion: every success is within its stated position and rotation
+    tolerances by independent kinematics (scipy expm), lengths back at L."""
     robot = ccik.Robot(np.ones(n))
     targets, _ = random_targets(robot, 60, seed=100 + n)
     batch = ccik.solve_batch(robot, targets, method, tol=1e-8)
     assert batch.success.any()
+    assert batch.criterion == "tip"
+    assert batch.position_tol == 1e-8 * n
+    assert batch.rotation_tol == 1e-8
+    for i in np.flatnonzero(batch.success):
+        res = batch[i]
+        assert res.position_tol is not None
+        assert res.rotation_tol is not None
+        assert res.position_error < res.position_tol
+        assert res.rotation_error < res.rotation_tol
+        # the oracle's kinematics (expm) are good to about 1e-13
+        pos, rot = tip_errors(targets[i], fk_expm(res.kappa, res.phi, res.lengths))
+        np.testing.assert_allclose([res.position_error, res.rotation_error], [pos, rot],
+                                   rtol=0, atol=1e-12 * n)
+        np.testing.assert_allclose(res.lengths, robot.lengths, rtol=0, atol=1e-8 * n)
+        assert res.status is ccik.Status.CONVERGED
+    failed = ~batch.success
+    assert np.all(batch.status[failed] != ccik.Status.CONVERGED)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_twist_criterion_is_the_papers(method: str) -> None:
+    """criterion="twist": success is e_V < tol (by scipy's logm) and max |l - L| < tol."""
+    robot = ccik.Robot(np.ones(4))
+    targets, _ = random_targets(robot, 60, seed=104)
+    batch = ccik.solve_batch(robot, targets, method, tol=1e-8, **PAPER_CONVENTIONS)
+    assert batch.success.any()
+    assert batch.position_tol is None
     for i in np.flatnonzero(batch.success):
         res = batch[i]
         T = fk_expm(res.kappa, res.phi, res.lengths)
         assert ccik.pose_error(targets[i], T) < 1e-8
-        np.testing.assert_allclose(res.lengths, robot.lengths, rtol=0, atol=1e-8)
-        assert res.status is ccik.Status.CONVERGED
         assert res.error < 1e-8
         assert res.length_error < 1e-8
-    failed = ~batch.success
-    assert np.all(batch.status[failed] != ccik.Status.CONVERGED)
 
 
 def near_solution_errors(method: str, beta: float, n: int = 4, seed: int = 0,
@@ -121,7 +147,8 @@ def near_solution_errors(method: str, beta: float, n: int = 4, seed: int = 0,
     kappa0 = x_star[0, :n] + offset * rng.normal(size=n)
     phi0 = x_star[0, n:] + offset * rng.normal(size=n)
     res = ccik.solve(robot, targets[0], method, kappa0=kappa0, phi0=phi0, beta=beta,
-                     length_ratio=1.0 - offset, max_iter=60, tol=1e-14, history=True)
+                     length_ratio=1.0 - offset, max_iter=60, tol=1e-14, history=True,
+                     **PAPER_CONVENTIONS)
     assert res.history is not None
     return res.history.error
 
@@ -165,7 +192,7 @@ def test_damped_steps_converge_linearly_at_one_minus_beta(method: str, beta: flo
 def test_first_hits_are_ordered_and_consistent() -> None:
     robot = paper_case.robot()
     res = ccik.solve(robot, paper_case.target(), "jacobian", tols=[1e-4, 1e-6], tol=1e-8,
-                     history=True)
+                     history=True, **PAPER_CONVENTIONS)
     assert res.success
     assert list(res.first_hit) == [1e-4, 1e-6, 1e-8]
     hits = [res.first_hit[t] for t in (1e-4, 1e-6, 1e-8)]
@@ -193,7 +220,8 @@ def test_vvl_pose_hit_precedes_length_restoration() -> None:
 def test_non_convergence_is_a_result() -> None:
     robot = paper_case.robot()
     res = ccik.solve(robot, paper_case.target(), "jacobian",
-                     kappa0=paper_case.KAPPA / 2, phi0=paper_case.PHI + np.pi)
+                     kappa0=paper_case.KAPPA / 2, phi0=paper_case.PHI + np.pi,
+                     **PAPER_CONVENTIONS)
     assert res.status is ccik.Status.MAX_ITERATIONS
     assert not res.success
     assert res.iterations == 500

@@ -16,6 +16,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import ccik
+from ccik.solvers.options import PAPER_CONVENTIONS
 from ccik.study.chunks import chunk_joints, plan
 from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import PRESETS, Protocol
@@ -56,6 +57,9 @@ def test_presets() -> None:
     ({"tolerances": ()}, "tolerances must not be empty"),
     ({"tolerances": (1e-4, -1.0)}, "tolerances entry"),
     ({"beta": 3.0}, "beta"),
+    ({"segment_lengths": ()}, "segment_lengths must not be empty"),
+    ({"segment_lengths": (1.0, -2.0, 1.0, 1.0)}, "segment_lengths entry"),
+    ({"segment_lengths": (0.3, 0.2)}, r"at least max\(segments\) = 4; got 2"),
 ])
 def test_bad_protocols(changes: dict[str, object], pattern: str) -> None:
     with pytest.raises(ccik.CcikError, match=pattern):
@@ -96,7 +100,8 @@ def test_rows_match_solve_batch_on_the_same_targets(tmp_path: Path) -> None:
     np.testing.assert_array_equal(np.stack(list(mine.target_theta)), theta)
     for limit in SMALL.iteration_limits:
         for j, tol in enumerate(SMALL.tolerances):
-            direct = ccik.solve_batch(robot, robot.fk(theta, phi), "vvl", max_iter=limit, tol=tol)
+            direct = ccik.solve_batch(robot, robot.fk(theta, phi), "vvl", max_iter=limit, tol=tol,
+                                      **PAPER_CONVENTIONS)
             hit = np.stack(list(mine.first_hit))[:, j]
             np.testing.assert_array_equal((hit >= 0) & (hit <= limit), direct.success)
     assert store.is_complete(key)
@@ -206,3 +211,26 @@ def test_unreachable_dask_address_fails_fast_and_touches_nothing(tmp_path: Path)
                   show_progress=False)
     assert time.monotonic() - start < 30
     assert not (tmp_path / "x").exists()
+
+
+def test_study_in_other_units(tmp_path: Path) -> None:
+    """--length 0.125 (a power of two, so exact): the same rows as L = 1 with every
+    length scaled, curvatures inversely; per-segment lengths take the first n."""
+    s = 0.125
+    run_local(SMALL, tmp_path / "unit", chunk=30)
+    run_local(SMALL.replace(segment_lengths=(s,)), tmp_path / "small", chunk=30)
+    a, b = stored_rows(tmp_path / "unit"), stored_rows(tmp_path / "small")
+    same = ["iterations", "first_hit", "pose_first_hit", "success", "error", "rotation_error",
+            "max_bending", "final_phi", "target_theta", "target_phi"]
+    for col in same:
+        left = a[col].map(lambda v: np.asarray(v).tobytes())
+        right = b[col].map(lambda v: np.asarray(v).tobytes())
+        assert (left == right).all(), col
+    for col, power in (("final_kappa", -1), ("final_lengths", 1), ("position_error", 1),
+                       ("length_error", 1)):
+        scaled = np.concatenate([np.atleast_1d(v) for v in a[col]]) * s ** power
+        np.testing.assert_array_equal(
+            scaled, np.concatenate([np.atleast_1d(v) for v in b[col]]), err_msg=col)
+    mixed = SMALL.replace(segment_lengths=(0.3, 0.25, 0.2, 0.15))
+    assert mixed.robot(2) == ccik.Robot([0.3, 0.25])
+    assert mixed.robot(4) == ccik.Robot([0.3, 0.25, 0.2, 0.15])

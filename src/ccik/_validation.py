@@ -123,6 +123,13 @@ def int_option(value: Any, name: str, *, low: int) -> int:
     return int(value)
 
 
+def bool_option(value: Any, name: str) -> bool:
+    """A True/False option (NumPy booleans accepted, numbers refused)."""
+    if not isinstance(value, bool | np.bool_):
+        raise InputTypeError(f"{name} must be True or False; got {value!r}")
+    return bool(value)
+
+
 def _preview(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."

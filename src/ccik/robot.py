@@ -21,8 +21,13 @@ class Robot:
     length ``l_i``; its bending angle is ``theta_i = kappa_i l_i``. Its strain
     twist is ``V_i = l_i [kappa_i R(phi_i) e_y ; e_z]`` and the end-effector
     pose is ``T_e = exp(V_1) ... exp(V_n)`` in the base frame, whose z axis
-    is the straight backbone. Any length unit works as long as it is used
-    consistently (the study uses L_i = 1).
+    is the straight backbone.
+
+    Any length unit works (metres, millimetres, L = 1) as long as targets use
+    the same one: the IK kernel works in lengths divided by
+    :attr:`length_unit`, so scaling a robot and its targets by s scales the
+    solution's lengths by s and its curvatures by 1/s and changes nothing
+    else, and the default tolerances are relative to :attr:`total_length`.
 
     Methods taking ``kappa``, ``phi`` (and ``lengths``) accept arrays of
     shape ``(..., n)`` with broadcastable leading batch axes. ``lengths=None``
@@ -42,6 +47,18 @@ class Robot:
     def lengths(self) -> FloatArray:
         """Nominal segment lengths ``L`` (n,), read-only."""
         return self._lengths
+
+    @property
+    def total_length(self) -> float:
+        """Sum of the nominal lengths: the robot's size, the reference of the default
+        position tolerance of the IK."""
+        return float(self._lengths.sum())
+
+    @property
+    def length_unit(self) -> float:
+        """Mean nominal segment length: the unit in which the IK kernel measures lengths
+        (1 for the paper's unit segments, where its e_V is unchanged)."""
+        return float(self._lengths.mean())
 
     @property
     def n_segments(self) -> int:

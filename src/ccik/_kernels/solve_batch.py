@@ -13,24 +13,29 @@ from ccik._kernels.solver import solve_one
 
 
 @njit(cache=True)
-def _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tols,
-                  success_tol, x_out, first_hit, pose_first_hit, history, status,
-                  iterations, error, length_error, params):
+def _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, thresholds,
+                  x_out, first_hit, pose_first_hit, history, status, iterations, measures,
+                  params):
     h = history[t] if history.shape[1] > 0 else history[0]
-    st, it, err, lerr = solve_one(
-        method, L, targets[t], x0[t], beta, damping, rcond, max_iter, tols, success_tol,
+    st, it, err, lerr, pos, rot = solve_one(
+        method, L, targets[t], x0[t], beta, damping, rcond, max_iter, thresholds,
         x_out[t], first_hit[t], pose_first_hit[t], h, params)
     status[t] = st
     iterations[t] = it
-    error[t] = err
-    length_error[t] = lerr
+    measures[t, 0] = err
+    measures[t, 1] = lerr
+    measures[t, 2] = pos
+    measures[t, 3] = rot
 
 
 @njit(cache=True, parallel=True)
-def solve_parallel(method, L, targets, x0, beta, damping, rcond, max_iter, tols, success_tol,
-                   x_out, first_hit, pose_first_hit, history, status, iterations, error,
-                   length_error, params, n_items):
+def solve_parallel(method, L, targets, x0, beta, damping, rcond, max_iter, thresholds,
+                   x_out, first_hit, pose_first_hit, history, status, iterations, measures,
+                   params, n_items):
     """Solve every target; outputs are (N, ...) arrays filled in place.
+
+    ``measures`` (N, 4) receives ``[e_V, length error, position error, rotation
+    error]`` of each returned configuration.
 
     ``history`` is (N, max_iter + 1, 3n + 1), or (1, 0, 3n + 1) for none.
     Targets are dealt round-robin to ``n_items`` work items (a few per
@@ -39,17 +44,17 @@ def solve_parallel(method, L, targets, x0, beta, damping, rcond, max_iter, tols,
     n_targets = targets.shape[0]
     for item in prange(n_items):
         for t in range(item, n_targets, n_items):
-            _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tols,
-                          success_tol, x_out, first_hit, pose_first_hit, history, status,
-                          iterations, error, length_error, params)
+            _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter,
+                          thresholds, x_out, first_hit, pose_first_hit, history, status,
+                          iterations, measures, params)
 
 
 @njit(cache=True)
-def solve_serial(method, L, targets, x0, beta, damping, rcond, max_iter, tols, success_tol,
-                 x_out, first_hit, pose_first_hit, history, status, iterations, error,
-                 length_error, params):
+def solve_serial(method, L, targets, x0, beta, damping, rcond, max_iter, thresholds,
+                 x_out, first_hit, pose_first_hit, history, status, iterations, measures,
+                 params):
     """As :func:`solve_parallel`, on the calling thread."""
     for t in range(targets.shape[0]):
-        _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, tols,
-                      success_tol, x_out, first_hit, pose_first_hit, history, status,
-                      iterations, error, length_error, params)
+        _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, thresholds,
+                      x_out, first_hit, pose_first_hit, history, status, iterations,
+                      measures, params)

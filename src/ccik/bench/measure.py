@@ -22,6 +22,7 @@ import numpy as np
 
 import ccik
 from ccik.bench import numpy_baseline
+from ccik.solvers.options import PAPER_CONVENTIONS
 from ccik.study.sampling import joint_space_samples, targets_from_joints
 
 T = TypeVar("T")
@@ -61,10 +62,13 @@ class KernelTiming:
 
 def time_kernel(robot: ccik.Robot, targets: np.ndarray, method: str, *, threads: int = 1,
                 repeats: int = 3) -> KernelTiming:
-    """Best-of-``repeats`` wall time of ``solve_batch`` per iteration, on ``threads`` threads."""
-    ccik.solve_batch(robot, targets[:2], method, threads=threads)  # compile / load
+    """Best-of-``repeats`` wall time of ``solve_batch`` per iteration, on ``threads`` threads,
+    with the paper's criterion (as the NumPy baseline)."""
+    ccik.solve_batch(robot, targets[:2], method, threads=threads,
+                     **PAPER_CONVENTIONS)  # compile / load
     best, batch = best_of(repeats, lambda: ccik.solve_batch(robot, targets, method,
-                                                            threads=threads))
+                                                            threads=threads,
+                                                            **PAPER_CONVENTIONS))
     iters = int(batch.iterations.sum())
     return KernelTiming(best / max(iters, 1) * 1e6 * threads, iters, batch.success_rate)
 
@@ -83,7 +87,7 @@ class BaselineTiming:
 def time_baseline(robot: ccik.Robot, targets: np.ndarray, method: str,
                   repeats: int = 3) -> BaselineTiming:
     """Best-of-``repeats`` wall time per iteration of :mod:`ccik.bench.numpy_baseline`."""
-    kernel = ccik.solve_batch(robot, targets, method)
+    kernel = ccik.solve_batch(robot, targets, method, **PAPER_CONVENTIONS)
     best, iters = best_of(repeats, lambda: [numpy_baseline.solve(robot.lengths, t, method)[0]
                                             for t in targets])
     total = sum(iters)

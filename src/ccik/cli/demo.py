@@ -12,7 +12,7 @@ from rich.table import Table
 
 import ccik
 from ccik import paper_case
-from ccik.solvers.options import DEFAULT_BETA
+from ccik.solvers.options import DEFAULT_BETA, PAPER_CONVENTIONS
 
 # A start bending the other way: half the target curvatures in the opposite
 # planes (the paper's Fig. "mechanism" (c): "the initial guess is oriented in
@@ -64,14 +64,14 @@ def solve_table(console: Console) -> None:
     """Solve the validation target with every method from two starts."""
     robot, target = paper_case.robot(), paper_case.target()
     starts = (("straight", None, None), ("opposite", OPPOSITE_KAPPA0, OPPOSITE_PHI0))
-    table = Table(title="\nIK of the validation target (beta 0.5, tol 1e-8, at most 500 "
-                        "iterations; vvl lengths start at L/3)")
+    table = Table(title="\nIK of the validation target (the paper's criterion e_V < 1e-8, beta "
+                        "0.5, at most 500 iterations; vvl lengths start at L/3)")
     for col in ("start", "method", "status", "iterations", "final e_V",
                 "max |l-L|", "max |kappa l|", "coiled"):
         table.add_column(col, justify="left" if col in ("start", "method", "status") else "right")
     for label, kappa0, phi0 in starts:
         for name in ccik.method_names():
-            res = ccik.solve(robot, target, name, kappa0=kappa0, phi0=phi0)
+            res = ccik.solve(robot, target, name, kappa0=kappa0, phi0=phi0, **PAPER_CONVENTIONS)
             table.add_row(label, name, res.status.name, str(res.iterations), f"{res.error:.3g}",
                           f"{res.length_error:.3g}", f"{res.max_bending:.3g}",
                           "yes" if res.coiled else "no")

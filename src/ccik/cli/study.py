@@ -40,6 +40,9 @@ class StudyCommand:
     """Numbers of segments, e.g. --segments 2 3 4."""
     methods: tuple[str, ...] | None = None
     """IK methods, e.g. --methods jacobian vvl."""
+    length: tuple[float, ...] | None = None
+    """Segment lengths in any unit: one for every segment (e.g. --length 0.04) or one per
+    segment (--length 0.3 0.25 0.2; the n-segment robot takes the first n). Default 1."""
     beta: float | None = None
     """Step factor."""
     theta_range: tuple[float, float] | None = None
@@ -65,6 +68,7 @@ class StudyCommand:
         """The preset with the overrides applied (validated)."""
         changes = {k: v for k, v in (("groups", self.groups), ("trials", self.trials),
                                      ("segments", self.segments), ("methods", self.methods),
+                                     ("segment_lengths", self.length),
                                      ("beta", self.beta), ("theta_range", self.theta_range),
                                      ("seed", self.seed)) if v is not None}
         return PRESETS[self.preset].replace(**changes)

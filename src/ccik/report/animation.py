@@ -10,6 +10,7 @@ from matplotlib.animation import FuncAnimation, PillowWriter
 import ccik
 from ccik import paper_case
 from ccik.report.style import FAILURE_COLOR, TARGET_COLOR, method_color, new_figure, styled
+from ccik.solvers.options import PAPER_CONVENTIONS
 
 
 @styled
@@ -22,7 +23,7 @@ def ik_animation(path: Path, method: str = "vvl", beta: float = 0.5, frames: int
     virtual lengths. Returns the traced result.
     """
     robot, target = paper_case.robot(), paper_case.target()
-    res = ccik.solve(robot, target, method, beta=beta, history=True)
+    res = ccik.solve(robot, target, method, beta=beta, history=True, **PAPER_CONVENTIONS)
     h = res.history
     assert h is not None
     count = min(frames, res.iterations + 1)

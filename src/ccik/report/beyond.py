@@ -67,7 +67,7 @@ def study_targets(data: StudyData, n: int, count: int) -> np.ndarray:
     """The first ``count`` stored targets of (n, group 0), as poses."""
     runs = data.runs(n, data.protocol.methods[0])
     pick = np.flatnonzero(runs.group == 0)[:count]
-    robot = ccik.Robot(np.full(n, data.protocol.segment_length))
+    robot = data.protocol.robot(n)
     return targets_from_joints(robot, runs.theta[pick], runs.phi[pick])
 
 
@@ -86,7 +86,7 @@ def ablation(data: StudyData, count: int) -> dict[tuple[str, int], Outcome]:
     p = data.protocol
     out = {}
     for n in p.segments:
-        robot = ccik.Robot(np.full(n, p.segment_length))
+        robot = p.robot(n)
         targets = study_targets(data, n, count)
         for v in VARIANTS:
             out[(v.label, n)] = _run(data, robot, targets, v.method, v.options)
@@ -100,12 +100,32 @@ def harder_targets(data: StudyData, count: int,
     p = data.protocol
     out = {}
     for n in p.segments:
-        robot = ccik.Robot(np.full(n, p.segment_length))
+        robot = p.robot(n)
         rng = np.random.default_rng(np.random.SeedSequence(p.seed, spawn_key=(n, 9999)))
         theta, phi = joint_space_samples(rng, count, n, theta_range, p.phi_range)
         targets = targets_from_joints(robot, theta, phi)
         for method in p.methods:
             out[(method, n)] = _run(data, robot, targets, method, {})
+    return out
+
+
+SCALES = (1e-3, 0.04, 1.0, 1e3)
+"""Factors applied to the study's segment lengths in the scale table."""
+
+
+def by_scale(data: StudyData, count: int) -> dict[tuple[float, int], Outcome]:
+    """lm on the first ``count`` stored targets per n, the robot and targets scaled by
+    each of :data:`SCALES` (the protocol's options, so at scale 1 it is the study)."""
+    p = data.protocol
+    out = {}
+    for n in p.segments:
+        base = p.robot(n)
+        runs = data.runs(n, p.methods[0])
+        pick = np.flatnonzero(runs.group == 0)[:count]
+        for s in SCALES:
+            robot = ccik.Robot(base.lengths * s)
+            targets = targets_from_joints(robot, runs.theta[pick], runs.phi[pick])
+            out[(s, n)] = _run(data, robot, targets, "lm", {})
     return out
 
 
@@ -170,5 +190,28 @@ def section(data: StudyData, count: int) -> list[str]:
             coil = "-" if math.isnan(o.coiled_solutions) else f"{o.coiled_solutions:.0f}"
             cells.append(f"{o.within_100:.1f} / {o.within_500:.2f} / {med} / {coil}")
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    lines.append("")
+    lines += _scale_section(data, count)
+    return lines
+
+
+def _scale_section(data: StudyData, count: int) -> list[str]:
+    ns = list(data.protocol.segments)
+    table = by_scale(data, count)
+    lines = ["### Any length unit", "",
+             f"lm on the first {count} stored targets of group 0 per n, with the robot and "
+             "its targets scaled by s (segment lengths s times the study's): the kernel works "
+             "in lengths divided by the mean segment length, so a robot in metres, "
+             "millimetres or unit lengths takes the same iterations. Success within 100 / 500 "
+             "iterations [%] and median iterations:", "",
+             "| scale s | " + " | ".join(f"n = {n}" for n in ns) + " |",
+             "| --- | " + " | ".join("---" for _ in ns) + " |"]
+    for s in SCALES:
+        cells = []
+        for n in ns:
+            o = table[(s, n)]
+            med = "-" if math.isnan(o.median_iterations) else f"{o.median_iterations:.0f}"
+            cells.append(f"{o.within_100:.1f} / {o.within_500:.2f} / {med}")
+        lines.append(f"| {s:g} | " + " | ".join(cells) + " |")
     lines.append("")
     return lines

@@ -9,6 +9,7 @@ import numpy as np
 import ccik
 from ccik import paper_case
 from ccik.cli.demo import OPPOSITE_KAPPA0, OPPOSITE_PHI0
+from ccik.solvers.options import PAPER_CONVENTIONS
 
 BETAS = (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
 """Step factors of the sensitivity table (the paper does not give its beta)."""
@@ -29,12 +30,14 @@ def mechanism_runs(beta: float = 0.5) -> list[CaseRun]:
     robot, target = paper_case.robot(), paper_case.target()
     return [
         CaseRun("jacobian, straight start", "jacobian",
-                ccik.solve(robot, target, "jacobian", beta=beta, history=True)),
+                ccik.solve(robot, target, "jacobian", beta=beta, history=True,
+                           **PAPER_CONVENTIONS)),
         CaseRun("jacobian, start bending away", "jacobian",
                 ccik.solve(robot, target, "jacobian", kappa0=OPPOSITE_KAPPA0,
-                           phi0=OPPOSITE_PHI0, beta=beta, history=True)),
+                           phi0=OPPOSITE_PHI0, beta=beta, history=True, **PAPER_CONVENTIONS)),
         CaseRun("vvl, straight start, lengths L/3", "vvl",
-                ccik.solve(robot, target, "vvl", beta=beta, history=True)),
+                ccik.solve(robot, target, "vvl", beta=beta, history=True,
+                           **PAPER_CONVENTIONS)),
     ]
 
 
@@ -42,7 +45,8 @@ def beta_sweep(methods: tuple[str, ...], betas: tuple[float, ...] = BETAS,
                ) -> dict[tuple[str, float], ccik.IKResult]:
     """Every method from the straight start at each beta (tol 1e-8, 500 iterations)."""
     robot, target = paper_case.robot(), paper_case.target()
-    return {(m, b): ccik.solve(robot, target, m, beta=b) for m in methods for b in betas}
+    return {(m, b): ccik.solve(robot, target, m, beta=b, **PAPER_CONVENTIONS)
+            for m in methods for b in betas}
 
 
 def first_coiled(result: ccik.IKResult) -> int | None:
@@ -60,5 +64,5 @@ def perturbed_starts(method: str, beta: float = 0.5, count: int = 8,
     differences of the start."""
     robot, target = paper_case.robot(), paper_case.target()
     rng = np.random.default_rng(20251213)
-    return [ccik.solve(robot, target, method, beta=beta,
-                       phi0=size * rng.standard_normal(4)) for _ in range(count)]
+    return [ccik.solve(robot, target, method, beta=beta, phi0=size * rng.standard_normal(4),
+                       **PAPER_CONVENTIONS) for _ in range(count)]

@@ -90,8 +90,8 @@ def _protocol_section(data: StudyData) -> list[str]:
     lines = [
         "## Protocol", "",
         "| field | value |", "| --- | --- |",
-        f"| segments n | {', '.join(map(str, p.segments))}, each of length L = "
-        f"{p.segment_length:g} |",
+        f"| segments n | {', '.join(map(str, p.segments))}, lengths L = "
+        f"{_lengths_text(p.segment_lengths)} |",
         f"| methods | {', '.join(p.methods)} |",
         f"| trials | {p.groups} groups x {p.trials:,} per n ({p.solves:,} solves) |",
         f"| targets | FK of theta_i ~ U({p.theta_range[0]:.4g}, {p.theta_range[1]:.4g}) rad, "
@@ -108,6 +108,12 @@ def _protocol_section(data: StudyData) -> list[str]:
         f"| seed | {p.seed} |", "",
     ]
     return lines
+
+
+def _lengths_text(lengths: tuple[float, ...]) -> str:
+    if len(lengths) == 1:
+        return f"{lengths[0]:g} for every segment"
+    return "[" + ", ".join(f"{v:g}" for v in lengths) + "] (the first n for n segments)"
 
 
 def _claims_section(claims: list[Claim], data: StudyData) -> list[str]:
@@ -231,7 +237,9 @@ def write_report(root: Path, *, figures: bool = True) -> Path:
               "- The paper's printed V^kappa (eq. vk) has kappa^-1 where kappa^-2 is right, and "
               "its kappa -> 0 limit is -(l^2/2) R(phi) e_x, not 0; ccik uses the corrected form "
               "(checked against finite differences).",
-              "- e_V adds radians and lengths; with L = 1 both are of order one.",
+              "- e_V adds radians and lengths: ccik measures lengths in units of the robot's "
+              "mean segment length (`Robot.length_unit`), which is the paper's e_V for unit "
+              "segments and makes every method independent of the unit of length.",
               f"- Every run goes to {p.max_iter} iterations (or until every tolerance is met); "
               "the success at a smaller limit is read from the first iteration at which the "
               "tolerance was met, so it is exactly what a run stopped at that limit would give.",

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
-from ccik._validation import int_option, real_option
+from ccik._validation import bool_option, int_option, real_option
 from ccik.errors import InputTypeError, InvalidOptionError
+from ccik.robot import Robot
 from ccik.solvers.methods import Method, get_method
 
 DEFAULT_BETA = 0.5
@@ -26,6 +28,20 @@ DEFAULT_BENDING_LIMIT = 2.0 * math.pi
 DEFAULT_LM_SCALE = 0.1
 DEFAULT_LM_FLOOR = 1e-12
 DEFAULT_RESTART_RANGE = math.pi
+DEFAULT_CRITERION = "tip"
+DEFAULT_BEST_ITERATE = True
+DEFAULT_CANONICAL = True
+
+PAPER_CONVENTIONS: Mapping[str, Any] = MappingProxyType(
+    {"criterion": "twist", "best_iterate": False, "canonical": False})
+"""Options that make a run follow the paper's conventions: success by ``e_V < tol``
+and the raw last iterate returned. The study, the report's validation case, the
+demo and the benchmark's comparison with NumPy use them."""
+
+CRITERIA = ("tip", "twist")
+"""Success criteria: ``"tip"``, the tip's position and rotation errors within
+``position_tol`` [length] and ``rotation_tol`` [rad]; ``"twist"``, the paper's
+``e_V < tol`` with lengths in units of the robot's length unit."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +62,11 @@ class SolveOptions:
     lm_scale: float = DEFAULT_LM_SCALE
     lm_floor: float = DEFAULT_LM_FLOOR
     restart_range: float = DEFAULT_RESTART_RANGE
+    criterion: str = DEFAULT_CRITERION
+    position_tol: float | None = None
+    rotation_tol: float | None = None
+    best_iterate: bool = DEFAULT_BEST_ITERATE
+    canonical: bool = DEFAULT_CANONICAL
 
     @classmethod
     def create(cls, method: str, *, beta: float, damping: float, length_ratio: float,
@@ -53,7 +74,10 @@ class SolveOptions:
                rcond: float, seed: int = DEFAULT_SEED, patience: int = DEFAULT_PATIENCE,
                bending_limit: float = DEFAULT_BENDING_LIMIT,
                lm_scale: float = DEFAULT_LM_SCALE, lm_floor: float = DEFAULT_LM_FLOOR,
-               restart_range: float = DEFAULT_RESTART_RANGE) -> SolveOptions:
+               restart_range: float = DEFAULT_RESTART_RANGE,
+               criterion: str = DEFAULT_CRITERION, position_tol: float | None = None,
+               rotation_tol: float | None = None, best_iterate: bool = DEFAULT_BEST_ITERATE,
+               canonical: bool = DEFAULT_CANONICAL) -> SolveOptions:
         """Check every option and build the options (raises a :class:`ccik.CcikError`)."""
         m = get_method(method)
         b = real_option(beta, "beta", low=0.0, high=2.0)
@@ -74,12 +98,58 @@ class SolveOptions:
             raise InvalidOptionError("lm_scale and lm_floor cannot both be 0 (lm would take "
                                      "undamped steps at singular configurations)")
         rrange = real_option(restart_range, "restart_range", low=0.0)
+        if criterion not in CRITERIA:
+            raise InvalidOptionError(f"criterion must be one of {', '.join(map(repr, CRITERIA))}; "
+                                     f"got {criterion!r}")
+        ptol = None if position_tol is None else real_option(position_tol, "position_tol",
+                                                             low=0.0)
+        rtol = None if rotation_tol is None else real_option(rotation_tol, "rotation_tol",
+                                                             low=0.0)
+        if criterion == "twist" and (ptol is not None or rtol is not None):
+            raise InvalidOptionError("position_tol and rotation_tol apply to criterion 'tip'; "
+                                     "criterion 'twist' tests e_V < tol")
         return cls(m, b, lam, ratio, iters, t, _recorded_tolerances(tols, t), rc, sd, pat, bend,
-                   scale, floor, rrange)
+                   scale, floor, rrange, criterion, ptol, rtol,
+                   bool_option(best_iterate, "best_iterate"),
+                   bool_option(canonical, "canonical"))
 
-    @property
-    def params_array(self) -> np.ndarray:
-        """Method-specific options in the kernel's ``PARAM_*`` layout."""
+    def success_tolerances(self, robot: Robot) -> tuple[float | None, float | None]:
+        """``(position_tol, rotation_tol)`` of the tip criterion for ``robot``
+        (defaults ``tol * robot.total_length`` and ``tol``), or ``(None, None)``
+        for the twist criterion."""
+        if self.criterion == "twist":
+            return None, None
+        ptol = self.tol * robot.total_length if self.position_tol is None else self.position_tol
+        rtol = self.tol if self.rotation_tol is None else self.rotation_tol
+        return ptol, rtol
+
+    def thresholds(self, robot: Robot) -> np.ndarray:
+        """Bounds (len(tols), 4) of the kernel's convergence test for ``robot``.
+
+        Columns are the kernel's ``BOUND_*`` (e_V, position, rotation,
+        lengths). Row k belongs to ``tols[k]``: with the tip criterion the
+        success bounds ``position_tol``, ``rotation_tol`` scaled by
+        ``tols[k] / tol`` (the row of ``tol`` holds them exactly), the lengths
+        bounded like the position; with the twist criterion ``e_V < tols[k]``
+        and ``max |l - L| < tols[k] * robot.length_unit``.
+        """
+        from ccik._kernels import solver as kernel
+
+        out = np.full((len(self.tols), kernel.N_BOUNDS), np.inf)
+        ptol, rtol = self.success_tolerances(robot)
+        for k, t in enumerate(self.tols):
+            if ptol is None or rtol is None:
+                out[k, kernel.BOUND_TWIST] = t
+                out[k, kernel.BOUND_LENGTHS] = t * robot.length_unit
+                continue
+            ratio = 1.0 if t == self.tol else t / self.tol
+            out[k, kernel.BOUND_POSITION] = ptol if ratio == 1.0 else ptol * ratio
+            out[k, kernel.BOUND_ROTATION] = rtol if ratio == 1.0 else rtol * ratio
+            out[k, kernel.BOUND_LENGTHS] = out[k, kernel.BOUND_POSITION]
+        return out
+
+    def params_array(self, robot: Robot) -> np.ndarray:
+        """Options in the kernel's ``PARAM_*`` layout, for ``robot``."""
         from ccik._kernels import solver as kernel
 
         out = np.zeros(kernel.N_PARAMS)
@@ -89,6 +159,10 @@ class SolveOptions:
         out[kernel.PARAM_LM_SCALE] = self.lm_scale
         out[kernel.PARAM_LM_FLOOR] = self.lm_floor
         out[kernel.PARAM_RESTART_RANGE] = self.restart_range
+        out[kernel.PARAM_LENGTH_UNIT] = robot.length_unit
+        out[kernel.PARAM_MAIN_TOL] = self.tols.index(self.tol)
+        out[kernel.PARAM_BEST] = float(self.best_iterate)
+        out[kernel.PARAM_CANONICAL] = float(self.canonical)
         return out
 
     @property

@@ -55,17 +55,29 @@ class IKResult:
     lengths: FloatArray
     """(n,) final segment lengths (equal to L unless the method varies them)."""
     success: bool
-    """Final ``e_V < tol`` and ``max |l - L| < tol``."""
+    """The returned configuration meets the success criterion (see ``criterion``)."""
     status: Status
     """How the run ended."""
     iterations: int
     """Number of steps taken."""
     error: float
-    """Final pose error e_V."""
+    """Pose error e_V of the returned configuration, lengths in units of the robot's
+    ``length_unit`` (dimensionless; the paper's e_V for unit segments)."""
     length_error: float
-    """Final ``max |l - L|``."""
+    """``max |l - L|`` of the returned configuration [length]."""
+    position_error: float
+    """``|p_D - p_e|``, distance of the tip from the target position [length]."""
+    rotation_error: float
+    """Angle of ``R_D R_e^T``, the tip's rotation from the target [rad]."""
+    criterion: str
+    """``"tip"`` (position and rotation tolerances) or ``"twist"`` (the paper's e_V)."""
     tol: float
-    """Tolerance of the success criterion."""
+    """Relative tolerance of the success criterion."""
+    position_tol: float | None
+    """Tip criterion: success needs ``position_error < position_tol`` [length]
+    (and ``length_error`` below it); None for the twist criterion."""
+    rotation_tol: float | None
+    """Tip criterion: success needs ``rotation_error < rotation_tol`` [rad]."""
     first_hit: Mapping[float, int | None]
     """Per recorded tolerance: first iteration meeting the success criterion, or None."""
     pose_first_hit: Mapping[float, int | None]
@@ -94,12 +106,19 @@ class BatchHistory:
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Outcome of :func:`ccik.solve_batch`: arrays over N targets."""
+    """Outcome of :func:`ccik.solve_batch`: arrays over N targets (the fields of
+    :class:`IKResult`, one row per target)."""
 
     method: str
+    criterion: str
+    """``"tip"`` or ``"twist"``, as in :class:`IKResult`."""
     tol: float
     tols: tuple[float, ...]
     """Recorded tolerances: the columns of ``first_hit`` and ``pose_first_hit``."""
+    position_tol: float | None
+    """Tip criterion's position tolerance [length], None for the twist criterion."""
+    rotation_tol: float | None
+    """Tip criterion's rotation tolerance [rad], None for the twist criterion."""
     kappa: FloatArray
     """(N, n) final curvatures."""
     phi: FloatArray
@@ -113,9 +132,13 @@ class BatchResult:
     iterations: IntArray
     """(N,) steps taken."""
     error: FloatArray
-    """(N,) final e_V."""
+    """(N,) e_V of the returned configurations (dimensionless)."""
     length_error: FloatArray
-    """(N,) final max |l - L|."""
+    """(N,) max |l - L| [length]."""
+    position_error: FloatArray
+    """(N,) tip position errors [length]."""
+    rotation_error: FloatArray
+    """(N,) tip rotation errors [rad]."""
     max_bending: FloatArray
     """(N,) final max |kappa_i l_i| [rad]."""
     coiled: BoolArray
@@ -158,7 +181,12 @@ class BatchResult:
             iterations=int(self.iterations[i]),
             error=float(self.error[i]),
             length_error=float(self.length_error[i]),
+            position_error=float(self.position_error[i]),
+            rotation_error=float(self.rotation_error[i]),
+            criterion=self.criterion,
             tol=self.tol,
+            position_tol=self.position_tol,
+            rotation_tol=self.rotation_tol,
             first_hit=hits_mapping(self.tols, self.first_hit[i]),
             pose_first_hit=hits_mapping(self.tols, self.pose_first_hit[i]),
             max_bending=float(self.max_bending[i]),

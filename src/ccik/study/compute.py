@@ -10,7 +10,7 @@ from ccik.study.chunks import ChunkKey, chunk_joints
 from ccik.study.protocol import Protocol
 from ccik.study.sampling import targets_from_joints
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 
 def _lists(values: np.ndarray, dtype: pa.DataType) -> pa.ListArray:
@@ -28,7 +28,7 @@ def solve_chunk(protocol: Protocol, key: ChunkKey, threads: int | None = None) -
     ccik's criterion (pose and lengths) and the paper's (pose only).
     """
     n = key.n_segments
-    robot = ccik.Robot(np.full(n, protocol.segment_length))
+    robot = protocol.robot(n)
     theta, phi = chunk_joints(protocol, key)
     targets = targets_from_joints(robot, theta, phi)
     trials = np.arange(key.start, key.stop, dtype=np.int32)
@@ -50,6 +50,8 @@ def solve_chunk(protocol: Protocol, key: ChunkKey, threads: int | None = None) -
             "iterations": pa.array(res.iterations.astype(np.int32)),
             "error": pa.array(res.error),
             "length_error": pa.array(res.length_error),
+            "position_error": pa.array(res.position_error),
+            "rotation_error": pa.array(res.rotation_error),
             "max_bending": pa.array(res.max_bending),
             "coiled": pa.array(res.coiled),
             "first_hit": _lists(res.first_hit.astype(np.int32), pa.int32()),

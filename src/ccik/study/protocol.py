@@ -11,8 +11,11 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from ccik._validation import int_option, real_option
 from ccik.errors import InvalidOptionError
+from ccik.robot import Robot
 from ccik.solvers.methods import get_method
 from ccik.solvers.options import (
     DEFAULT_BENDING_LIMIT,
@@ -24,6 +27,7 @@ from ccik.solvers.options import (
     DEFAULT_PATIENCE,
     DEFAULT_RESTART_RANGE,
     DEFAULT_SEED,
+    PAPER_CONVENTIONS,
     SolveOptions,
 )
 
@@ -48,8 +52,10 @@ class Protocol:
 
     segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7)
     """Numbers of segments n."""
-    segment_length: float = 1.0
-    """Nominal length L_i of every segment (the paper's 1)."""
+    segment_lengths: tuple[float, ...] = (1.0,)
+    """Nominal segment lengths: one value for every segment (the paper's 1), or one per
+    segment, at least ``max(segments)`` of them (the n-segment robot takes the first n).
+    Any unit: the targets scale with the robot."""
     methods: tuple[str, ...] = ("jacobian", "dls", "vvl", "lm")
     """Registered IK methods to compare: the paper's three and ccik's lm (aliases such as
     ``auto`` are stored as the method they name)."""
@@ -97,11 +103,22 @@ class Protocol:
         object.__setattr__(self, "methods", resolved)
 
     def solve_options(self) -> dict[str, Any]:
-        """Keyword options of ``ccik.solve_batch`` for this protocol (tolerances aside)."""
+        """Keyword options of ``ccik.solve_batch`` for this protocol (tolerances aside).
+
+        The study applies the paper's criterion (``e_V < tol``, lengths in units
+        of the robot's length unit) and stores each method's raw last iterate
+        (no best-iterate selection, no canonical form), as the paper's methods
+        define them."""
         return {"beta": self.beta, "damping": self.damping, "length_ratio": self.length_ratio,
                 "max_iter": self.max_iter, "seed": self.lm_seed, "patience": self.lm_patience,
                 "bending_limit": self.lm_bending_limit, "lm_scale": self.lm_scale,
-                "lm_floor": self.lm_floor, "restart_range": self.lm_restart_range}
+                "lm_floor": self.lm_floor, "restart_range": self.lm_restart_range,
+                **PAPER_CONVENTIONS}
+
+    def robot(self, n: int) -> Robot:
+        """The n-segment robot of the study."""
+        lengths = self.segment_lengths
+        return Robot(np.full(n, lengths[0]) if len(lengths) == 1 else np.array(lengths[:n]))
 
     @property
     def max_iter(self) -> int:
@@ -154,7 +171,15 @@ def _range(values: tuple[float, float], name: str) -> None:
 
 def _check(p: Protocol) -> None:
     _positive_ints(p.segments, "segments", low=1)
-    real_option(p.segment_length, "segment_length", low=0.0)
+    if not p.segment_lengths:
+        raise InvalidOptionError("segment_lengths must not be empty")
+    for v in p.segment_lengths:
+        real_option(v, "segment_lengths entry", low=0.0)
+    if len(p.segment_lengths) > 1 and len(p.segment_lengths) < max(p.segments):
+        raise InvalidOptionError(
+            f"segment_lengths must hold one length for all segments or at least "
+            f"max(segments) = {max(p.segments)}; got {len(p.segment_lengths)}: "
+            f"{list(p.segment_lengths)}")
     if not p.methods:
         raise InvalidOptionError("methods must not be empty")
     for name in p.methods:

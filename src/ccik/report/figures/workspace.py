@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-import ccik
 from ccik.report.data import StudyData
 from ccik.report.style import FAILURE_COLOR, SUCCESS_COLOR, new_figure, styled
 
@@ -13,7 +12,7 @@ from ccik.report.style import FAILURE_COLOR, SUCCESS_COLOR, new_figure, styled
 def target_tips(data: StudyData, n: int, method: str) -> np.ndarray:
     """Tip positions (trials, 3) of the targets of (n, method)."""
     runs = data.runs(n, method)
-    robot = ccik.Robot(np.full(n, data.protocol.segment_length))
+    robot = data.protocol.robot(n)
     T = robot.fk(runs.theta / robot.lengths, runs.phi)
     return np.asarray(T[:, :3, 3])
 
