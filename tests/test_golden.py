@@ -1,0 +1,54 @@
+"""Bitwise regression against solves recorded before issue 11's reshape of the kernel.
+
+``tests/golden/golden.npz`` holds 840 solves (every method, n = 1..7, unit, mixed and
+millimetre lengths, straight and random starts, reachable and unreachable targets, the
+paper's conventions and ccik's, several options, some with history), recorded by
+``tests/golden/make_golden.py`` with the code of that time. Every result must be the
+same to the last bit.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import ccik
+
+GOLDEN = Path(__file__).parent / "golden" / "golden.npz"
+FIELDS = ("kappa", "phi", "lengths", "status", "iterations", "error", "length_error",
+          "position_error", "rotation_error", "first_hit", "pose_first_hit")
+
+with np.load(GOLDEN) as _data:
+    STORED = {k: _data[k] for k in _data.files}
+CASES: list[dict[str, Any]] = json.loads(str(STORED["cases"]))
+
+
+def solve_case(case: dict[str, Any]) -> ccik.BatchResult:
+    key = case["key"]
+    return ccik.solve_batch(ccik.Robot(STORED[f"{key}_robot_lengths"]), STORED[f"{key}_targets"],
+                            case["method"], kappa0=STORED[f"{key}_kappa0"],
+                            phi0=STORED[f"{key}_phi0"], history=case["history"],
+                            **case["options"])
+
+
+@pytest.mark.parametrize("method", ["jacobian", "dls", "vvl", "lm"])
+def test_results_are_bitwise_those_recorded(method: str) -> None:
+    cases = [c for c in CASES if c["method"] == method]
+    assert len(cases) >= 25
+    for case in cases:
+        batch = solve_case(case)
+        key = case["key"]
+        for field in FIELDS:
+            got = np.asarray(getattr(batch, field))
+            want = STORED[f"{key}_{field}"]
+            assert got.dtype == want.dtype, (case, field)
+            assert got.tobytes() == want.tobytes(), (case, field)
+        if case["history"]:
+            assert batch.history is not None
+            for part in ("kappa", "phi", "lengths", "error"):
+                got = getattr(batch.history, part)
+                assert got.tobytes() == STORED[f"{key}_history_{part}"].tobytes(), (case, part)
