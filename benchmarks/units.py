@@ -29,7 +29,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tests.oracles import fk_webster_jones, tip_errors
 
 import ccik
-from ccik.solvers.options import PAPER_CONVENTIONS
 from ccik.study.sampling import joint_space_samples
 
 TOL = 1e-8
@@ -78,7 +77,7 @@ def lm_table(count: int) -> None:
             robot = ccik.Robot(rule(n))
             theta, phi = joint_targets(n, count)
             targets = robot.fk(theta / robot.lengths, phi)
-            batch = ccik.solve_batch(robot, targets, tol=TOL)
+            batch = ccik.solve_batch(robot, targets, "auto", ccik.SolveOptions(tol=TOL))
             pos, rot = tip_error_arrays(robot, targets, batch)
             verified = batch.success & (pos <= TOL * robot.total_length) & (rot <= TOL)
             assert batch.position_tol is not None
@@ -122,7 +121,7 @@ def paper_table(count: int) -> None:
             for label in scales:
                 robot = ccik.Robot(ROBOTS[label](n))
                 targets = robot.fk(theta / robot.lengths, phi)
-                b = ccik.solve_batch(robot, targets, method, **PAPER_CONVENTIONS)
+                b = ccik.solve_batch(robot, targets, method, ccik.SolveOptions.paper())
                 rates.append(f"{100 * b.success_rate:.1f}")
                 iters.append(b.iterations)
             differ = max(int(np.sum(it != iters[0])) for it in iters[1:])

@@ -29,19 +29,20 @@ def assert_bitwise_equal(a: ccik.BatchResult, ia: int, b: ccik.BatchResult, ib: 
 @pytest.mark.parametrize("n", [2, 3, 5, 7])
 def test_result_independent_of_batch_size_position_and_threads(method: str, n: int) -> None:
     robot, targets = targets_for(n, 97, seed=n)
-    full = ccik.solve_batch(robot, targets, method, tols=[1e-4, 1e-6])
-    one_thread = ccik.solve_batch(robot, targets, method, tols=[1e-4, 1e-6], threads=1)
+    full = ccik.solve_batch(robot, targets, method, ccik.SolveOptions(tols=(1e-4, 1e-6)))
+    one_thread = ccik.solve_batch(robot, targets, method, ccik.SolveOptions(tols=(1e-4, 1e-6)),
+                                  threads=1)
     rng = np.random.default_rng(0)
     order = rng.permutation(len(targets))
-    shuffled = ccik.solve_batch(robot, targets[order], method, tols=[1e-4, 1e-6])
-    chunk = ccik.solve_batch(robot, targets[40:45], method, tols=[1e-4, 1e-6])
+    shuffled = ccik.solve_batch(robot, targets[order], method, ccik.SolveOptions(tols=(1e-4, 1e-6)))
+    chunk = ccik.solve_batch(robot, targets[40:45], method, ccik.SolveOptions(tols=(1e-4, 1e-6)))
     for i in range(len(targets)):
         assert_bitwise_equal(full, i, one_thread, i)
         assert_bitwise_equal(full, order[i], shuffled, i)
     for j in range(5):
         assert_bitwise_equal(full, 40 + j, chunk, j)
     for i in (0, 13, 96):
-        single = ccik.solve(robot, targets[i], method, tols=[1e-4, 1e-6])
+        single = ccik.solve(robot, targets[i], method, ccik.SolveOptions(tols=(1e-4, 1e-6)))
         got = full[i]
         for field in ("kappa", "phi", "lengths"):
             assert getattr(single, field).tobytes() == getattr(got, field).tobytes()
@@ -53,9 +54,10 @@ def test_result_independent_of_batch_size_position_and_threads(method: str, n: i
 
 def test_history_does_not_change_the_result() -> None:
     robot, targets = targets_for(4, 20, seed=1)
-    plain = ccik.solve_batch(robot, targets, "vvl", canonical=False, best_iterate=False)
-    traced = ccik.solve_batch(robot, targets, "vvl", history=True, canonical=False,
-                              best_iterate=False)
+    plain = ccik.solve_batch(robot, targets, "vvl",
+                             ccik.SolveOptions(canonical=False, best_iterate=False))
+    traced = ccik.solve_batch(robot, targets, "vvl",
+                              ccik.SolveOptions(canonical=False, best_iterate=False), history=True)
     assert traced.history is not None
     for i in range(20):
         assert_bitwise_equal(plain, i, traced, i)

@@ -27,12 +27,33 @@ with np.load(GOLDEN) as _data:
 CASES: list[dict[str, Any]] = json.loads(str(STORED["cases"]))
 
 
+# The cases store options as the keyword arguments of the API of the time.
+PARTS = {"damping": ("dls", "damping"), "length_ratio": ("vvl", "length_ratio"),
+         "seed": ("lm", "seed"), "patience": ("lm", "patience"),
+         "bending_limit": ("lm", "bending_limit"), "lm_scale": ("lm", "scale"),
+         "lm_floor": ("lm", "floor"), "restart_range": ("lm", "restart_range")}
+
+
+def case_options(recorded: dict[str, Any]) -> ccik.SolveOptions:
+    top: dict[str, Any] = {}
+    parts: dict[str, dict[str, Any]] = {"dls": {}, "vvl": {}, "lm": {}}
+    for key, value in recorded.items():
+        if key in PARTS:
+            part, name = PARTS[key]
+            parts[part][name] = value
+        else:
+            top[key] = tuple(value) if isinstance(value, list) else value
+    return ccik.SolveOptions(dls=ccik.DLSOptions(**parts["dls"]),
+                             vvl=ccik.VVLOptions(**parts["vvl"]),
+                             lm=ccik.LMOptions(**parts["lm"]), **top)
+
+
 def solve_case(case: dict[str, Any]) -> ccik.BatchResult:
     key = case["key"]
     return ccik.solve_batch(ccik.Robot(STORED[f"{key}_robot_lengths"]), STORED[f"{key}_targets"],
-                            case["method"], kappa0=STORED[f"{key}_kappa0"],
-                            phi0=STORED[f"{key}_phi0"], history=case["history"],
-                            **case["options"])
+                            case["method"], case_options(case["options"]),
+                            kappa0=STORED[f"{key}_kappa0"], phi0=STORED[f"{key}_phi0"],
+                            history=case["history"])
 
 
 @pytest.mark.parametrize("method", ["jacobian", "dls", "vvl", "lm"])

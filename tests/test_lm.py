@@ -8,7 +8,6 @@ from scipy.stats import kstest
 
 import ccik
 from ccik._kernels.counter_rng import uniform
-from ccik.solvers.options import PAPER_CONVENTIONS
 from tests.oracles import fk_expm, jacobian_fd, tip_errors
 from tests.solver_oracles import error_twist
 
@@ -38,8 +37,8 @@ def test_one_step_matches_numpy(start: str) -> None:
         for target in T:
             kappa0 = rng.uniform(-2, 2, n) if start == "random" else np.zeros(n)
             phi0 = rng.uniform(-np.pi, np.pi, n) if start == "random" else np.zeros(n)
-            res = ccik.solve(robot, target, "lm", kappa0=kappa0, phi0=phi0, max_iter=1,
-                             tol=1e-300, patience=0, **PAPER_CONVENTIONS)
+            one = ccik.SolveOptions.paper(max_iter=1, tol=1e-300, lm=ccik.LMOptions(patience=0))
+            res = ccik.solve(robot, target, "lm", one, kappa0=kappa0, phi0=phi0)
             V = error_twist(target, kappa0, phi0, robot.lengths)
             J = jacobian_fd(kappa0, phi0, robot.lengths)
             lam = 0.1 * 0.5 * float(V @ V) + 1e-12
@@ -53,7 +52,8 @@ def test_one_step_matches_numpy(start: str) -> None:
 
 def test_bending_stays_within_the_limit() -> None:
     robot, T = targets(4, 40, 2, theta_max=np.pi)
-    batch = ccik.solve_batch(robot, T, "lm", bending_limit=1.5, history=True)
+    batch = ccik.solve_batch(robot, T, "lm",
+                             ccik.SolveOptions(lm=ccik.LMOptions(bending_limit=1.5)), history=True)
     assert batch.history is not None
     bend = np.abs(batch.history.kappa * batch.history.lengths)
     assert np.nanmax(bend) <= 1.5 + 1e-12
@@ -62,22 +62,24 @@ def test_bending_stays_within_the_limit() -> None:
 
 def test_restarts_are_seeded_and_deterministic() -> None:
     robot, T = targets(2, 60, 3, theta_max=np.pi)
-    a = ccik.solve_batch(robot, T, "lm", seed=7)
-    b = ccik.solve_batch(robot, T[::-1], "lm", seed=7)
+    a = ccik.solve_batch(robot, T, "lm", ccik.SolveOptions(lm=ccik.LMOptions(seed=7)))
+    b = ccik.solve_batch(robot, T[::-1], "lm", ccik.SolveOptions(lm=ccik.LMOptions(seed=7)))
     np.testing.assert_array_equal(a.kappa, b.kappa[::-1])
-    c = ccik.solve_batch(robot, T, "lm", seed=8)
+    c = ccik.solve_batch(robot, T, "lm", ccik.SolveOptions(lm=ccik.LMOptions(seed=8)))
     restarted = a.iterations > 15  # those runs went through at least one restart
     assert restarted.any()
     assert not np.array_equal(a.iterations[restarted], c.iterations[restarted])
-    no_restarts = ccik.solve_batch(robot, T, "lm", patience=0, seed=7)
+    no_restarts = ccik.solve_batch(robot, T, "lm",
+                                   ccik.SolveOptions(lm=ccik.LMOptions(patience=0, seed=7)))
     assert no_restarts.success_rate <= a.success_rate
 
 
 def test_restart_configuration_range() -> None:
     robot, T = targets(3, 1, 4)
-    res = ccik.solve(robot, T[0], "lm", kappa0=[5.0, -5.0, 5.0], phi0=[0.0, 0.0, 0.0],
-                     patience=1, max_iter=3, restart_range=0.25, lm_floor=1e3, tol=1e-300,
-                     history=True)
+    options = ccik.SolveOptions(max_iter=3, tol=1e-300,
+                                lm=ccik.LMOptions(patience=1, restart_range=0.25, floor=1e3))
+    res = ccik.solve(robot, T[0], "lm", options, kappa0=[5.0, -5.0, 5.0],
+                     phi0=[0.0, 0.0, 0.0], history=True)
     assert res.history is not None
     bend = np.abs(res.history.kappa * res.history.lengths)
     assert np.all(bend[2:] <= 0.25 + 1e-12)  # restarted from |theta| <= 0.25 (tiny steps)
@@ -96,7 +98,7 @@ def test_lm_solves_reachable_targets(n: int) -> None:
     """Fresh seeded targets (not the study's): essentially every one is solved, and
     every reported solution reproduces its target with the lengths at L."""
     robot, T = targets(n, 300, 1000 + n)
-    batch = ccik.solve_batch(robot, T, "lm", tol=1e-8)
+    batch = ccik.solve_batch(robot, T, "lm", ccik.SolveOptions(tol=1e-8))
     assert batch.success_rate >= 0.99
     for i in np.flatnonzero(batch.success)[:25]:
         pos, rot = tip_errors(T[i], fk_expm(batch.kappa[i], batch.phi[i], batch.lengths[i]))
@@ -107,19 +109,19 @@ def test_lm_solves_reachable_targets(n: int) -> None:
 
 
 @pytest.mark.parametrize(("options", "pattern"), [
-    ({"seed": -1}, "seed must be >= 0"),
-    ({"patience": -2}, "patience must be >= 0"),
-    ({"bending_limit": 0.0}, "bending_limit must be in"),
-    ({"lm_scale": -1.0}, "lm_scale must be in"),
-    ({"lm_floor": -1.0}, "lm_floor must be in"),
-    ({"lm_scale": 0.0, "lm_floor": 0.0}, "cannot both be 0"),
-    ({"restart_range": 0.0}, "restart_range must be in"),
-    ({"seed": 1.5}, "seed must be an integer"),
+    ({"seed": -1}, "lm.seed must be >= 0"),
+    ({"seed": 2**53}, r"lm.seed must be < 2\*\*53"),
+    ({"patience": -2}, "lm.patience must be >= 0"),
+    ({"bending_limit": 0.0}, "lm.bending_limit must be in"),
+    ({"scale": -1.0}, "lm.scale must be in"),
+    ({"floor": -1.0}, "lm.floor must be in"),
+    ({"scale": 0.0, "floor": 0.0}, "cannot both be 0"),
+    ({"restart_range": 0.0}, "lm.restart_range must be in"),
+    ({"seed": 1.5}, "lm.seed must be an integer"),
 ])
 def test_bad_lm_options(options: dict[str, object], pattern: str) -> None:
-    robot, T = targets(3, 1, 5)
     with pytest.raises(ccik.CcikError, match=pattern):
-        ccik.solve(robot, T[0], "lm", **options)  # type: ignore[arg-type]
+        ccik.LMOptions(**options)  # type: ignore[arg-type]
 
 
 def test_unknown_method_message_names_the_alias() -> None:

@@ -61,7 +61,7 @@ def test_length_unit_matches_the_kernels_error() -> None:
     assert ccik.pose_error(A, B, length_unit=25.0) == pytest.approx(expected, rel=1e-10)
     robot = ccik.Robot([30.0, 25.0, 20.0])
     target = robot.fk([0.02, 0.03, 0.01], [0.0, 1.0, 2.0])
-    res = ccik.solve(robot, target, max_iter=2)
+    res = ccik.solve(robot, target, "auto", ccik.SolveOptions(max_iter=2))
     got = ccik.pose_error(target, robot.fk(res.kappa, res.phi), length_unit=robot.length_unit)
     assert got == pytest.approx(res.error, rel=1e-9, abs=1e-15)
     with pytest.raises(ccik.InvalidOptionError, match="length_unit"):

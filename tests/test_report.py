@@ -9,8 +9,10 @@ import pytest
 from matplotlib.figure import Figure
 from PIL import Image
 
+import ccik
+from ccik.experiments.report_runs import ReportRuns, compute
+from ccik.experiments.validation_case import traced_run
 from ccik.report.claims import FAILS, HOLDS, NA, PARTLY, all_claims, paired
-from ccik.report.data import StudyData
 from ccik.report.figures.failures import criteria_comparison, failure_split
 from ccik.report.figures.iterations import iterations_ecdf
 from ccik.report.figures.mechanism import mechanism
@@ -18,6 +20,7 @@ from ccik.report.figures.success_bars import success_bars
 from ccik.report.figures.success_curves import success_curve, success_curves
 from ccik.report.figures.workspace import workspace_failures
 from ccik.report.writer import figure_specs, write_report
+from ccik.study.data import StudyData
 from ccik.study.executors import LocalExecutor
 from ccik.study.protocol import Protocol
 from ccik.study.runner import run_study
@@ -62,7 +65,12 @@ def test_success_curves_axes(study: StudyData) -> None:
     assert all(ax.get_xscale() == "log" for ax in fig.axes if ax.get_visible())
 
 
-def test_other_figures_axes(study: StudyData) -> None:
+@pytest.fixture(scope="module")
+def runs(study: StudyData) -> ReportRuns:
+    return compute(study)
+
+
+def test_other_figures_axes(study: StudyData, runs: ReportRuns) -> None:
     assert ("number of segments n", "success rate [%]") in axis_labels(success_bars(study))
     assert ("iterations to converge", "trials converged [%]") in axis_labels(
         iterations_ecdf(study))
@@ -72,7 +80,7 @@ def test_other_figures_axes(study: StudyData) -> None:
     ws = workspace_failures(study)
     assert len(ws.axes) == len(SMALL.methods) * len(SMALL.segments)
     assert all(ax.get_zlabel() == "z [L]" for ax in ws.axes)  # type: ignore[attr-defined]
-    mech = mechanism()
+    mech = mechanism(runs.validation)
     assert any(ax.get_ylabel() == "pose error e_V" for ax in mech.axes)
     assert sum(getattr(ax, "name", "") == "3d" for ax in mech.axes) == 5
 
@@ -84,13 +92,16 @@ def test_success_curve_counts() -> None:
     np.testing.assert_array_equal(k[[0, 2, 3, 9, 10]], [1, 1, 3, 3, 4])
 
 
-def test_vectorised_wilson_matches_scipy() -> None:
+def test_wilson_matches_scipy() -> None:
+    from scipy.stats import binomtest
+
     k = np.array([0, 1, 17, 50, 99, 100])
     lo, hi = wilson_bounds(k, 100)
     for i, kk in enumerate(k):
-        a, b = wilson_interval(int(kk), 100)
-        assert lo[i] == pytest.approx(a, abs=1e-12)
-        assert hi[i] == pytest.approx(b, abs=1e-12)
+        ci = binomtest(int(kk), 100).proportion_ci(confidence_level=0.95, method="wilson")
+        assert lo[i] == pytest.approx(ci.low, abs=1e-12)
+        assert hi[i] == pytest.approx(ci.high, abs=1e-12)
+        assert wilson_interval(int(kk), 100) == (lo[i], hi[i])
 
 
 def test_paired_difference_and_mcnemar() -> None:
@@ -104,8 +115,8 @@ def test_paired_difference_and_mcnemar() -> None:
     assert d.low_pp < -5.0 < d.high_pp
 
 
-def test_claims_are_all_judged(study: StudyData) -> None:
-    claims = all_claims(study)
+def test_claims_are_all_judged(study: StudyData, runs: ReportRuns) -> None:
+    claims = all_claims(study, runs.validation)
     assert len(claims) >= 10
     assert {c.verdict for c in claims} <= {HOLDS, PARTLY, FAILS, NA}
     assert all(c.measurement and c.rule for c in claims)
@@ -115,7 +126,8 @@ def test_demo_gif(tmp_path: Path) -> None:
     from ccik.report.animation import ik_animation
 
     path = tmp_path / "run.gif"
-    res = ik_animation(path, "jacobian", beta=0.5, frames=5)
+    res = traced_run("jacobian", ccik.SolveOptions.paper(beta=0.5))
+    ik_animation(path, res, beta=0.5, frames=5)
     with Image.open(path) as im:
         assert im.format == "GIF"
         assert getattr(im, "n_frames", 1) == 5

@@ -7,7 +7,6 @@ import pytest
 
 import ccik
 from ccik import paper_case
-from ccik.solvers.options import PAPER_CONVENTIONS
 from tests.oracles import fk_expm, tip_errors
 
 
@@ -23,9 +22,10 @@ def test_best_iterate_is_the_closest_of_the_whole_run() -> None:
     iterate of smallest e_V, checked against the history and by scipy's kinematics."""
     robot = ccik.Robot([1.0, 1.0, 1.0])
     T = unreachable_target(robot)
-    res = ccik.solve(robot, T, "lm", criterion="twist", max_iter=200, history=True)
-    raw = ccik.solve(robot, T, "lm", criterion="twist", max_iter=200, best_iterate=False,
-                     canonical=False)
+    res = ccik.solve(robot, T, "lm", ccik.SolveOptions(criterion="twist", max_iter=200),
+                     history=True)
+    raw = ccik.solve(robot, T, "lm", ccik.SolveOptions(criterion="twist", max_iter=200,
+                                                      best_iterate=False, canonical=False))
     assert not res.success
     assert res.history is not None
     k = int(np.argmin(res.history.error))
@@ -42,7 +42,7 @@ def test_best_iterate_with_the_tip_criterion() -> None:
     ratios, by independent kinematics) than the returned configuration."""
     robot = ccik.Robot([0.3, 0.25, 0.2])
     T = unreachable_target(robot)
-    res = ccik.solve(robot, T, "lm", max_iter=120, history=True)
+    res = ccik.solve(robot, T, "lm", ccik.SolveOptions(max_iter=120), history=True)
     assert res.history is not None
     assert res.position_tol
     assert res.rotation_tol
@@ -61,8 +61,8 @@ def test_best_iterate_with_the_tip_criterion() -> None:
 
 def test_the_paper_conventions_return_the_last_iterate() -> None:
     robot = paper_case.robot()
-    res = ccik.solve(robot, paper_case.target(), "jacobian", kappa0=paper_case.KAPPA / 2,
-                     phi0=paper_case.PHI + np.pi, history=True, **PAPER_CONVENTIONS)
+    res = ccik.solve(robot, paper_case.target(), "jacobian", ccik.SolveOptions.paper(),
+                     kappa0=paper_case.KAPPA / 2, phi0=paper_case.PHI + np.pi, history=True)
     assert res.history is not None
     np.testing.assert_array_equal(res.kappa, res.history.kappa[-1])
     np.testing.assert_array_equal(res.phi, res.history.phi[-1])
@@ -75,7 +75,7 @@ def test_canonical_form_is_the_same_arcs(method: str) -> None:
     robot = ccik.Robot(np.ones(4))
     T = robot.fk(rng.uniform(0, np.pi / 2, (40, 4)), rng.uniform(-np.pi, np.pi, (40, 4)))
     canon = ccik.solve_batch(robot, T, method)
-    raw = ccik.solve_batch(robot, T, method, canonical=False)
+    raw = ccik.solve_batch(robot, T, method, ccik.SolveOptions(canonical=False))
     assert np.all(canon.kappa >= 0)
     assert np.all((canon.phi > -np.pi) & (canon.phi <= np.pi))
     np.testing.assert_array_equal(canon.iterations, raw.iterations)
@@ -90,7 +90,7 @@ def test_canonical_form_is_the_same_arcs(method: str) -> None:
 def test_vvl_planes_are_wrapped() -> None:
     """The validation case's vvl run at beta 0.5 drifts to planes such as 36.55 rad."""
     robot, T = paper_case.robot(), paper_case.target()
-    raw = ccik.solve(robot, T, "vvl", canonical=False)
+    raw = ccik.solve(robot, T, "vvl", ccik.SolveOptions(canonical=False))
     canon = ccik.solve(robot, T, "vvl")
     assert np.abs(raw.phi).max() > 2 * np.pi
     assert np.all(np.abs(canon.phi) <= np.pi)
@@ -104,8 +104,8 @@ def test_vvl_planes_are_wrapped() -> None:
 def test_straight_segment_keeps_its_plane() -> None:
     robot = ccik.Robot([1.0, 1.0])
     T = robot.fk([0.0, 0.7], [0.0, 0.4])
-    res = ccik.solve(robot, T, "lm", kappa0=[0.0, 0.7], phi0=[2.5 + 2 * np.pi, 0.4],
-                     max_iter=0)
+    res = ccik.solve(robot, T, "lm", ccik.SolveOptions(max_iter=0), kappa0=[0.0, 0.7],
+                     phi0=[2.5 + 2 * np.pi, 0.4])
     assert res.success
     assert res.kappa[0] == 0.0
     assert res.phi[0] == pytest.approx(2.5, abs=1e-14)

@@ -35,7 +35,7 @@ def test_bad_targets(target: object, error: type[Exception], pattern: str) -> No
 def test_nearly_rigid_targets_are_accepted() -> None:
     T = rotated(0.3)
     T[:3, :3] += 1e-11
-    ccik.solve(ROBOT, T, "jacobian", max_iter=2)
+    ccik.solve(ROBOT, T, "jacobian", ccik.SolveOptions(max_iter=2))
 
 
 @pytest.mark.parametrize(("options", "error", "pattern"), [
@@ -43,23 +43,65 @@ def test_nearly_rigid_targets_are_accepted() -> None:
     ({"beta": 2.5}, ccik.InvalidOptionError, r"beta must be in \(0, 2\]"),
     ({"beta": np.nan}, ccik.InvalidOptionError, "beta"),
     ({"beta": "half"}, ccik.InputTypeError, "beta must be a real number"),
-    ({"damping": -0.1}, ccik.InvalidOptionError, r"damping must be in \[0, inf\)"),
-    ({"length_ratio": 0.0}, ccik.InvalidOptionError, r"length_ratio must be in \(0, inf\)"),
+    ({"dls": ccik.DLSOptions(damping=0.01), "vvl": {"length_ratio": 1.0}}, ccik.InputTypeError,
+     "vvl must be a ccik.VVLOptions"),
     ({"max_iter": -1}, ccik.InvalidOptionError, "max_iter must be >= 0; got -1"),
     ({"max_iter": 2.5}, ccik.InputTypeError, "max_iter must be an integer"),
     ({"tol": 0.0}, ccik.InvalidOptionError, "tol must be in"),
     ({"tol": -1e-8}, ccik.InvalidOptionError, "tol must be in"),
-    ({"tols": []}, ccik.InvalidOptionError, "at least one"),
     ({"tols": [1e-4, -1.0]}, ccik.InvalidOptionError, r"tols\[1\]"),
     ({"tols": "1e-4"}, ccik.InputTypeError, "sequence"),
+    ({"criterion": "pose"}, ccik.InvalidOptionError, "criterion must be one of 'tip', 'twist'"),
+    ({"position_tol": -1.0}, ccik.InvalidOptionError, r"position_tol must be in \(0, inf\)"),
+    ({"rotation_tol": 0.0}, ccik.InvalidOptionError, "rotation_tol must be in"),
+    ({"criterion": "twist", "position_tol": 1e-6}, ccik.InvalidOptionError,
+     "apply to criterion 'tip'"),
+    ({"best_iterate": 1}, ccik.InputTypeError, "best_iterate must be True or False"),
+    ({"canonical": "no"}, ccik.InputTypeError, "canonical must be True or False"),
+    ({"rcond": 1.0}, ccik.InvalidOptionError, r"rcond must be in \[0, 1\)"),
+])
+def test_bad_options(options: dict[str, object], error: type[Exception], pattern: str) -> None:
+    with pytest.raises(error, match=pattern):
+        ccik.SolveOptions(**options)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(("part", "options", "pattern"), [
+    (ccik.DLSOptions, {"damping": -0.1}, r"dls.damping must be in \[0, inf\)"),
+    (ccik.VVLOptions, {"length_ratio": 0.0}, r"vvl.length_ratio must be in \(0, inf\)"),
+])
+def test_bad_method_options(part: type, options: dict[str, object], pattern: str) -> None:
+    with pytest.raises(ccik.InvalidOptionError, match=pattern):
+        part(**options)
+
+
+@pytest.mark.parametrize(("arguments", "error", "pattern"), [
     ({"kappa0": [0.0, 0.0]}, ccik.ShapeError, r"kappa0 must have shape \(\.\.\., 3\)"),
     ({"phi0": [0.0, np.inf, 0.0]}, ccik.NonFiniteError, "phi0 must be finite"),
     ({"kappa0": np.zeros((2, 3))}, ccik.ShapeError, r"kappa0 must have shape \(3,\) or \(1, 3\)"),
     ({"history": "yes"}, ccik.InputTypeError, "history"),
+    ({"options": {"beta": 0.3}}, ccik.InputTypeError,
+     "options must be a ccik.SolveOptions or None; got dict"),
 ])
-def test_bad_options(options: dict[str, object], error: type[Exception], pattern: str) -> None:
+def test_bad_arguments(arguments: dict[str, object], error: type[Exception],
+                       pattern: str) -> None:
     with pytest.raises(error, match=pattern):
-        ccik.solve(ROBOT, TARGET, "jacobian", **options)  # type: ignore[arg-type]
+        ccik.solve(ROBOT, TARGET, "jacobian", **arguments)  # type: ignore[arg-type]
+
+
+def test_options_round_trip_through_json() -> None:
+    import json
+
+    options = ccik.SolveOptions(beta=0.3, tols=(1e-4,), position_tol=1e-6,
+                                lm=ccik.LMOptions(patience=3, bending_limit=np.inf))
+    again = ccik.SolveOptions.from_json(json.loads(json.dumps(options.to_json())))
+    assert again == options
+    assert ccik.SolveOptions.paper().replace(beta=0.7).criterion == "twist"
+    with pytest.raises(ccik.InvalidOptionError, match=r"unknown field\(s\) of solve options"):
+        ccik.SolveOptions.from_json({"betta": 0.3})
+    with pytest.raises(ccik.InvalidOptionError, match=r"unknown field\(s\) of options.lm"):
+        ccik.SolveOptions.from_json({"lm": {"lm_scale": 0.3}})
+    with pytest.raises(ccik.InvalidOptionError, match="must be a JSON object"):
+        ccik.SolveOptions.from_json([])
 
 
 def test_unknown_method_lists_the_valid_ones() -> None:

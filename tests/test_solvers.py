@@ -10,7 +10,6 @@ import pytest
 import ccik
 from ccik import paper_case, se3
 from ccik._kernels.kinematics_batch import frames_batch, jacobian_batch
-from ccik.solvers.options import PAPER_CONVENTIONS
 from tests.oracles import fk_expm, tip_errors
 from tests.solver_oracles import reference_step
 
@@ -31,8 +30,9 @@ def one_step(robot: ccik.Robot, target: np.ndarray, method: str, x0: np.ndarray,
              beta: float = 0.5) -> np.ndarray:
     n = robot.n_segments
     ratio = float(x0[2 * n] / robot.lengths[0])
-    res = ccik.solve(robot, target, method, kappa0=x0[:n], phi0=x0[n:2 * n], beta=beta,
-                     length_ratio=ratio, max_iter=1, tol=1e-300, **PAPER_CONVENTIONS)
+    options = ccik.SolveOptions.paper(beta=beta, max_iter=1, tol=1e-300,
+                                      vvl=ccik.VVLOptions(length_ratio=ratio))
+    res = ccik.solve(robot, target, method, options, kappa0=x0[:n], phi0=x0[n:2 * n])
     assert res.iterations == 1
     return np.concatenate([res.kappa, res.phi, res.lengths])
 
@@ -102,7 +102,7 @@ def test_reported_success_reproduces_the_target(method: str, n: int) -> None:
     tolerances by independent kinematics (scipy expm), lengths back at L."""
     robot = ccik.Robot(np.ones(n))
     targets, _ = random_targets(robot, 60, seed=100 + n)
-    batch = ccik.solve_batch(robot, targets, method, tol=1e-8)
+    batch = ccik.solve_batch(robot, targets, method, ccik.SolveOptions(tol=1e-8))
     assert batch.success.any()
     assert batch.criterion == "tip"
     assert batch.position_tol == 1e-8 * n
@@ -128,7 +128,7 @@ def test_twist_criterion_is_the_papers(method: str) -> None:
     """criterion="twist": success is e_V < tol (by scipy's logm) and max |l - L| < tol."""
     robot = ccik.Robot(np.ones(4))
     targets, _ = random_targets(robot, 60, seed=104)
-    batch = ccik.solve_batch(robot, targets, method, tol=1e-8, **PAPER_CONVENTIONS)
+    batch = ccik.solve_batch(robot, targets, method, ccik.SolveOptions.paper(tol=1e-8))
     assert batch.success.any()
     assert batch.position_tol is None
     for i in np.flatnonzero(batch.success):
@@ -146,9 +146,10 @@ def near_solution_errors(method: str, beta: float, n: int = 4, seed: int = 0,
     rng = np.random.default_rng(seed)
     kappa0 = x_star[0, :n] + offset * rng.normal(size=n)
     phi0 = x_star[0, n:] + offset * rng.normal(size=n)
-    res = ccik.solve(robot, targets[0], method, kappa0=kappa0, phi0=phi0, beta=beta,
-                     length_ratio=1.0 - offset, max_iter=60, tol=1e-14, history=True,
-                     **PAPER_CONVENTIONS)
+    options = ccik.SolveOptions.paper(beta=beta, max_iter=60, tol=1e-14,
+                                      vvl=ccik.VVLOptions(length_ratio=1.0 - offset))
+    res = ccik.solve(robot, targets[0], method, options, kappa0=kappa0, phi0=phi0,
+                     history=True)
     assert res.history is not None
     return res.history.error
 
@@ -191,8 +192,8 @@ def test_damped_steps_converge_linearly_at_one_minus_beta(method: str, beta: flo
 
 def test_first_hits_are_ordered_and_consistent() -> None:
     robot = paper_case.robot()
-    res = ccik.solve(robot, paper_case.target(), "jacobian", tols=[1e-4, 1e-6], tol=1e-8,
-                     history=True, **PAPER_CONVENTIONS)
+    res = ccik.solve(robot, paper_case.target(), "jacobian",
+                     ccik.SolveOptions.paper(tols=(1e-4, 1e-6), tol=1e-8), history=True)
     assert res.success
     assert list(res.first_hit) == [1e-4, 1e-6, 1e-8]
     hits = [res.first_hit[t] for t in (1e-4, 1e-6, 1e-8)]
@@ -211,7 +212,7 @@ def test_vvl_pose_hit_precedes_length_restoration() -> None:
     """VVL can match the pose before its virtual lengths are back at L."""
     robot = ccik.Robot(np.ones(5))
     targets, _ = random_targets(robot, 200, seed=7)
-    batch = ccik.solve_batch(robot, targets, "vvl", tols=[1e-4, 1e-8])
+    batch = ccik.solve_batch(robot, targets, "vvl", ccik.SolveOptions(tols=(1e-4, 1e-8)))
     ok = batch.first_hit[:, 1] >= 0
     assert np.all(batch.pose_first_hit[ok, 1] <= batch.first_hit[ok, 1])
     assert np.all(batch.pose_first_hit[:, 0][batch.first_hit[:, 0] >= 0] >= 0)
@@ -219,9 +220,8 @@ def test_vvl_pose_hit_precedes_length_restoration() -> None:
 
 def test_non_convergence_is_a_result() -> None:
     robot = paper_case.robot()
-    res = ccik.solve(robot, paper_case.target(), "jacobian",
-                     kappa0=paper_case.KAPPA / 2, phi0=paper_case.PHI + np.pi,
-                     **PAPER_CONVENTIONS)
+    res = ccik.solve(robot, paper_case.target(), "jacobian", ccik.SolveOptions.paper(),
+                     kappa0=paper_case.KAPPA / 2, phi0=paper_case.PHI + np.pi)
     assert res.status is ccik.Status.MAX_ITERATIONS
     assert not res.success
     assert res.iterations == 500
@@ -233,8 +233,9 @@ def test_non_convergence_is_a_result() -> None:
 def test_max_iter_zero_evaluates_the_start() -> None:
     robot = ccik.Robot([1.0, 1.0])
     T = robot.fk([0.5, 0.2], [0.1, 0.3])
-    res = ccik.solve(robot, T, "vvl", kappa0=[0.5, 0.2], phi0=[0.1, 0.3], max_iter=0,
-                     length_ratio=1.0)
+    res = ccik.solve(robot, T, "vvl",
+                     ccik.SolveOptions(max_iter=0, vvl=ccik.VVLOptions(length_ratio=1.0)),
+                     kappa0=[0.5, 0.2], phi0=[0.1, 0.3])
     assert res.iterations == 0
     assert res.success
     assert res.first_hit[1e-8] == 0

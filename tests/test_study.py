@@ -16,7 +16,6 @@ import pyarrow.parquet as pq
 import pytest
 
 import ccik
-from ccik.solvers.options import PAPER_CONVENTIONS
 from ccik.study.chunks import chunk_joints, plan
 from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import PRESETS, Protocol
@@ -27,7 +26,8 @@ from ccik.study.summary import SUMMARY_COLUMNS, summarize
 from tests.study_helpers import assert_same_rows, stored_rows
 
 SMALL = Protocol(segments=(2, 4), methods=("jacobian", "vvl"), groups=2, trials=30,
-                 iteration_limits=(30, 100), tolerances=(1e-4, 1e-8))
+                 iteration_limits=(30, 100),
+                 options=ccik.SolveOptions.paper(max_iter=100, tol=1e-8, tols=(1e-4,)))
 
 
 def run_local(protocol: Protocol, out: Path, chunk: int) -> ResultsStore:
@@ -42,6 +42,12 @@ def test_presets() -> None:
     assert paper.replace(methods=("auto", "jacobian")).methods == ("lm", "jacobian")
     assert PRESETS["quick"].theta_range == (0.0, math.pi / 2)
     assert Protocol.from_json(json.loads(json.dumps(SMALL.to_json()))) == SMALL
+    assert PRESETS["paper"].tolerances == (1e-4, 1e-6, 1e-8)
+    assert PRESETS["paper"].options.criterion == "twist"  # the paper's conventions
+    stored = SMALL.to_json()
+    del stored["groups"]
+    with pytest.raises(ccik.InvalidOptionError, match=r"missing protocol field\(s\): \['groups'\]"):
+        Protocol.from_json(stored)
 
 
 @pytest.mark.parametrize(("changes", "pattern"), [
@@ -54,9 +60,9 @@ def test_presets() -> None:
     ({"theta_range": (1.0, 0.5)}, r"theta_range must have low < high; got \(1, 0\.5\)"),
     ({"theta_range": (0.5, 0.5)}, "low < high"),
     ({"iteration_limits": ()}, "iteration_limits must not be empty"),
-    ({"tolerances": ()}, "tolerances must not be empty"),
-    ({"tolerances": (1e-4, -1.0)}, "tolerances entry"),
-    ({"beta": 3.0}, "beta"),
+    ({"iteration_limits": (30, 60)}, r"largest iteration limit \(60\) must equal "
+                                     r"options.max_iter \(100\)"),
+    ({"options": {"beta": 0.3}}, "options must be a ccik.SolveOptions"),
     ({"segment_lengths": ()}, "segment_lengths must not be empty"),
     ({"segment_lengths": (1.0, -2.0, 1.0, 1.0)}, "segment_lengths entry"),
     ({"segment_lengths": (0.3, 0.2)}, r"at least max\(segments\) = 4; got 2"),
@@ -100,8 +106,8 @@ def test_rows_match_solve_batch_on_the_same_targets(tmp_path: Path) -> None:
     np.testing.assert_array_equal(np.stack(list(mine.target_theta)), theta)
     for limit in SMALL.iteration_limits:
         for j, tol in enumerate(SMALL.tolerances):
-            direct = ccik.solve_batch(robot, robot.fk(theta, phi), "vvl", max_iter=limit, tol=tol,
-                                      **PAPER_CONVENTIONS)
+            direct = ccik.solve_batch(robot, robot.fk(theta, phi), "vvl",
+                                      ccik.SolveOptions.paper(max_iter=limit, tol=tol))
             hit = np.stack(list(mine.first_hit))[:, j]
             np.testing.assert_array_equal((hit >= 0) & (hit <= limit), direct.success)
     assert store.is_complete(key)
@@ -140,8 +146,10 @@ def test_wilson_interval_published_values() -> None:
 def test_refuses_a_directory_of_another_protocol(tmp_path: Path) -> None:
     run_local(SMALL, tmp_path / "d", chunk=30)
     before = {p: p.stat().st_mtime_ns for p in (tmp_path / "d").rglob("*")}
-    with pytest.raises(ccik.ProtocolMismatchError, match=r"beta: stored 0\.5, requested 0\.3"):
-        run_local(SMALL.replace(beta=0.3), tmp_path / "d", chunk=30)
+    with pytest.raises(ccik.ProtocolMismatchError,
+                       match=r"\(options\.beta: stored 0\.5, requested 0\.3\)"):
+        run_local(SMALL.replace(options=SMALL.options.replace(beta=0.3)), tmp_path / "d",
+                  chunk=30)
     with pytest.raises(ccik.ProtocolMismatchError, match="chunk-size 30"):
         run_local(SMALL, tmp_path / "d", chunk=10)
     assert {p: p.stat().st_mtime_ns for p in (tmp_path / "d").rglob("*")} == before

@@ -95,10 +95,10 @@ def test_every_method_is_scale_invariant_near_a_solution(method: str, s: float,
     rng = np.random.default_rng(3)
     theta0 = x1[:, :n] + 0.05 * rng.standard_normal((10, n))
     phi0 = x1[:, n:] + 0.05 * rng.standard_normal((10, n))
-    a = ccik.solve_batch(one, T1, method, kappa0=theta0 / one.lengths, phi0=phi0,
-                         length_ratio=0.9)
-    b = ccik.solve_batch(big, Ts, method, kappa0=theta0 / big.lengths, phi0=phi0,
-                         length_ratio=0.9)
+    a = ccik.solve_batch(one, T1, method, ccik.SolveOptions(vvl=ccik.VVLOptions(length_ratio=0.9)),
+                         kappa0=theta0 / one.lengths, phi0=phi0)
+    b = ccik.solve_batch(big, Ts, method, ccik.SolveOptions(vvl=ccik.VVLOptions(length_ratio=0.9)),
+                         kappa0=theta0 / big.lengths, phi0=phi0)
     assert a.success.all()
     np.testing.assert_array_equal(a.iterations, b.iterations)
     np.testing.assert_allclose(a.kappa * one.lengths, b.kappa * big.lengths, rtol=0, atol=1e-7)
@@ -110,7 +110,7 @@ def test_default_tolerances_are_relative_to_the_robot(s: float) -> None:
     """position_tol = tol * total length, rotation_tol = tol; every success verified by
     independent kinematics against them."""
     robot, T, _ = robot_and_targets(np.array([0.3, 0.25, 0.2]) * s, 40, 11)
-    batch = ccik.solve_batch(robot, T, tol=1e-8)
+    batch = ccik.solve_batch(robot, T, "auto", ccik.SolveOptions(tol=1e-8))
     assert batch.position_tol == pytest.approx(1e-8 * 0.75 * s, rel=1e-15)
     assert batch.rotation_tol == 1e-8
     assert batch.success.all()
@@ -124,8 +124,10 @@ def test_default_tolerances_are_relative_to_the_robot(s: float) -> None:
 
 def test_explicit_position_and_rotation_tolerances() -> None:
     robot, T, _ = robot_and_targets(np.array([30.0, 25.0, 20.0]), 30, 12)  # millimetres
-    loose = ccik.solve_batch(robot, T, position_tol=1e-3, rotation_tol=1e-4)
-    strict = ccik.solve_batch(robot, T, position_tol=1e-9, rotation_tol=1e-10)
+    loose = ccik.solve_batch(robot, T, "auto",
+                             ccik.SolveOptions(position_tol=1e-3, rotation_tol=1e-4))
+    strict = ccik.solve_batch(robot, T, "auto",
+                              ccik.SolveOptions(position_tol=1e-9, rotation_tol=1e-10))
     assert loose.position_tol == 1e-3
     assert loose.success.all()
     assert strict.success.all()
@@ -134,8 +136,9 @@ def test_explicit_position_and_rotation_tolerances() -> None:
     assert np.all(strict.position_error < 1e-9)
     assert np.all(strict.rotation_error < 1e-10)
     assert np.all(loose.iterations <= strict.iterations)
-    # recorded tolerances scale both bounds: tols=[1e-4] with tol 1e-8 -> 1e4 times looser
-    rec = ccik.solve_batch(robot, T, position_tol=1e-9, rotation_tol=1e-10, tols=[1e-4])
+    # recorded tolerances scale both bounds: tols=(1e-4,) with tol 1e-8 -> 1e4 times looser
+    rec = ccik.solve_batch(robot, T, "auto",
+                           ccik.SolveOptions(position_tol=1e-9, rotation_tol=1e-10, tols=(1e-4,)))
     assert rec.tols == (1e-4, 1e-8)
     assert np.all(rec.first_hit[:, 0] <= rec.first_hit[:, 1])
 
@@ -147,6 +150,6 @@ def test_twist_criterion_measures_lengths_in_the_length_unit() -> None:
     mm, Tmm, _ = robot_and_targets(base * 25.0, 20, 5)
     unit, Tu, _ = robot_and_targets(base, 20, 5)
     assert mm.length_unit == pytest.approx(25.0)
-    a = ccik.solve_batch(mm, Tmm, "lm", criterion="twist", max_iter=3)
-    b = ccik.solve_batch(unit, Tu, "lm", criterion="twist", max_iter=3)
+    a = ccik.solve_batch(mm, Tmm, "lm", ccik.SolveOptions(criterion="twist", max_iter=3))
+    b = ccik.solve_batch(unit, Tu, "lm", ccik.SolveOptions(criterion="twist", max_iter=3))
     np.testing.assert_allclose(a.error, b.error, rtol=1e-9)

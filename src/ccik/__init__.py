@@ -3,9 +3,11 @@
 Public API (shapes are documented on each function):
 
 - :class:`Robot`: forward kinematics, frames, backbone points and the analytic Jacobian.
-- :func:`solve`, :func:`solve_batch`: IK by the paper's benchmark Jacobian
-  (``"jacobian"``), damped least squares (``"dls"``) and Virtual-Variable-Length
-  (``"vvl"``) methods; results are :class:`IKResult` / :class:`BatchResult`.
+- :func:`solve`, :func:`solve_batch`: IK by ccik's ``"lm"`` (``"auto"``) and the
+  paper's benchmark Jacobian (``"jacobian"``), damped least squares (``"dls"``) and
+  Virtual-Variable-Length (``"vvl"``) methods, with :class:`SolveOptions` (parts
+  :class:`DLSOptions`, :class:`VVLOptions`, :class:`LMOptions`); results are
+  :class:`IKResult` / :class:`BatchResult`.
 - :func:`pose_error`: the paper's ``e_V = |log(T_D T_e^-1)|``.
 - :mod:`ccik.se3`: SE(3) with twists ``[omega; v]``.
 - Exceptions derive from :class:`CcikError`.
@@ -28,6 +30,7 @@ from ccik.errors import (
 from ccik.pose_error import pose_error
 from ccik.robot import Robot
 from ccik.solvers.methods import METHODS, Method, get_method, method_names
+from ccik.solvers.options import DLSOptions, LMOptions, SolveOptions, VVLOptions
 from ccik.solvers.result import BatchHistory, BatchResult, IKHistory, IKResult
 from ccik.solvers.solve import solve, solve_batch
 from ccik.solvers.status import Status
@@ -40,20 +43,24 @@ __all__ = [
     "BatchResult",
     "CcikError",
     "ClusterConnectionError",
+    "DLSOptions",
     "IKHistory",
     "IKResult",
     "InputTypeError",
     "InvalidLengthError",
     "InvalidOptionError",
     "InvalidTransformError",
+    "LMOptions",
     "Method",
     "NonFiniteError",
     "ProtocolMismatchError",
     "Robot",
     "ShapeError",
+    "SolveOptions",
     "Status",
     "StudyError",
     "UnknownMethodError",
+    "VVLOptions",
     "get_method",
     "method_names",
     "pose_error",

@@ -23,3 +23,11 @@ def robot() -> Robot:
 def target() -> NDArray[np.float64]:
     """The target pose: forward kinematics of (KAPPA, PHI)."""
     return robot().fk(KAPPA, PHI)
+
+
+OPPOSITE_KAPPA0 = KAPPA / 2
+"""A start bending the other way (the paper's Fig. "mechanism" (c): "the initial guess
+is oriented in the opposite direction to the target pose"): half the target
+curvatures ..."""
+OPPOSITE_PHI0 = PHI + np.pi
+"""... in the opposite planes."""

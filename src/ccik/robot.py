@@ -42,6 +42,8 @@ class Robot:
                 f"lengths must be a 1-D array of n >= 1 segment lengths; got shape {L.shape}")
         L.flags.writeable = False
         self._lengths = L
+        self._total_length = float(L.sum())
+        self._length_unit = float(L.mean())
 
     @property
     def lengths(self) -> FloatArray:
@@ -52,13 +54,13 @@ class Robot:
     def total_length(self) -> float:
         """Sum of the nominal lengths: the robot's size, the reference of the default
         position tolerance of the IK."""
-        return float(self._lengths.sum())
+        return self._total_length
 
     @property
     def length_unit(self) -> float:
         """Mean nominal segment length: the unit in which the IK kernel measures lengths
         (1 for the paper's unit segments, where its e_V is unchanged)."""
-        return float(self._lengths.mean())
+        return self._length_unit
 
     @property
     def n_segments(self) -> int:

@@ -12,11 +12,16 @@ from __future__ import annotations
 from pathlib import Path
 
 from ccik._kernels import (
+    canonical,
     chain,
+    convergence,
     counter_rng,
     householder,
     jacobi_svd,
     kinematics_batch,
+    methods,
+    params,
+    restarts,
     rigid_check,
     se3,
     se3_batch,
@@ -25,10 +30,12 @@ from ccik._kernels import (
     solve_batch,
     solver,
     steps,
+    workspace,
 )
 from ccik._kernels.cache_guard import drop_stale
 
-KERNEL_MODULES = [chain, counter_rng, householder, jacobi_svd, kinematics_batch, rigid_check,
-                  se3, se3_batch, segment, series, solve_batch, solver, steps]
+KERNEL_MODULES = [canonical, chain, convergence, counter_rng, householder, jacobi_svd,
+                  kinematics_batch, methods, params, restarts, rigid_check, se3, se3_batch,
+                  segment, series, solve_batch, solver, steps, workspace]
 
 drop_stale(Path(__file__).parent, KERNEL_MODULES)

@@ -1,60 +1,56 @@
 """Drivers of :func:`ccik._kernels.solver.solve_one` over a batch of targets.
 
-``solve_parallel`` spreads targets over numba's threads; ``solve_serial``
-runs them in order on the calling thread (used for a single target, where a
-parallel launch costs more than the solve). Both call the same compiled
-``solve_one`` on each target with its own workspace, so a target's result
-is bitwise independent of the batch size, its position and the thread count.
+``solve_parallel`` spreads targets over numba's threads; ``solve_serial`` runs them
+in order on the calling thread (used for a single target, where a parallel launch
+costs more than the solve). Both call the same compiled ``solve_one`` on each target
+with its own workspace, so a target's result is bitwise independent of the batch
+size, its position and the thread count.
 """
+
+from collections import namedtuple
 
 from numba import njit, prange
 
 from ccik._kernels.solver import solve_one
 
+Problem = namedtuple("Problem", "lengths targets starts")
+"""``lengths`` (n,), ``targets`` (N, 4, 4), ``starts`` (N, 3n), in the robot's units."""
+Outputs = namedtuple("Outputs",
+                     "x first_hit pose_first_hit history status iterations measures")
+"""Arrays filled per target: ``x`` (N, 3n); ``first_hit``, ``pose_first_hit`` (N, T);
+``history`` (N, max_iter + 1, 3n + 1) or (1, 0, 3n + 1) for none; ``status``,
+``iterations`` (N,); ``measures`` (N, 4) = [e_V, length, position, rotation errors]."""
+
 
 @njit(cache=True)
-def _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, thresholds,
-                  x_out, first_hit, pose_first_hit, history, status, iterations, measures,
-                  params):
-    h = history[t] if history.shape[1] > 0 else history[0]
+def _solve_target(t, problem, settings, out):
+    h = out.history[t] if out.history.shape[1] > 0 else out.history[0]
     st, it, err, lerr, pos, rot = solve_one(
-        method, L, targets[t], x0[t], beta, damping, rcond, max_iter, thresholds,
-        x_out[t], first_hit[t], pose_first_hit[t], h, params)
-    status[t] = st
-    iterations[t] = it
-    measures[t, 0] = err
-    measures[t, 1] = lerr
-    measures[t, 2] = pos
-    measures[t, 3] = rot
+        settings, problem.lengths, problem.targets[t], problem.starts[t], out.x[t],
+        out.first_hit[t], out.pose_first_hit[t], h)
+    out.status[t] = st
+    out.iterations[t] = it
+    out.measures[t, 0] = err
+    out.measures[t, 1] = lerr
+    out.measures[t, 2] = pos
+    out.measures[t, 3] = rot
 
 
 @njit(cache=True, parallel=True)
-def solve_parallel(method, L, targets, x0, beta, damping, rcond, max_iter, thresholds,
-                   x_out, first_hit, pose_first_hit, history, status, iterations, measures,
-                   params, n_items):
-    """Solve every target; outputs are (N, ...) arrays filled in place.
+def solve_parallel(problem, settings, out, n_items):
+    """Solve every target of ``problem`` into ``out``.
 
-    ``measures`` (N, 4) receives ``[e_V, length error, position error, rotation
-    error]`` of each returned configuration.
-
-    ``history`` is (N, max_iter + 1, 3n + 1), or (1, 0, 3n + 1) for none.
-    Targets are dealt round-robin to ``n_items`` work items (a few per
-    thread), which balances the load when iteration counts differ.
+    Targets are dealt round-robin to ``n_items`` work items (a few per thread),
+    which balances the load when iteration counts differ.
     """
-    n_targets = targets.shape[0]
+    n_targets = problem.targets.shape[0]
     for item in prange(n_items):
         for t in range(item, n_targets, n_items):
-            _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter,
-                          thresholds, x_out, first_hit, pose_first_hit, history, status,
-                          iterations, measures, params)
+            _solve_target(t, problem, settings, out)
 
 
 @njit(cache=True)
-def solve_serial(method, L, targets, x0, beta, damping, rcond, max_iter, thresholds,
-                 x_out, first_hit, pose_first_hit, history, status, iterations, measures,
-                 params):
+def solve_serial(problem, settings, out):
     """As :func:`solve_parallel`, on the calling thread."""
-    for t in range(targets.shape[0]):
-        _solve_target(t, method, L, targets, x0, beta, damping, rcond, max_iter, thresholds,
-                      x_out, first_hit, pose_first_hit, history, status, iterations,
-                      measures, params)
+    for t in range(problem.targets.shape[0]):
+        _solve_target(t, problem, settings, out)

@@ -41,6 +41,12 @@ DLS with lambda > 0 needs no rank decision: ``R^T R + lambda^2 I`` is
 factorised by Givens rotations without forming ``R^T R``.
 
 Tall Jacobians (n <= 2): a thin SVD of A (or of J_a for VVL) directly.
+
+:func:`step_rule` is the one place where a method's update rule is chosen (lm is
+DLS with ``lambda^2 = lm_scale e_V^2 / 2 + lm_floor``, recomputed every step);
+:func:`wide_step` and :func:`tall_step` compute it; :func:`advance` applies it:
+``x += beta dx`` for the paper's methods, full steps with every bending angle clamped
+to the bending limit for lm.
 """
 
 import math
@@ -55,7 +61,21 @@ from ccik._kernels.householder import (
     solve_upper_transpose,
     tikhonov_factor,
 )
-from ccik._kernels.jacobi_svd import factor_rows, largest_singular_value, transpose_pinv_apply
+from ccik._kernels.jacobi_svd import (
+    factor_rows,
+    largest_singular_value,
+    set_identity,
+    thin_svd,
+    transpose_pinv_apply,
+)
+from ccik._kernels.methods import METHOD_DLS, METHOD_LM, bounds_bending, full_steps, varies_lengths
+from ccik._kernels.params import (
+    PARAM_BETA,
+    PARAM_DAMPING,
+    PARAM_LM_BENDING_LIMIT,
+    PARAM_LM_FLOOR,
+    PARAM_LM_SCALE,
+)
 
 # Certified condition-number bound below which the QR solution is used.
 QR_COND_LIMIT = 1e10
@@ -317,3 +337,94 @@ def reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, u, dl):
         for i in range(6):
             acc += C[i, j] * y1[i]
         dl[j] = acc
+
+
+@njit(cache=True)
+def augmented_pinv_step(J, n, V, d, rcond, Ja, Q, W, norms, U, s, Vt, rhs, dx, dy, dl):
+    """VVL step ``J_a^+ [V; d]`` from a thin SVD of ``J_a = [J_new; 0 I]`` (n <= 2);
+    ``Ja`` ... ``dx``: the parts of a :class:`ccik._kernels.workspace.Augmented`."""
+    m = 2 * n
+    pa = 6 + n
+    ma = 3 * n
+    for i in range(6):
+        rhs[i] = V[i]
+        for j in range(ma):
+            Ja[i, j] = J[i, j]
+    for i in range(n):
+        rhs[6 + i] = d[i]
+        for j in range(ma):
+            Ja[6 + i, j] = 1.0 if j == m + i else 0.0
+    set_identity(Q, Q.shape[0])
+    ra = thin_svd(Ja, pa, ma, Q, W, norms, U, s, Vt)
+    pinv_apply(U, s, Vt, ra, pa, ma, rhs, cutoff(s, ra, rcond), dx)
+    for j in range(m):
+        dy[j] = dx[j]
+    for i in range(n):
+        dl[i] = dx[m + i]
+
+
+@njit(cache=True)
+def tall_step(use_damping, J, m, V, damping, rcond, Q, W, norms, U, s, Vt, dy):
+    """Step of the benchmark Jacobian, DLS or lm for a tall Jacobian (m = 2n < 6) from a
+    thin SVD of J; ``Q`` ... ``Vt``: the parts of a :class:`ccik._kernels.workspace.Tall`.
+    (VVL's tall step is :func:`augmented_pinv_step`.)"""
+    set_identity(Q, m)
+    r = thin_svd(J, 6, m, Q, W, norms, U, s, Vt)
+    if use_damping:
+        dls_apply(U, s, Vt, r, m, V, damping, dy)
+    else:
+        pinv_apply(U, s, Vt, r, 6, m, V, cutoff(s, r, rcond), dy)
+
+
+@njit(cache=True, inline="always")
+def step_rule(method, params, err):
+    """``(damped, lambda)``: how ``method`` steps at an iterate of error ``err``.
+
+    The one place where a method's update rule is chosen: the benchmark Jacobian
+    and VVL take pseudo-inverse steps (VVL on ``J_a``, see ``varies_lengths``),
+    DLS damped steps with its fixed lambda (pseudo-inverse ones at lambda = 0), lm
+    damped steps with ``lambda = sqrt(scale e_V^2 / 2 + floor)`` (Sugihara's rule:
+    strong far from a solution, vanishing near one). The loop then calls
+    :func:`wide_step` (2n >= 6), :func:`tall_step` or, for VVL,
+    :func:`augmented_pinv_step` with them.
+    """
+    damping = params[PARAM_DAMPING]
+    damped = method == METHOD_DLS and damping > 0.0
+    if method == METHOD_LM:
+        damped = True
+        damping = math.sqrt(params[PARAM_LM_SCALE] * 0.5 * err * err + params[PARAM_LM_FLOOR])
+    return damped, damping
+
+
+@njit(cache=True)
+def advance(method, params, x, x_new, dy, dl, L):
+    """Apply the step: ``x += beta dx`` (lm: full steps, bending clamped to
+    ``|kappa_i L_i| <= limit``); returns False, leaving ``x`` unchanged, if the new
+    iterate is not finite. ``x_new`` is scratch."""
+    n = L.shape[0]
+    m = 2 * n
+    finite = True
+    step = 1.0 if full_steps(method) else params[PARAM_BETA]
+    for j in range(m):
+        x_new[j] = x[j] + step * dy[j]
+        if not math.isfinite(x_new[j]):
+            finite = False
+    if bounds_bending(method):
+        bending_limit = params[PARAM_LM_BENDING_LIMIT]
+        for i in range(n):
+            limit = bending_limit / abs(L[i])
+            if x_new[i] > limit:
+                x_new[i] = limit
+            elif x_new[i] < -limit:
+                x_new[i] = -limit
+    vvl = varies_lengths(method)
+    beta = params[PARAM_BETA]
+    for i in range(n):
+        x_new[m + i] = x[m + i] + beta * dl[i] if vvl else x[m + i]
+        if not math.isfinite(x_new[m + i]):
+            finite = False
+    if not finite:
+        return False
+    for j in range(3 * n):
+        x[j] = x_new[j]
+    return True

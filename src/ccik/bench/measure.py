@@ -22,12 +22,13 @@ import numpy as np
 
 import ccik
 from ccik.bench import numpy_baseline
-from ccik.solvers.options import PAPER_CONVENTIONS
 from ccik.study.sampling import joint_space_samples, targets_from_joints
 
 T = TypeVar("T")
 
 THETA_RANGE = (0.0, np.pi / 2)
+PAPER = ccik.SolveOptions.paper()
+"""The options of the kernel-against-NumPy comparison (the baseline's conventions)."""
 
 
 def best_of(repeats: int, run: Callable[[], T]) -> tuple[float, T]:
@@ -64,11 +65,9 @@ def time_kernel(robot: ccik.Robot, targets: np.ndarray, method: str, *, threads:
                 repeats: int = 3) -> KernelTiming:
     """Best-of-``repeats`` wall time of ``solve_batch`` per iteration, on ``threads`` threads,
     with the paper's criterion (as the NumPy baseline)."""
-    ccik.solve_batch(robot, targets[:2], method, threads=threads,
-                     **PAPER_CONVENTIONS)  # compile / load
-    best, batch = best_of(repeats, lambda: ccik.solve_batch(robot, targets, method,
-                                                            threads=threads,
-                                                            **PAPER_CONVENTIONS))
+    ccik.solve_batch(robot, targets[:2], method, PAPER, threads=threads)  # compile / load
+    best, batch = best_of(repeats, lambda: ccik.solve_batch(robot, targets, method, PAPER,
+                                                            threads=threads))
     iters = int(batch.iterations.sum())
     return KernelTiming(best / max(iters, 1) * 1e6 * threads, iters, batch.success_rate)
 
@@ -87,9 +86,9 @@ class BaselineTiming:
 def time_baseline(robot: ccik.Robot, targets: np.ndarray, method: str,
                   repeats: int = 3) -> BaselineTiming:
     """Best-of-``repeats`` wall time per iteration of :mod:`ccik.bench.numpy_baseline`."""
-    kernel = ccik.solve_batch(robot, targets, method, **PAPER_CONVENTIONS)
-    best, iters = best_of(repeats, lambda: [numpy_baseline.solve(robot.lengths, t, method)[0]
-                                            for t in targets])
+    kernel = ccik.solve_batch(robot, targets, method, PAPER)
+    best, iters = best_of(repeats, lambda: [numpy_baseline.solve(robot.lengths, t, method,
+                                                                 PAPER)[0] for t in targets])
     total = sum(iters)
     same = sum(int(i == k) for i, k in zip(iters, kernel.iterations, strict=True))
     return BaselineTiming(best / max(total, 1) * 1e6, total, same, len(targets))

@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ccik.solvers.options import SolveOptions
+
 Array = NDArray[np.float64]
 
 
@@ -105,12 +107,18 @@ def _uniform(seed: int, index: int) -> float:
     return (_splitmix64(_splitmix64(seed) ^ index) >> 11) / 9007199254740992.0
 
 
-def solve(L: Array, target: Array, method: str, *, beta: float = 0.5, damping: float = 0.01,
-          length_ratio: float = 1.0 / 3.0, max_iter: int = 500,
-          tol: float = 1e-8, seed: int = 0, patience: int = 15,
-          bending_limit: float = 2 * np.pi, lm_scale: float = 0.1, lm_floor: float = 1e-12,
-          restart_range: float = np.pi) -> tuple[int, float]:
-    """Solve one target from the straight start; returns ``(iterations, final e_V)``."""
+def solve(L: Array, target: Array, method: str,
+          options: SolveOptions | None = None) -> tuple[int, float]:
+    """Solve one target from the straight start with ``options`` (default: the paper's
+    conventions, which this baseline implements: success by ``e_V < tol``, unit
+    lengths, the last iterate); returns ``(iterations, final e_V)``."""
+    o = SolveOptions.paper() if options is None else options
+    if o.criterion != "twist":
+        raise ValueError("the NumPy baseline implements the paper's criterion only")
+    beta, damping, length_ratio = o.beta, o.dls.damping, o.vvl.length_ratio
+    max_iter, tol = o.max_iter, o.tol
+    seed, patience, bending_limit = o.lm.seed, o.lm.patience, o.lm.bending_limit
+    lm_scale, lm_floor, restart_range = o.lm.scale, o.lm.floor, o.lm.restart_range
     n = L.size
     vvl = method == "vvl"
     x = np.zeros(3 * n)

@@ -10,10 +10,10 @@ from typing import Annotated
 
 import numba
 import tyro
-from rich.console import Console
 from rich.table import Table
 
 import ccik
+from ccik._console import wide_console
 from ccik.bench import measure
 
 
@@ -38,9 +38,7 @@ def bench(segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7),
         cold: also time a cold numba cache and a warm start in fresh processes.
         out: write every figure to this JSON file.
     """
-    console = Console()
-    if not console.is_terminal and console.width < 110:
-        console = Console(width=110)
+    console = wide_console(110)
     names = methods or ccik.method_names()
     for name in names:
         ccik.get_method(name)

@@ -12,13 +12,7 @@ from rich.table import Table
 
 import ccik
 from ccik import paper_case
-from ccik.solvers.options import DEFAULT_BETA, PAPER_CONVENTIONS
-
-# A start bending the other way: half the target curvatures in the opposite
-# planes (the paper's Fig. "mechanism" (c): "the initial guess is oriented in
-# the opposite direction to the target pose").
-OPPOSITE_KAPPA0 = paper_case.KAPPA / 2
-OPPOSITE_PHI0 = paper_case.PHI + np.pi
+from ccik._console import wide_console
 
 
 def _matrix_table(title: str, M: np.ndarray, fmt: str = "{: .6f}") -> Table:
@@ -63,7 +57,8 @@ def run(console: Console) -> None:
 def solve_table(console: Console) -> None:
     """Solve the validation target with every method from two starts."""
     robot, target = paper_case.robot(), paper_case.target()
-    starts = (("straight", None, None), ("opposite", OPPOSITE_KAPPA0, OPPOSITE_PHI0))
+    starts = (("straight", None, None),
+              ("opposite", paper_case.OPPOSITE_KAPPA0, paper_case.OPPOSITE_PHI0))
     table = Table(title="\nIK of the validation target (the paper's criterion e_V < 1e-8, beta "
                         "0.5, at most 500 iterations; vvl lengths start at L/3)")
     for col in ("start", "method", "status", "iterations", "final e_V",
@@ -71,7 +66,8 @@ def solve_table(console: Console) -> None:
         table.add_column(col, justify="left" if col in ("start", "method", "status") else "right")
     for label, kappa0, phi0 in starts:
         for name in ccik.method_names():
-            res = ccik.solve(robot, target, name, kappa0=kappa0, phi0=phi0, **PAPER_CONVENTIONS)
+            res = ccik.solve(robot, target, name, ccik.SolveOptions.paper(), kappa0=kappa0,
+                             phi0=phi0)
             table.add_row(label, name, res.status.name, str(res.iterations), f"{res.error:.3g}",
                           f"{res.length_error:.3g}", f"{res.max_bending:.3g}",
                           "yes" if res.coiled else "no")
@@ -82,7 +78,7 @@ def solve_table(console: Console) -> None:
 
 
 def demo(gif: Path | None = None, gif_method: str = "vvl",
-         gif_beta: float = DEFAULT_BETA) -> None:
+         gif_beta: float = ccik.SolveOptions().beta) -> None:
     """The paper's 4-segment validation case: kinematics and IK by each method.
 
     Args:
@@ -91,16 +87,15 @@ def demo(gif: Path | None = None, gif_method: str = "vvl",
         gif_beta: its step factor (ccik's default; at 0.5 vvl does not converge on this
             case, at 0.3 it does: see the report's beta table).
     """
-    console = Console()
-    if not console.is_terminal and console.width < 110:
-        console = Console(width=110)
+    console = wide_console(110)
     run(console)
     solve_table(console)
     if gif is not None:
+        from ccik.experiments.validation_case import traced_run
         from ccik.report.animation import ik_animation
 
-        ccik.get_method(gif_method)
-        res = ik_animation(gif, gif_method, gif_beta)
+        res = traced_run(gif_method, ccik.SolveOptions.paper(beta=gif_beta))
+        ik_animation(gif, res, gif_beta)
         console.print(f"\nanimation of {gif_method} (beta {gif_beta:g}, {res.status.name}, "
                       f"{res.iterations} iterations) written to {gif}", markup=False,
                       highlight=False)

@@ -6,16 +6,17 @@ import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import tyro
 from rich.console import Console
 
+from ccik._console import wide_console
 from ccik.errors import InvalidOptionError
 from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import PRESETS, Protocol
 from ccik.study.runner import DEFAULT_CHUNK_TRIALS, run_study
-from ccik.study.summary import summarize
+from ccik.study.summary import summarize_store
 from ccik.study.tables import print_summary
 
 SUMMARY_FILE = "summary.csv"
@@ -44,7 +45,7 @@ class StudyCommand:
     """Segment lengths in any unit: one for every segment (e.g. --length 0.04) or one per
     segment (--length 0.3 0.25 0.2; the n-segment robot takes the first n). Default 1."""
     beta: float | None = None
-    """Step factor."""
+    """Step factor of the paper's methods (default 0.5)."""
     theta_range: tuple[float, float] | None = None
     """Range of the target bending angles [rad], e.g. --theta-range 0 3.14159."""
     seed: int | None = None
@@ -66,12 +67,16 @@ class StudyCommand:
 
     def protocol(self) -> Protocol:
         """The preset with the overrides applied (validated)."""
-        changes = {k: v for k, v in (("groups", self.groups), ("trials", self.trials),
+        preset = PRESETS[self.preset]
+        changes: dict[str, Any] = {
+            k: v for k, v in (("groups", self.groups), ("trials", self.trials),
                                      ("segments", self.segments), ("methods", self.methods),
                                      ("segment_lengths", self.length),
-                                     ("beta", self.beta), ("theta_range", self.theta_range),
+                                     ("theta_range", self.theta_range),
                                      ("seed", self.seed)) if v is not None}
-        return PRESETS[self.preset].replace(**changes)
+        if self.beta is not None:
+            changes["options"] = preset.options.replace(beta=self.beta)
+        return preset.replace(**changes)
 
 
 def run(cmd: StudyCommand, console: Console) -> Path:
@@ -97,8 +102,7 @@ def run(cmd: StudyCommand, console: Console) -> Path:
     result = run_study(protocol, out, executor, cmd.chunk_size, show_progress=cmd.progress)
     console.print(f"{result.chunks - result.skipped} chunk(s) solved, {result.skipped} already "
                   f"done, in {result.seconds:.1f} s", markup=False, highlight=False)
-    summary = summarize(result.store.read(columns=["n_segments", "method", "first_hit",
-                                                   "pose_first_hit"]), protocol)
+    summary = summarize_store(result.store)
     summary.to_csv(out / SUMMARY_FILE, index=False)
     print_summary(console, summary, protocol)
     console.print(f"results: {out}/chunks/*.parquet (schema in the README), protocol: "
@@ -116,8 +120,6 @@ def run(cmd: StudyCommand, console: Console) -> Path:
 def main(argv: Sequence[str], prog: str) -> int:
     """Parse ``argv`` and run the study."""
     cmd = tyro.cli(StudyCommand, args=list(argv), prog=prog)
-    console = Console()
-    if not console.is_terminal and console.width < 150:
-        console = Console(width=150)
+    console = wide_console(150)
     run(dataclasses.replace(cmd), console)
     return 0

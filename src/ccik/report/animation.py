@@ -10,21 +10,24 @@ from matplotlib.animation import FuncAnimation, PillowWriter
 import ccik
 from ccik import paper_case
 from ccik.report.style import FAILURE_COLOR, TARGET_COLOR, method_color, new_figure, styled
-from ccik.solvers.options import PAPER_CONVENTIONS
+from ccik.solvers.result import COIL_ANGLE
 
 
 @styled
-def ik_animation(path: Path, method: str = "vvl", beta: float = 0.5, frames: int = 60,
-                 fps: int = 8) -> ccik.IKResult:
-    """Write a GIF of ``method`` solving the paper's validation case from the straight start.
+def ik_animation(path: Path, res: ccik.IKResult, beta: float, frames: int = 60,
+                 fps: int = 8) -> None:
+    """Write a GIF of the traced run ``res`` of the paper's validation case (from
+    :func:`ccik.experiments.validation_case.traced_run` with step factor ``beta``).
 
     The backbone is drawn at every iteration (up to ``frames``), the target in green,
-    segments bent past 2 pi in red; the title gives the iteration, e_V and the
-    virtual lengths. Returns the traced result.
+    segments bent past the coil angle in red; the title gives the iteration, e_V and
+    the virtual lengths.
     """
-    robot, target = paper_case.robot(), paper_case.target()
-    res = ccik.solve(robot, target, method, beta=beta, history=True, **PAPER_CONVENTIONS)
+    robot = paper_case.robot()
+    method = res.method
     h = res.history
+    if h is None:
+        raise ValueError("ik_animation needs a run traced with history=True")
     assert h is not None
     count = min(frames, res.iterations + 1)
     fig = new_figure(5.0, 5.0)
@@ -39,7 +42,7 @@ def ik_animation(path: Path, method: str = "vvl", beta: float = 0.5, frames: int
         pts = robot.backbone(h.kappa[k], h.phi[k], np.maximum(h.lengths[k], 1e-9),
                              points_per_segment=40)
         for seg, line in enumerate(pts):
-            coiled = abs(h.kappa[k, seg] * h.lengths[k, seg]) > 2 * np.pi
+            coiled = abs(h.kappa[k, seg] * h.lengths[k, seg]) > COIL_ANGLE
             ax.plot(*line.T, color=FAILURE_COLOR if coiled else method_color(method),
                     linewidth=2.0)
         ax.set_xlim(-reach, reach)
@@ -55,4 +58,3 @@ def ik_animation(path: Path, method: str = "vvl", beta: float = 0.5, frames: int
 
     anim = FuncAnimation(fig, draw, frames=count, interval=1000 / fps)
     anim.save(str(path), writer=PillowWriter(fps=fps))
-    return res

@@ -1,152 +1,37 @@
-"""Beyond the paper: what makes lm work (ablations) and harder targets, computed live.
-
-Ablations rerun variants of the methods on the first targets of the stored
-study (group 0), so their numbers are comparable with the study's. The
-harder range draws fresh seeded targets with theta_i ~ U(0, pi).
-"""
+"""The report's "beyond the paper" section: lm's ablations, harder targets and units,
+written from :class:`ccik.experiments.report_runs.ReportRuns`."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any
 
-import numpy as np
-
-import ccik
-from ccik.report.data import StudyData
-from ccik.study.sampling import joint_space_samples, targets_from_joints
+from ccik.experiments.ablations import VARIANTS
+from ccik.experiments.outcome import Outcome
+from ccik.experiments.report_runs import LMRuns
+from ccik.experiments.scales import SCALES
+from ccik.study.data import StudyData
 
 
-@dataclass(frozen=True)
-class Variant:
-    """A method with options, as tried while designing lm."""
-
-    label: str
-    method: str
-    options: dict[str, Any] = field(default_factory=dict)
-    idea: str = ""
-
-
-VARIANTS = [
-    Variant("lm (auto)", "lm", {}, "ccik's method with its defaults"),
-    Variant("lm without restarts", "lm", {"patience": 0}, "seeded restarts off"),
-    Variant("lm without the bending bound", "lm", {"bending_limit": math.inf},
-            "segments may coil"),
-    Variant("lm, damping floor 1e-6", "lm", {"lm_floor": 1e-6},
-            "the floor usually recommended for rigid arms"),
-    Variant("lm, Sugihara's scale 1", "lm", {"lm_scale": 1.0}, "lambda = e_V^2 / 2 + 1e-12"),
-    Variant("dls, full steps", "dls", {"beta": 1.0}, "fixed damping 0.01, beta = 1"),
-    Variant("jacobian, full steps", "jacobian", {"beta": 1.0}, "Gauss-Newton, beta = 1"),
-    Variant("vvl, full steps", "vvl", {"beta": 1.0}, "beta = 1"),
-    Variant("vvl, beta 0.3", "vvl", {"beta": 0.3},
-            "the step at which vvl solves the validation case"),
-]
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """Success of one variant for one n, ccik's criterion."""
-
-    within_100: float
-    within_500: float
-    median_iterations: float
-    coiled_solutions: float
-
-
-def _outcome(batch: ccik.BatchResult, tol_index: int, limits: tuple[int, int]) -> Outcome:
-    hits = batch.first_hit[:, tol_index]
-    ok_short = (hits >= 0) & (hits <= limits[0])
-    ok_long = (hits >= 0) & (hits <= limits[1])
-    med = float(np.median(hits[ok_long])) if ok_long.any() else math.nan
-    coiled = float(batch.coiled[batch.success].mean()) if batch.success.any() else math.nan
-    return Outcome(100 * ok_short.mean(), 100 * ok_long.mean(), med, 100 * coiled)
-
-
-def study_targets(data: StudyData, n: int, count: int) -> np.ndarray:
-    """The first ``count`` stored targets of (n, group 0), as poses."""
-    runs = data.runs(n, data.protocol.methods[0])
-    pick = np.flatnonzero(runs.group == 0)[:count]
-    robot = data.protocol.robot(n)
-    return targets_from_joints(robot, runs.theta[pick], runs.phi[pick])
-
-
-def _run(data: StudyData, robot: ccik.Robot, targets: np.ndarray, method: str,
-         options: dict[str, Any]) -> Outcome:
-    """One method with the protocol's options (and overrides) at the smallest tolerance."""
-    p = data.protocol
-    tol = min(p.tolerances)
-    batch = ccik.solve_batch(robot, targets, method, tol=tol, tols=[tol],
-                             **{**p.solve_options(), **options})
-    return _outcome(batch, 0, (100, max(p.iteration_limits)))
-
-
-def ablation(data: StudyData, count: int) -> dict[tuple[str, int], Outcome]:
-    """Every variant on the first ``count`` stored targets per n (tol = the smallest)."""
-    p = data.protocol
-    out = {}
-    for n in p.segments:
-        robot = p.robot(n)
-        targets = study_targets(data, n, count)
-        for v in VARIANTS:
-            out[(v.label, n)] = _run(data, robot, targets, v.method, v.options)
-    return out
-
-
-def harder_targets(data: StudyData, count: int,
-                   theta_range: tuple[float, float] = (0.0, math.pi),
-                   ) -> dict[tuple[str, int], Outcome]:
-    """Every study method on ``count`` fresh targets per n with theta ~ U(0, pi)."""
-    p = data.protocol
-    out = {}
-    for n in p.segments:
-        robot = p.robot(n)
-        rng = np.random.default_rng(np.random.SeedSequence(p.seed, spawn_key=(n, 9999)))
-        theta, phi = joint_space_samples(rng, count, n, theta_range, p.phi_range)
-        targets = targets_from_joints(robot, theta, phi)
-        for method in p.methods:
-            out[(method, n)] = _run(data, robot, targets, method, {})
-    return out
-
-
-SCALES = (1e-3, 0.04, 1.0, 1e3)
-"""Factors applied to the study's segment lengths in the scale table."""
-
-
-def by_scale(data: StudyData, count: int) -> dict[tuple[float, int], Outcome]:
-    """lm on the first ``count`` stored targets per n, the robot and targets scaled by
-    each of :data:`SCALES` (the protocol's options, so at scale 1 it is the study)."""
-    p = data.protocol
-    out = {}
-    for n in p.segments:
-        base = p.robot(n)
-        runs = data.runs(n, p.methods[0])
-        pick = np.flatnonzero(runs.group == 0)[:count]
-        for s in SCALES:
-            robot = ccik.Robot(base.lengths * s)
-            targets = targets_from_joints(robot, runs.theta[pick], runs.phi[pick])
-            out[(s, n)] = _run(data, robot, targets, "lm", {})
-    return out
-
-
-def section(data: StudyData, count: int) -> list[str]:
+def section(data: StudyData, runs: LMRuns) -> list[str]:
     """The markdown section of the report."""
     p = data.protocol
     tol = min(p.tolerances)
     ns = list(p.segments)
-    abl = ablation(data, count)
-    hard = harder_targets(data, count)
+    count = runs.targets_per_n
+    abl, hard = runs.ablation, runs.harder
     base = "lm (auto)"
+    lm = p.options.lm
     lines = [
         "## Beyond the paper: an IK that practically never fails", "",
         "ccik's `lm` (what `method=\"auto\"` and the default of `ccik.solve` run) is "
-        "Levenberg-Marquardt with Sugihara's error-scaled damping "
-        "`lambda = 0.1 e_V^2 / 2 + 1e-12` and full steps: strong damping far from a "
-        "solution, Gauss-Newton near one. Every bending angle is kept within "
-        "`|kappa_i l_i| <= 2 pi`, and when `e_V` has not halved for 15 iterations the run "
-        "restarts from a random configuration drawn from a seed (bending angles in "
-        "[-pi, pi]); restarts count as iterations, and the result depends only on the "
-        "target and the seed.", "",
+        "Levenberg-Marquardt `dx = J^T (J J^T + lambda I)^-1 V_D` with Sugihara's "
+        f"error-scaled damping `lambda = {lm.scale:g} e_V^2 / 2 + {lm.floor:g}` and full "
+        "steps: strong damping far from a solution, Gauss-Newton near one. Every bending "
+        f"angle is kept within `|kappa_i l_i| <= {lm.bending_limit:.4g}` rad, and when `e_V` "
+        f"has not halved for {lm.patience} iterations the run restarts from a random "
+        "configuration drawn from a seed (bending angles within "
+        f"+-{min(lm.restart_range, lm.bending_limit):.4g} rad); restarts count as "
+        "iterations, and the result depends only on the target and the seed.", "",
         f"Each variant below was tried while designing it, on the first {count} stored "
         f"targets of group 0 for every n (the study's targets), tol {tol:g}, ccik's "
         "criterion: success within 100 / 500 iterations [%], median iterations of the "
@@ -156,18 +41,15 @@ def section(data: StudyData, count: int) -> list[str]:
     for v in VARIANTS:
         cells = []
         for n in ns:
-            o = abl[(v.label, n)]
-            med = "-" if math.isnan(o.median_iterations) else f"{o.median_iterations:.0f}"
-            coil = "-" if math.isnan(o.coiled_solutions) else f"{o.coiled_solutions:.0f}"
-            cells.append(f"{o.within_100:.1f} / {o.within_500:.2f} / {med} / {coil}")
+            cells.append(_cell(abl[(v.label, n)]))
         lines.append(f"| {v.label} | {v.idea} | " + " | ".join(cells) + " |")
-    worst = min(abl[(base, n)].within_500 for n in ns)
-    worst_100 = min(abl[(base, n)].within_100 for n in ns)
+    worst = min(abl[(base, n)].within_long for n in ns)
+    worst_100 = min(abl[(base, n)].within_short for n in ns)
     worst_med = max(abl[(base, n)].median_iterations for n in ns)
 
     def worst_case(label: str) -> str:
-        n_min = min(ns, key=lambda n: abl[(label, n)].within_500)
-        rate = abl[(label, n_min)].within_500
+        n_min = min(ns, key=lambda n: abl[(label, n)].within_long)
+        rate = abl[(label, n_min)].within_long
         return f"{label}: {rate:.2f}%" + (f" (n = {n_min})" if rate < 100.0 else " for every n")
 
     lines += ["", f"With its defaults lm solves at least {worst:.2f}% of these targets within "
@@ -185,19 +67,16 @@ def section(data: StudyData, count: int) -> list[str]:
     for method in p.methods:
         cells = []
         for n in ns:
-            o = hard[(method, n)]
-            med = "-" if math.isnan(o.median_iterations) else f"{o.median_iterations:.0f}"
-            coil = "-" if math.isnan(o.coiled_solutions) else f"{o.coiled_solutions:.0f}"
-            cells.append(f"{o.within_100:.1f} / {o.within_500:.2f} / {med} / {coil}")
+            cells.append(_cell(hard[(method, n)]))
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     lines.append("")
-    lines += _scale_section(data, count)
+    lines += _scale_section(data, runs.scales, count)
     return lines
 
 
-def _scale_section(data: StudyData, count: int) -> list[str]:
+def _scale_section(data: StudyData, table: dict[tuple[float, int], Outcome],
+                   count: int) -> list[str]:
     ns = list(data.protocol.segments)
-    table = by_scale(data, count)
     lines = ["### Any length unit", "",
              f"lm on the first {count} stored targets of group 0 per n, with the robot and "
              "its targets scaled by s (segment lengths s times the study's): the kernel works "
@@ -209,9 +88,17 @@ def _scale_section(data: StudyData, count: int) -> list[str]:
     for s in SCALES:
         cells = []
         for n in ns:
-            o = table[(s, n)]
-            med = "-" if math.isnan(o.median_iterations) else f"{o.median_iterations:.0f}"
-            cells.append(f"{o.within_100:.1f} / {o.within_500:.2f} / {med}")
+            cells.append(_cell(table[(s, n)], coiled=False))
         lines.append(f"| {s:g} | " + " | ".join(cells) + " |")
     lines.append("")
     return lines
+
+
+def _cell(o: Outcome, coiled: bool = True) -> str:
+    """"short / long / median [/ coiled]" of one outcome, "-" for undefined values."""
+    med = "-" if math.isnan(o.median_iterations) else f"{o.median_iterations:.0f}"
+    text = f"{o.within_short:.1f} / {o.within_long:.2f} / {med}"
+    if not coiled:
+        return text
+    coil = "-" if math.isnan(o.coiled_solutions) else f"{o.coiled_solutions:.0f}"
+    return f"{text} / {coil}"

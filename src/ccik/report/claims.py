@@ -19,8 +19,8 @@ import numpy as np
 from scipy.stats import binomtest, wilcoxon
 
 import ccik
-from ccik.report.data import StudyData
-from ccik.report.validation_case import BETAS, beta_sweep, mechanism_runs
+from ccik.experiments.validation_case import BETAS, ValidationCase
+from ccik.study.data import StudyData
 
 HOLDS, PARTLY, FAILS, NA = "holds", "partly", "does not hold", "not testable"
 ALPHA = 0.01
@@ -254,12 +254,10 @@ def claim_two_segments(m: ClaimMeasures) -> Claim:
 
 
 def claim_boundary(m: ClaimMeasures, quantile: float = 0.8) -> Claim:
-    from ccik.report.figures.workspace import target_tips
-
     j, lim = m.loose, m.big
     clusters, removed, texts = 0, 0, []
     for n in m.p.segments:
-        tips = target_tips(m.data, n, "jacobian")
+        tips = m.data.target_tips(n)
         r = np.linalg.norm(tips, axis=1)
         outer = r >= np.quantile(r, quantile)
         fail_j = ~m.ok(n, "jacobian", lim, j)
@@ -331,18 +329,16 @@ def claim_all_but_three(m: ClaimMeasures) -> Claim:
                  verdict)
 
 
-def claim_validation(methods: tuple[str, ...]) -> list[Claim]:
-    runs = mechanism_runs()
-    sweep = beta_sweep(tuple(mm for mm in ("jacobian", "vvl") if mm in methods), BETAS)
-    jac = runs[0].result
-    deadlock = runs[1].result
-    vvl = runs[2].result
+def claim_validation(case: ValidationCase) -> list[Claim]:
+    sweep = case.sweep
+    jac, deadlock, vvl = (run.result for run in case.mechanism)
     vvl30 = [b for b in BETAS if ("vvl", b) in sweep and sweep[("vvl", b)].success
              and sweep[("vvl", b)].iterations <= 30]
     out = [
         Claim("validation", "the benchmark Jacobian reaches 1e-8 from rest in 81 iterations",
-              f"{jac.iterations} iterations at beta = 0.5, from the straight start; at beta "
-              + ", ".join(f"{b:g}: {_its(sweep.get(('jacobian', b)))}" for b in BETAS),
+              f"{jac.iterations} iterations at beta = {case.beta:g}, from the straight start; "
+              "at beta " + ", ".join(f"{b:g}: {_its(sweep.get(('jacobian', b)))}"
+                                     for b in BETAS),
               "the count depends on beta, which the paper does not give", NA),
         Claim("validation", "from another start the Jacobian deadlocks (coils), residual 0.304",
               f"from a start bending away from the target: coiled at the end = "
@@ -351,9 +347,10 @@ def claim_validation(methods: tuple[str, ...]) -> list[Claim]:
               "holds: a start that coils and stalls exists (the paper's start is not given)",
               HOLDS if deadlock.coiled and not deadlock.success else FAILS),
         Claim("validation", "VVL (lengths L/3) converges within 30 iterations",
-              f"at beta = 0.5: {_its(vvl)}; at beta "
+              f"at beta = {case.beta:g}: {_its(vvl)}; at beta "
               + ", ".join(f"{b:g}: {_its(sweep.get(('vvl', b)))}" for b in BETAS),
-              "holds: within 30 at beta = 0.5; partly: within 30 at some beta of the sweep",
+              f"holds: within 30 at beta = {case.beta:g}; partly: within 30 at some beta of "
+              "the sweep",
               HOLDS if vvl.success and vvl.iterations <= 30 else PARTLY if vvl30 else FAILS),
     ]
     return out
@@ -365,8 +362,9 @@ def _its(res: ccik.IKResult | None) -> str:
     return f"{res.iterations}" if res.success else f"fails (e_V {res.error:.2g})"
 
 
-def all_claims(data: StudyData) -> list[Claim]:
-    """Every claim that the study's methods allow testing."""
+def all_claims(data: StudyData, case: ValidationCase) -> list[Claim]:
+    """Every claim that the study's methods allow testing (the validation case's from
+    its runs ``case``)."""
     m = ClaimMeasures(data)
     claims: list[Claim] = []
     if _has(data, "vvl", "jacobian"):
@@ -379,5 +377,5 @@ def all_claims(data: StudyData) -> list[Claim]:
     claims += [claim_monotone_in_n(m)]
     if _has(data, "jacobian", "vvl", "dls"):
         claims.append(claim_two_segments(m))
-    claims += claim_validation(data.protocol.methods)
+    claims += claim_validation(case)
     return claims

@@ -1,26 +1,30 @@
-"""Write ``report.md`` and its figures into a results directory."""
+"""Write ``report.md`` and its figures into a results directory.
+
+The stored results are read once (:class:`ccik.study.data.StudyData`) and the live
+experiments run once (:func:`ccik.experiments.report_runs.compute`); every table,
+figure and claim below only reads them.
+"""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
+from ccik.experiments.report_runs import ReportRuns, compute
+from ccik.experiments.validation_case import BETAS, ValidationCase
 from ccik.report.beyond import section as beyond_section
 from ccik.report.claims import Claim, all_claims
-from ccik.report.data import StudyData
 from ccik.report.figures.failures import criteria_comparison, failure_split
 from ccik.report.figures.iterations import iterations_ecdf
 from ccik.report.figures.mechanism import mechanism
 from ccik.report.figures.success_bars import success_bars
 from ccik.report.figures.success_curves import success_curves
 from ccik.report.figures.workspace import workspace_failures
-from ccik.report.validation_case import BETAS, beta_sweep, perturbed_starts
-from ccik.study.protocol import Protocol
-from ccik.study.summary import summarize
+from ccik.study.data import StudyData
+from ccik.study.summary import summarize_store
 
 REPORT_FILE = "report.md"
 
@@ -31,7 +35,7 @@ class FigureSpec:
 
     file: str
     title: str
-    draw: Callable[[StudyData], Figure]
+    draw: Callable[[StudyData, ReportRuns], Figure]
     caption: str
 
 
@@ -43,7 +47,7 @@ def figure_specs(data: StudyData) -> list[FigureSpec]:
     limits = tuple(sorted({min(p.iteration_limits), max(p.iteration_limits)}))
     return [
         FigureSpec("mechanism.png", "Mechanism (the paper's Fig. \"mechanism\")",
-                   lambda d: mechanism(p.beta),
+                   lambda d, r: mechanism(r.validation),
                    "The 4-segment validation case. Snapshots every 6 iterations (lighter = "
                    "earlier), target in green, any segment bent past 2 pi in red. (b) "
                    "benchmark Jacobian from the straight start; (c) from a start bending away "
@@ -51,35 +55,35 @@ def figure_specs(data: StudyData) -> list[FigureSpec]:
                    "its first coiled configuration; (e) VVL from the straight start with "
                    "lengths L/3; (f) pose error per iteration and VVL's mean virtual length."),
         FigureSpec("workspace.png", "Workspace failures (the paper's Figs. \"O\" and \"V\")",
-                   lambda d: workspace_failures(d, max(p.iteration_limits), loose),
+                   lambda d, r: workspace_failures(d, max(p.iteration_limits), loose),
                    f"Tips of the targets of group 0 (blue) and the trials not solved within "
                    f"{max(p.iteration_limits)} iterations at tol {loose:g} (red), per method "
                    f"(rows) and n (columns)."),
         FigureSpec("success_curves.png", "Success versus iterations (the paper's \"fig1\")",
-                   lambda d: success_curves(d, "success"),
+                   lambda d, r: success_curves(d, "success"),
                    "Success rate against the iteration limit for every n, method (colour) "
                    "and tolerance (line style), ccik's criterion (pose and lengths back at L); "
                    "bands are 95% Wilson intervals; dotted lines mark the protocol's limits."),
         FigureSpec("success_curves_pose.png", "Success versus iterations, the paper's criterion",
-                   lambda d: success_curves(d, "pose"),
+                   lambda d, r: success_curves(d, "pose"),
                    "As above with the paper's criterion (pose error only): for VVL it counts "
                    "iterates whose virtual lengths are not yet back at L."),
         FigureSpec("success_bars.png", "Success at the smallest and largest limit (the paper's "
-                   "\"Fig\")", lambda d: success_bars(d, limits, loose),
+                   "\"Fig\")", lambda d, r: success_bars(d, limits, loose),
                    f"Success within {limits[0]} and {limits[-1]} iterations at tol {loose:g} "
                    "across n (ccik's criterion), with 95% Wilson error bars."),
         FigureSpec("iterations_ecdf.png", "Beyond the paper: iterations to converge",
-                   lambda d: iterations_ecdf(d, strict),
+                   lambda d, r: iterations_ecdf(d, strict),
                    f"Share of all trials converged by each iteration at tol {strict:g}; each "
                    "curve ends at the method's success rate; the legend gives the median of "
                    "the converged trials."),
         FigureSpec("failures.png", "Beyond the paper: coiled and other failures",
-                   lambda d: failure_split(d, max(p.iteration_limits), strict),
+                   lambda d, r: failure_split(d, max(p.iteration_limits), strict),
                    "Trials not solved within the largest limit at the smallest tolerance, "
                    "split into those ending coiled (some |kappa l| > 2 pi; hatched) and the "
                    "rest."),
         FigureSpec("criteria.png", "Beyond the paper: ccik's criterion against the paper's",
-                   lambda d: criteria_comparison(d, strict, limits),
+                   lambda d, r: criteria_comparison(d, strict, limits),
                    "Success under ccik's criterion (solid) and the paper's pose-only criterion "
                    "(hatched): they differ only for methods with virtual lengths."),
     ]
@@ -97,10 +101,11 @@ def _protocol_section(data: StudyData) -> list[str]:
         f"| targets | FK of theta_i ~ U({p.theta_range[0]:.4g}, {p.theta_range[1]:.4g}) rad, "
         f"phi_i ~ U({p.phi_range[0]:.4g}, {p.phi_range[1]:.4g}) rad (the paper does not "
         "state its ranges) |",
-        f"| start | straight (kappa = phi = 0); vvl lengths at {p.length_ratio:.4g} L |",
-        f"| step factor beta | {p.beta:g} (not given by the paper) |",
-        f"| DLS damping | {p.damping:g} |",
-        "| pseudo-inverse | NumPy's rule, rcond = 1e-15 |",
+        f"| start | straight (kappa = phi = 0); vvl lengths at "
+        f"{p.options.vvl.length_ratio:.4g} L |",
+        f"| step factor beta | {p.options.beta:g} (not given by the paper) |",
+        f"| DLS damping | {p.options.dls.damping:g} |",
+        f"| pseudo-inverse | NumPy's rule, rcond = {p.options.rcond:g} |",
         f"| iteration limits | {', '.join(map(str, sorted(p.iteration_limits)))} |",
         f"| tolerances | {', '.join(f'{t:g}' for t in p.tolerances)} |",
         "| success (ccik) | e_V < tol and max abs(l - L) < tol within the limit |",
@@ -119,9 +124,10 @@ def _lengths_text(lengths: tuple[float, ...]) -> str:
 def _claims_section(claims: list[Claim], data: StudyData) -> list[str]:
     p = data.protocol
     lines = ["## Which of the paper's claims hold", "",
-             f"Measured on this study (beta = {p.beta:g}, theta ~ U({p.theta_range[0]:.3g}, "
-             f"{p.theta_range[1]:.3g}), straight start, vvl lengths from "
-             f"{p.length_ratio:.3g} L), under the paper's pose-only criterion unless stated. "
+             f"Measured on this study (beta = {p.options.beta:g}, theta ~ "
+             f"U({p.theta_range[0]:.3g}, {p.theta_range[1]:.3g}), straight start, vvl lengths "
+             f"from {p.options.vvl.length_ratio:.3g} L), under the paper's pose-only "
+             "criterion unless stated. "
              "Differences between methods are paired (same targets): intervals are 95%, "
              "significance is McNemar's exact test at p < 0.01. Each verdict follows the rule "
              "listed below the table: the rules are code (`ccik/report/claims.py`) applied to "
@@ -137,8 +143,7 @@ def _claims_section(claims: list[Claim], data: StudyData) -> list[str]:
 
 def _summary_section(data: StudyData) -> list[str]:
     p = data.protocol
-    summary = summarize(data.store.read(columns=["n_segments", "method", "first_hit",
-                                                 "pose_first_hit"]), p)
+    summary = summarize_store(data.store)
     limits = sorted(p.iteration_limits)
     lines = ["## Success rates", "",
              "ccik's criterion, % of trials (95% Wilson interval); the full table is "
@@ -175,9 +180,9 @@ def _summary_section(data: StudyData) -> list[str]:
     return lines
 
 
-def _validation_section(data: StudyData) -> list[str]:
+def _validation_section(data: StudyData, case: ValidationCase) -> list[str]:
     methods = data.protocol.methods
-    sweep = beta_sweep(methods, BETAS)
+    sweep = case.sweep
     lines = ["## The validation case against the step factor", "",
              "The paper's iteration counts for its 4-segment example depend on beta, which it "
              "does not give; ccik does not tune beta to them. Straight start, tol 1e-8, at "
@@ -191,7 +196,7 @@ def _validation_section(data: StudyData) -> list[str]:
             r = sweep[(m, b)]
             cells.append(f"{r.iterations}" if r.success else f"fails ({r.error:.2g})")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
-    lines += ["", f"Sensitivity at beta = {data.protocol.beta:g}: the same runs from the straight "
+    lines += ["", f"Sensitivity at beta = {case.beta:g}: the same runs from the straight "
               "start with its bending planes perturbed by 1e-12 rad (8 seeded draws). The "
               "exactly straight start with equal planes has a Jacobian of rank exactly 2; "
               "perturbing the planes leaves singular values of about 1e-12, which NumPy's "
@@ -200,23 +205,19 @@ def _validation_section(data: StudyData) -> list[str]:
               "of the start; damped steps (dls, lm) are less or not affected:",
               "", "| method | outcomes (iterations, or fails) |", "| --- | --- |"]
     for m in methods:
-        runs = perturbed_starts(m, data.protocol.beta)
-        outcomes = ", ".join(str(r.iterations) if r.success else "fails" for r in runs)
+        outcomes = ", ".join(str(r.iterations) if r.success else "fails"
+                             for r in case.perturbed[m])
         lines.append(f"| {m} | {outcomes} |")
     lines.append("")
     return lines
-
-
-def ablation_targets(protocol: Protocol) -> int:
-    """Targets per n of the live experiments: 2,000, or half a group for small studies."""
-    return max(1, min(2000, protocol.trials // 2))
 
 
 def write_report(root: Path, *, figures: bool = True) -> Path:
     """Write ``root/report.md`` (and the PNG figures beside it); returns its path."""
     data = StudyData(root)
     p = data.protocol
-    claims = all_claims(data)
+    runs = compute(data)
+    claims = all_claims(data, runs.validation)
     lines = [f"# ccik study report: {root.name}", "",
              f"{p.solves:,} IK solves stored in `{root}` (chunks of Parquet, `protocol.json`); "
              "this report is generated by `ccik report` from those files.", ""]
@@ -226,13 +227,13 @@ def write_report(root: Path, *, figures: bool = True) -> Path:
     if figures:
         lines += ["## Figures", ""]
         for spec in figure_specs(data):
-            fig = spec.draw(data)
+            fig = spec.draw(data, runs)
             fig.savefig(root / spec.file, dpi=150)
             lines += [f"### {spec.title}", "", f"![{spec.title}]({spec.file})", "",
                       spec.caption, ""]
-    lines += _validation_section(data)
-    if "lm" in p.methods:
-        lines += beyond_section(data, ablation_targets(p))
+    lines += _validation_section(data, runs.validation)
+    if runs.lm is not None:
+        lines += beyond_section(data, runs.lm)
     lines += ["## Notes", "",
               "- The paper's printed V^kappa (eq. vk) has kappa^-1 where kappa^-2 is right, and "
               "its kappa -> 0 limit is -(l^2/2) R(phi) e_x, not 0; ccik uses the corrected form "
@@ -247,7 +248,3 @@ def write_report(root: Path, *, figures: bool = True) -> Path:
     path = root / REPORT_FILE
     path.write_text("\n".join(lines))
     return path
-
-
-def _finite(x: float) -> bool:
-    return not math.isnan(x)

@@ -1,9 +1,15 @@
 """The registry of IK methods, looked up by name.
 
-Each method is a branch of the compiled solver kernel, identified by its
-``kernel_id``; callers (``solve``, ``solve_batch``, the study, the benchmark)
-only ever go through this registry, so a new method plugs in by registering
-here.
+Each method is an id of the compiled kernel; callers (``solve``, ``solve_batch``,
+the study, the benchmark) only ever go through this registry. Adding a method
+means four things:
+
+1. an id (and, if its structure differs, a predicate) in ``ccik/_kernels/methods.py``;
+2. its step in ``ccik/_kernels/steps.py``, chosen in ``take_step``;
+3. a registry entry here;
+4. if it has options of its own, an options part of :class:`ccik.SolveOptions`
+   (``ccik/solvers/options.py``) written into the kernel's ``PARAM_*`` layout
+   (``ccik/_kernels/params.py``).
 """
 
 from __future__ import annotations
@@ -11,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from ccik._kernels import solver as _kernel
+from ccik._kernels import methods as _kernel
 from ccik.errors import UnknownMethodError
 
 
@@ -24,9 +30,7 @@ class Method:
     kernel_id: int
     """Branch of the compiled kernel that implements it."""
     uses_virtual_lengths: bool
-    """Whether the lengths vary during the solve (they start at ``length_ratio * L``)."""
-    summary: str
-    """One line describing the update rule."""
+    """Whether the lengths vary during the solve (they start at ``vvl.length_ratio * L``)."""
 
 
 _REGISTRY: dict[str, Method] = {}
@@ -67,14 +71,14 @@ def method_names() -> tuple[str, ...]:
 METHODS = MappingProxyType(_REGISTRY)
 """Read-only view of the registry: name -> :class:`Method`."""
 
-register(Method("jacobian", _kernel.METHOD_JACOBIAN, False,
-                "benchmark Jacobian: dx = beta J^+ V_D over x = [kappa; phi]"))
-register(Method("dls", _kernel.METHOD_DLS, False,
-                "damped least squares: dx = beta J^T (J J^T + lambda^2 I)^-1 V_D"))
-register(Method("vvl", _kernel.METHOD_VVL, True,
-                "virtual variable length: dx = beta J_a^+ [V_D; L - l] over x = [kappa; phi; l]"))
-register(Method("lm", _kernel.METHOD_LM, False,
-                "beyond the paper: Levenberg-Marquardt with error-scaled damping, bounded "
-                "bending and seeded restarts"))
+register(Method("jacobian", _kernel.METHOD_JACOBIAN, False))
+"""The paper's benchmark Jacobian: ``dx = beta J^+ V_D`` over ``x = [kappa; phi]``."""
+register(Method("dls", _kernel.METHOD_DLS, False))
+"""Damped least squares: ``dx = beta J^T (J J^T + lambda^2 I)^-1 V_D``."""
+register(Method("vvl", _kernel.METHOD_VVL, True))
+"""Virtual variable length: ``dx = beta J_a^+ [V_D; L - l]`` over ``x = [kappa; phi; l]``."""
+register(Method("lm", _kernel.METHOD_LM, False))
+"""Beyond the paper: Levenberg-Marquardt with error-scaled damping, bounded bending and
+seeded restarts."""
 alias("auto", "lm")
 """``auto`` names the recommended method."""

@@ -1,122 +1,216 @@
-"""Validated solver options shared by ``solve`` and ``solve_batch``."""
+"""The options of an IK solve: one typed, frozen object, validated once, defaults here only.
+
+``ccik.SolveOptions`` holds what every method shares (iterations, tolerances, the
+success criterion, the form of the answer) and one part per method with options of
+its own (``dls``, ``vvl``, ``lm``). It is checked when it is built, so ``solve``
+and ``solve_batch`` never re-check it, and it serialises to plain JSON (the study
+stores it in ``protocol.json``). :meth:`SolveOptions.kernel_settings` writes it into
+the kernel's ``PARAM_*`` layout for one robot and method.
+"""
 
 from __future__ import annotations
 
-import functools
+import dataclasses
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from types import MappingProxyType
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Literal
 
 import numpy as np
 
+from ccik._json import plain
+from ccik._kernels import convergence as _bounds
+from ccik._kernels import params as _layout
 from ccik._validation import bool_option, int_option, real_option
 from ccik.errors import InputTypeError, InvalidOptionError
 from ccik.robot import Robot
-from ccik.solvers.methods import Method, get_method
-
-DEFAULT_BETA = 0.5
-DEFAULT_DAMPING = 0.01
-DEFAULT_LENGTH_RATIO = 1.0 / 3.0
-DEFAULT_MAX_ITER = 500
-DEFAULT_TOL = 1e-8
-DEFAULT_RCOND = 1e-15
-DEFAULT_SEED = 0
-DEFAULT_PATIENCE = 15
-DEFAULT_BENDING_LIMIT = 2.0 * math.pi
-DEFAULT_LM_SCALE = 0.1
-DEFAULT_LM_FLOOR = 1e-12
-DEFAULT_RESTART_RANGE = math.pi
-DEFAULT_CRITERION = "tip"
-DEFAULT_BEST_ITERATE = True
-DEFAULT_CANONICAL = True
-
-PAPER_CONVENTIONS: Mapping[str, Any] = MappingProxyType(
-    {"criterion": "twist", "best_iterate": False, "canonical": False})
-"""Options that make a run follow the paper's conventions: success by ``e_V < tol``
-and the raw last iterate returned. The study, the report's validation case, the
-demo and the benchmark's comparison with NumPy use them."""
+from ccik.solvers.methods import Method
 
 CRITERIA = ("tip", "twist")
 """Success criteria: ``"tip"``, the tip's position and rotation errors within
 ``position_tol`` [length] and ``rotation_tol`` [rad]; ``"twist"``, the paper's
 ``e_V < tol`` with lengths in units of the robot's length unit."""
 
+MAX_SEED = 2**53
+"""Seeds are stored exactly in the kernel's float64 options array below this."""
+
+
+def _set(obj: object, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+def _check_keys(data: dict[str, Any], names: set[str], what: str) -> None:
+    unknown = set(data) - names
+    if unknown:
+        raise InvalidOptionError(f"unknown field(s) of {what}: {sorted(unknown)}; valid "
+                                 f"fields are {sorted(names)}")
+
+
+@dataclass(frozen=True)
+class DLSOptions:
+    """Options of damped least squares (``"dls"``)."""
+
+    damping: float = 0.01
+    """Damping lambda >= 0 of ``dx = beta J^T (J J^T + lambda^2 I)^-1 V_D`` (the paper's
+    0.01; dimensionless, as the kernel's lengths are)."""
+
+    def __post_init__(self) -> None:
+        _set(self, "damping", real_option(self.damping, "dls.damping", low=0.0,
+                                          low_open=False))
+
+
+@dataclass(frozen=True)
+class VVLOptions:
+    """Options of the Virtual-Variable-Length method (``"vvl"``)."""
+
+    length_ratio: float = 1.0 / 3.0
+    """Virtual lengths start at ``length_ratio * L`` (the paper's "about one third")."""
+
+    def __post_init__(self) -> None:
+        _set(self, "length_ratio", real_option(self.length_ratio, "vvl.length_ratio",
+                                               low=0.0))
+
+
+@dataclass(frozen=True)
+class LMOptions:
+    """Options of ccik's ``"lm"`` (beyond the paper): Levenberg-Marquardt with
+    ``lambda = scale * e_V^2 / 2 + floor``, full steps, bounded bending and seeded
+    restarts."""
+
+    seed: int = 0
+    """Seed of the restart configurations (ccik's choice)."""
+    patience: int = 15
+    """Restart when e_V has not halved in this many iterations; 0 never restarts
+    (ccik's choice, from the ablation in the report)."""
+    bending_limit: float = 2.0 * math.pi
+    """Bound on every ``|kappa_i l_i|`` [rad]; ``inf`` for none (2 pi: no coiling)."""
+    scale: float = 0.1
+    """Sugihara's error-scaled damping factor (ccik's choice; Sugihara uses 1)."""
+    floor: float = 1e-12
+    """Damping floor, keeping steps finite at singular configurations."""
+    restart_range: float = math.pi
+    """Restart bending angles are uniform in ``[-range, range]`` [rad]."""
+
+    def __post_init__(self) -> None:
+        _set(self, "seed", int_option(self.seed, "lm.seed", low=0))
+        if self.seed >= MAX_SEED:
+            raise InvalidOptionError(f"lm.seed must be < 2**53; got {self.seed}")
+        _set(self, "patience", int_option(self.patience, "lm.patience", low=0))
+        if not (isinstance(self.bending_limit, int | float) and self.bending_limit == math.inf):
+            _set(self, "bending_limit", real_option(self.bending_limit, "lm.bending_limit",
+                                                    low=0.0))
+        else:
+            _set(self, "bending_limit", math.inf)
+        _set(self, "scale", real_option(self.scale, "lm.scale", low=0.0, low_open=False))
+        _set(self, "floor", real_option(self.floor, "lm.floor", low=0.0, low_open=False))
+        if self.scale == 0.0 and self.floor == 0.0:
+            raise InvalidOptionError("lm.scale and lm.floor cannot both be 0 (lm would take "
+                                     "undamped steps at singular configurations)")
+        _set(self, "restart_range", real_option(self.restart_range, "lm.restart_range",
+                                                low=0.0))
+
 
 @dataclass(frozen=True)
 class SolveOptions:
-    """Options of an IK run, checked on construction (see :func:`ccik.solve`)."""
+    """Options of an IK solve, for every method; checked when built.
 
-    method: Method
-    beta: float = DEFAULT_BETA
-    damping: float = DEFAULT_DAMPING
-    length_ratio: float = DEFAULT_LENGTH_RATIO
-    max_iter: int = DEFAULT_MAX_ITER
-    tol: float = DEFAULT_TOL
-    tols: tuple[float, ...] = (DEFAULT_TOL,)
-    rcond: float = DEFAULT_RCOND
-    seed: int = DEFAULT_SEED
-    patience: int = DEFAULT_PATIENCE
-    bending_limit: float = DEFAULT_BENDING_LIMIT
-    lm_scale: float = DEFAULT_LM_SCALE
-    lm_floor: float = DEFAULT_LM_FLOOR
-    restart_range: float = DEFAULT_RESTART_RANGE
-    criterion: str = DEFAULT_CRITERION
+    ``SolveOptions()`` are ccik's defaults, right for a real robot in any unit;
+    :meth:`paper` gives the paper's conventions (its success criterion and the raw
+    last iterate), which the study uses. Change fields with :meth:`replace`.
+    """
+
+    max_iter: int = 500
+    """Maximum number of steps (>= 0); the paper's largest iteration limit."""
+    tol: float = 1e-8
+    """Relative success tolerance (the paper's smallest): with the tip criterion the
+    default bounds are ``tol * robot.total_length`` on the position and ``tol`` rad on
+    the rotation; with the twist criterion ``e_V < tol``."""
+    tols: tuple[float, ...] = ()
+    """Further tolerances to record in ``first_hit`` (relative, like ``tol``; with the
+    tip criterion both bounds scale by ``tols[k] / tol``). The run stops when every
+    recorded tolerance is met or at ``max_iter``."""
+    criterion: Literal["tip", "twist"] = "tip"
+    """``"tip"`` (ccik's): position and rotation errors of the tip; ``"twist"`` (the
+    paper's): e_V. Methods with virtual lengths also need ``max |l - L|`` below the
+    position bound (tip) or ``tol * robot.length_unit`` (twist)."""
     position_tol: float | None = None
+    """Tip criterion: bound on the position error [robot's length unit];
+    default ``tol * robot.total_length``."""
     rotation_tol: float | None = None
-    best_iterate: bool = DEFAULT_BEST_ITERATE
-    canonical: bool = DEFAULT_CANONICAL
+    """Tip criterion: bound on the rotation error [rad]; default ``tol``."""
+    best_iterate: bool = True
+    """A run that does not succeed returns the iterate closest to success (largest
+    error-to-bound ratio smallest), not the last one (ccik's; the paper returns the
+    last)."""
+    canonical: bool = True
+    """Return every segment with ``kappa >= 0`` and ``phi`` in (-pi, pi] (the same
+    arcs; a straight segment keeps its plane); False returns the raw iterate."""
+    beta: float = 0.5
+    """Step factor in (0, 2] of the paper's methods, ``x += beta dx``: not given by
+    the paper; 0.5 is ccik's choice. lm takes full steps."""
+    rcond: float = 1e-15
+    """Pseudo-inverse cutoff: singular values ``<= rcond * max`` count as zero
+    (NumPy's default; the paper gives none)."""
+    dls: DLSOptions = field(default_factory=DLSOptions)
+    """Options of ``"dls"``."""
+    vvl: VVLOptions = field(default_factory=VVLOptions)
+    """Options of ``"vvl"``."""
+    lm: LMOptions = field(default_factory=LMOptions)
+    """Options of ``"lm"`` (and ``"auto"``)."""
 
-    @classmethod
-    def create(cls, method: str, *, beta: float, damping: float, length_ratio: float,
-               max_iter: int, tol: float, tols: Sequence[float] | None,
-               rcond: float, seed: int = DEFAULT_SEED, patience: int = DEFAULT_PATIENCE,
-               bending_limit: float = DEFAULT_BENDING_LIMIT,
-               lm_scale: float = DEFAULT_LM_SCALE, lm_floor: float = DEFAULT_LM_FLOOR,
-               restart_range: float = DEFAULT_RESTART_RANGE,
-               criterion: str = DEFAULT_CRITERION, position_tol: float | None = None,
-               rotation_tol: float | None = None, best_iterate: bool = DEFAULT_BEST_ITERATE,
-               canonical: bool = DEFAULT_CANONICAL) -> SolveOptions:
-        """Check every option and build the options (raises a :class:`ccik.CcikError`)."""
-        m = get_method(method)
-        b = real_option(beta, "beta", low=0.0, high=2.0)
-        lam = real_option(damping, "damping", low=0.0, low_open=False)
-        ratio = real_option(length_ratio, "length_ratio", low=0.0)
-        iters = int_option(max_iter, "max_iter", low=0)
-        t = real_option(tol, "tol", low=0.0)
-        rc = real_option(rcond, "rcond", low=0.0, low_open=False, high=1.0, high_open=True)
-        sd = int_option(seed, "seed", low=0)
-        pat = int_option(patience, "patience", low=0)
-        if isinstance(bending_limit, int | float) and bending_limit == math.inf:
-            bend = math.inf
-        else:
-            bend = real_option(bending_limit, "bending_limit", low=0.0)
-        scale = real_option(lm_scale, "lm_scale", low=0.0, low_open=False)
-        floor = real_option(lm_floor, "lm_floor", low=0.0, low_open=False)
-        if scale == 0.0 and floor == 0.0:
-            raise InvalidOptionError("lm_scale and lm_floor cannot both be 0 (lm would take "
-                                     "undamped steps at singular configurations)")
-        rrange = real_option(restart_range, "restart_range", low=0.0)
-        if criterion not in CRITERIA:
-            raise InvalidOptionError(f"criterion must be one of {', '.join(map(repr, CRITERIA))}; "
-                                     f"got {criterion!r}")
-        ptol = None if position_tol is None else real_option(position_tol, "position_tol",
-                                                             low=0.0)
-        rtol = None if rotation_tol is None else real_option(rotation_tol, "rotation_tol",
-                                                             low=0.0)
-        if criterion == "twist" and (ptol is not None or rtol is not None):
+    def __post_init__(self) -> None:
+        _set(self, "max_iter", int_option(self.max_iter, "max_iter", low=0))
+        _set(self, "tol", real_option(self.tol, "tol", low=0.0))
+        tols: Any = self.tols
+        if not isinstance(tols, tuple | list | np.ndarray):
+            raise InputTypeError(f"tols must be a sequence of tolerances; got {tols!r}")
+        _set(self, "tols", tuple(real_option(v, f"tols[{i}]", low=0.0)
+                                 for i, v in enumerate(tols)))
+        if self.criterion not in CRITERIA:
+            raise InvalidOptionError(f"criterion must be one of "
+                                     f"{', '.join(map(repr, CRITERIA))}; got {self.criterion!r}")
+        for name in ("position_tol", "rotation_tol"):
+            value = getattr(self, name)
+            if value is not None:
+                _set(self, name, real_option(value, name, low=0.0))
+        if self.criterion == "twist" and (self.position_tol is not None
+                                          or self.rotation_tol is not None):
             raise InvalidOptionError("position_tol and rotation_tol apply to criterion 'tip'; "
                                      "criterion 'twist' tests e_V < tol")
-        return cls(m, b, lam, ratio, iters, t, _recorded_tolerances(tols, t), rc, sd, pat, bend,
-                   scale, floor, rrange, criterion, ptol, rtol,
-                   bool_option(best_iterate, "best_iterate"),
-                   bool_option(canonical, "canonical"))
+        _set(self, "best_iterate", bool_option(self.best_iterate, "best_iterate"))
+        _set(self, "canonical", bool_option(self.canonical, "canonical"))
+        _set(self, "beta", real_option(self.beta, "beta", low=0.0, high=2.0))
+        _set(self, "rcond", real_option(self.rcond, "rcond", low=0.0, low_open=False,
+                                        high=1.0, high_open=True))
+        for name, kind in (("dls", DLSOptions), ("vvl", VVLOptions), ("lm", LMOptions)):
+            if not isinstance(getattr(self, name), kind):
+                raise InputTypeError(f"{name} must be a ccik.{kind.__name__}; got "
+                                     f"{getattr(self, name)!r}")
+
+    @classmethod
+    def paper(cls, **changes: Any) -> SolveOptions:
+        """The paper's conventions: success by ``e_V < tol`` (``criterion="twist"``) and
+        the raw last iterate returned (the study, the report's validation case, the demo
+        and the NumPy baseline use them), with ``changes`` applied."""
+        return cls(**{"criterion": "twist", "best_iterate": False, "canonical": False,
+                      **changes})
+
+    def replace(self, **changes: Any) -> SolveOptions:
+        """A copy with some fields changed (checked like a new object)."""
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def recorded_tols(self) -> tuple[float, ...]:
+        """The tolerances recorded in ``first_hit``: ``tols``, then ``tol`` unless
+        already there."""
+        out: list[float] = []
+        for v in (*self.tols, self.tol):
+            if v not in out:
+                out.append(v)
+        return tuple(out)
 
     def success_tolerances(self, robot: Robot) -> tuple[float | None, float | None]:
-        """``(position_tol, rotation_tol)`` of the tip criterion for ``robot``
-        (defaults ``tol * robot.total_length`` and ``tol``), or ``(None, None)``
-        for the twist criterion."""
+        """``(position_tol, rotation_tol)`` of the tip criterion for ``robot``, or
+        ``(None, None)`` for the twist criterion."""
         if self.criterion == "twist":
             return None, None
         ptol = self.tol * robot.total_length if self.position_tol is None else self.position_tol
@@ -124,84 +218,77 @@ class SolveOptions:
         return ptol, rtol
 
     def thresholds(self, robot: Robot) -> np.ndarray:
-        """Bounds (len(tols), 4) of the kernel's convergence test for ``robot``.
+        """Bounds (len(recorded_tols), 4) of the kernel's convergence test for ``robot``.
 
-        Columns are the kernel's ``BOUND_*`` (e_V, position, rotation,
-        lengths). Row k belongs to ``tols[k]``: with the tip criterion the
-        success bounds ``position_tol``, ``rotation_tol`` scaled by
-        ``tols[k] / tol`` (the row of ``tol`` holds them exactly), the lengths
-        bounded like the position; with the twist criterion ``e_V < tols[k]``
-        and ``max |l - L| < tols[k] * robot.length_unit``.
+        Columns are the kernel's ``BOUND_*`` (e_V, position, rotation, lengths). Row
+        k belongs to ``recorded_tols[k]``: with the tip criterion the success bounds
+        scaled by ``tols[k] / tol`` (the row of ``tol`` holds them exactly), the
+        lengths bounded like the position; with the twist criterion
+        ``e_V < tols[k]`` and ``max |l - L| < tols[k] * robot.length_unit``.
         """
-        from ccik._kernels import solver as kernel
-
-        out = np.full((len(self.tols), kernel.N_BOUNDS), np.inf)
+        tols = self.recorded_tols
+        out = np.full((len(tols), _bounds.N_BOUNDS), np.inf)
         ptol, rtol = self.success_tolerances(robot)
-        for k, t in enumerate(self.tols):
+        for k, t in enumerate(tols):
             if ptol is None or rtol is None:
-                out[k, kernel.BOUND_TWIST] = t
-                out[k, kernel.BOUND_LENGTHS] = t * robot.length_unit
+                out[k, _bounds.BOUND_TWIST] = t
+                out[k, _bounds.BOUND_LENGTHS] = t * robot.length_unit
                 continue
             ratio = 1.0 if t == self.tol else t / self.tol
-            out[k, kernel.BOUND_POSITION] = ptol if ratio == 1.0 else ptol * ratio
-            out[k, kernel.BOUND_ROTATION] = rtol if ratio == 1.0 else rtol * ratio
-            out[k, kernel.BOUND_LENGTHS] = out[k, kernel.BOUND_POSITION]
+            out[k, _bounds.BOUND_POSITION] = ptol if ratio == 1.0 else ptol * ratio
+            out[k, _bounds.BOUND_ROTATION] = rtol if ratio == 1.0 else rtol * ratio
+            out[k, _bounds.BOUND_LENGTHS] = out[k, _bounds.BOUND_POSITION]
         return out
 
-    def params_array(self, robot: Robot) -> np.ndarray:
-        """Options in the kernel's ``PARAM_*`` layout, for ``robot``."""
-        from ccik._kernels import solver as kernel
-
-        out = np.zeros(kernel.N_PARAMS)
-        out[kernel.PARAM_SEED] = self.seed
-        out[kernel.PARAM_PATIENCE] = self.patience
-        out[kernel.PARAM_BENDING_LIMIT] = self.bending_limit
-        out[kernel.PARAM_LM_SCALE] = self.lm_scale
-        out[kernel.PARAM_LM_FLOOR] = self.lm_floor
-        out[kernel.PARAM_RESTART_RANGE] = self.restart_range
-        out[kernel.PARAM_LENGTH_UNIT] = robot.length_unit
-        out[kernel.PARAM_MAIN_TOL] = self.tols.index(self.tol)
-        out[kernel.PARAM_BEST] = float(self.best_iterate)
-        out[kernel.PARAM_CANONICAL] = float(self.canonical)
+    def kernel_params(self, robot: Robot) -> np.ndarray:
+        """Every numeric option in the kernel's ``PARAM_*`` layout, for ``robot``."""
+        out = np.zeros(_layout.N_PARAMS)
+        out[_layout.PARAM_MAX_ITER] = self.max_iter
+        out[_layout.PARAM_BETA] = self.beta
+        out[_layout.PARAM_RCOND] = self.rcond
+        out[_layout.PARAM_DAMPING] = self.dls.damping
+        out[_layout.PARAM_LENGTH_UNIT] = robot.length_unit
+        out[_layout.PARAM_MAIN_TOL] = self.recorded_tols.index(self.tol)
+        out[_layout.PARAM_BEST] = float(self.best_iterate)
+        out[_layout.PARAM_CANONICAL] = float(self.canonical)
+        out[_layout.PARAM_LM_SEED] = self.lm.seed
+        out[_layout.PARAM_LM_PATIENCE] = self.lm.patience
+        out[_layout.PARAM_LM_BENDING_LIMIT] = self.lm.bending_limit
+        out[_layout.PARAM_LM_SCALE] = self.lm.scale
+        out[_layout.PARAM_LM_FLOOR] = self.lm.floor
+        out[_layout.PARAM_LM_RESTART_RANGE] = self.lm.restart_range
         return out
 
-    @property
-    def tols_array(self) -> np.ndarray:
-        """The recorded tolerances as a float64 array."""
-        return np.array(self.tols, dtype=np.float64)
+    def kernel_settings(self, robot: Robot, method: Method) -> _layout.Settings:
+        """What the kernel is told: method id, options array and bounds."""
+        return _layout.Settings(method.kernel_id, self.kernel_params(robot),
+                                self.thresholds(robot))
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain-JSON form (nested parts as objects, tuples as lists)."""
+        out: dict[str, Any] = plain(self)
+        return out
+
+    @classmethod
+    def from_json(cls, data: Any) -> SolveOptions:
+        """Inverse of :meth:`to_json`; unknown fields are errors, missing ones default."""
+        if not isinstance(data, dict):
+            raise InvalidOptionError(f"solve options must be a JSON object; got {data!r}")
+        parts = {"dls": DLSOptions, "vvl": VVLOptions, "lm": LMOptions}
+        values: dict[str, Any] = {}
+        _check_keys(data, {f.name for f in dataclasses.fields(cls)}, "solve options")
+        for key, value in data.items():
+            if key in parts:
+                if not isinstance(value, dict):
+                    raise InvalidOptionError(f"options.{key} must be a JSON object; "
+                                             f"got {value!r}")
+                kind = parts[key]
+                _check_keys(value, {f.name for f in dataclasses.fields(kind)}, f"options.{key}")
+                values[key] = kind(**value)
+            else:
+                values[key] = tuple(value) if isinstance(value, list) else value
+        return cls(**values)
 
 
-def _recorded_tolerances(tols: Sequence[float] | None, tol: float) -> tuple[float, ...]:
-    if tols is None:
-        return (tol,)
-    if isinstance(tols, str | bytes) or not isinstance(tols, Sequence | np.ndarray):
-        raise InputTypeError(f"tols must be a sequence of tolerances; got {tols!r}")
-    values = [real_option(v, f"tols[{i}]", low=0.0) for i, v in enumerate(tols)]
-    if not values:
-        raise InvalidOptionError("tols must hold at least one tolerance; got an empty sequence")
-    out: list[float] = []
-    for v in [*values, tol]:
-        if v not in out:
-            out.append(v)
-    return tuple(out)
-
-
-@functools.lru_cache(maxsize=512, typed=True)
-def _cached_options(method: str, tols: tuple[float, ...] | None,
-                    items: tuple[tuple[str, str, Any], ...]) -> SolveOptions:
-    return SolveOptions.create(method, tols=tols, **{k: v for k, _, v in items})
-
-
-def solve_options(method: str, *, tols: Any, **options: Any) -> SolveOptions:
-    """:meth:`SolveOptions.create`, memoised for repeated calls with the same options."""
-    key_tols = tols
-    if isinstance(tols, list | tuple | np.ndarray):
-        key_tols = tuple(tols.tolist() if isinstance(tols, np.ndarray) else tols)
-    try:
-        # the value's type is part of the key: True must not hit the entry of 1
-        key = tuple(sorted((k, type(v).__name__, v) for k, v in options.items()))
-        return _cached_options(method, key_tols, key)
-    except TypeError as exc:
-        if "unhashable" not in str(exc):
-            raise
-        return SolveOptions.create(method, tols=tols, **options)
+DEFAULT_OPTIONS = SolveOptions()
+"""ccik's defaults (``solve(..., options=None)`` uses them)."""

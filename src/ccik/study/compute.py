@@ -9,8 +9,7 @@ import ccik
 from ccik.study.chunks import ChunkKey, chunk_joints
 from ccik.study.protocol import Protocol
 from ccik.study.sampling import targets_from_joints
-
-SCHEMA_VERSION = 2
+from ccik.study.schema import SCHEMA
 
 
 def _lists(values: np.ndarray, dtype: pa.DataType) -> pa.ListArray:
@@ -32,13 +31,11 @@ def solve_chunk(protocol: Protocol, key: ChunkKey, threads: int | None = None) -
     theta, phi = chunk_joints(protocol, key)
     targets = targets_from_joints(robot, theta, phi)
     trials = np.arange(key.start, key.stop, dtype=np.int32)
-    tols = tuple(protocol.tolerances)  # columns of first_hit, in the protocol's order
     parts = []
     for name in protocol.methods:
-        res = ccik.solve_batch(robot, targets, name, tol=min(tols), tols=tols, threads=threads,
-                               **protocol.solve_options())
+        res = ccik.solve_batch(robot, targets, name, protocol.options, threads=threads)
         status = np.array([ccik.Status(int(s)).name for s in res.status])
-        parts.append(pa.table({
+        parts.append(pa.Table.from_pydict({
             "n_segments": pa.array(np.full(key.trials, n, dtype=np.int8)),
             "method": pa.array([name] * key.trials, type=pa.string()),
             "group": pa.array(np.full(key.trials, key.group, dtype=np.int16)),
@@ -59,5 +56,5 @@ def solve_chunk(protocol: Protocol, key: ChunkKey, threads: int | None = None) -
             "final_kappa": _lists(np.ascontiguousarray(res.kappa), pa.float64()),
             "final_phi": _lists(np.ascontiguousarray(res.phi), pa.float64()),
             "final_lengths": _lists(np.ascontiguousarray(res.lengths), pa.float64()),
-        }))
+        }, schema=SCHEMA))
     return pa.concat_tables(parts)

@@ -13,23 +13,12 @@ from typing import Any
 
 import numpy as np
 
+from ccik._json import plain
 from ccik._validation import int_option, real_option
 from ccik.errors import InvalidOptionError
 from ccik.robot import Robot
 from ccik.solvers.methods import get_method
-from ccik.solvers.options import (
-    DEFAULT_BENDING_LIMIT,
-    DEFAULT_BETA,
-    DEFAULT_DAMPING,
-    DEFAULT_LENGTH_RATIO,
-    DEFAULT_LM_FLOOR,
-    DEFAULT_LM_SCALE,
-    DEFAULT_PATIENCE,
-    DEFAULT_RESTART_RANGE,
-    DEFAULT_SEED,
-    PAPER_CONVENTIONS,
-    SolveOptions,
-)
+from ccik.solvers.options import SolveOptions
 
 RNG_BLOCK = 1000
 """Trials per random stream: block b of (n, group) draws from
@@ -60,9 +49,8 @@ class Protocol:
     """Registered IK methods to compare: the paper's three and ccik's lm (aliases such as
     ``auto`` are stored as the method they name)."""
     iteration_limits: tuple[int, ...] = (30, 60, 100, 160, 500)
-    """Iteration limits N_iter (the run goes to the largest)."""
-    tolerances: tuple[float, ...] = (1e-4, 1e-6, 1e-8)
-    """Tolerances epsilon on e_V (and on max |l - L| for ccik's criterion)."""
+    """Iteration limits N_iter; the largest must equal ``options.max_iter`` (every run
+    goes that far)."""
     groups: int = 15
     """Independent groups per n (the paper's 15)."""
     trials: int = 10_000
@@ -71,24 +59,11 @@ class Protocol:
     """Range of the uniform bending angles [rad]; the paper does not state it."""
     phi_range: tuple[float, float] = (-math.pi, math.pi)
     """Range of the uniform bending-plane angles [rad]."""
-    beta: float = DEFAULT_BETA
-    """Step factor (not given by the paper)."""
-    damping: float = DEFAULT_DAMPING
-    """DLS damping lambda (the paper's 0.01)."""
-    length_ratio: float = DEFAULT_LENGTH_RATIO
-    """VVL's starting virtual lengths as a fraction of L (the paper's 1/3)."""
-    lm_seed: int = DEFAULT_SEED
-    """lm: seed of the restart configurations."""
-    lm_patience: int = DEFAULT_PATIENCE
-    """lm: restart when e_V has not halved in this many iterations."""
-    lm_bending_limit: float = DEFAULT_BENDING_LIMIT
-    """lm: bound on every |kappa_i l_i| [rad]."""
-    lm_scale: float = DEFAULT_LM_SCALE
-    """lm: damping lambda = lm_scale * e_V^2 / 2 + lm_floor."""
-    lm_floor: float = DEFAULT_LM_FLOOR
-    """lm: damping floor."""
-    lm_restart_range: float = DEFAULT_RESTART_RANGE
-    """lm: restart bending angles are uniform in [-range, range] [rad]."""
+    options: SolveOptions = field(default_factory=lambda: SolveOptions.paper(tols=(1e-4, 1e-6)))
+    """How every target is solved: the paper's conventions (success by e_V < tol, raw
+    last iterates), ``options.recorded_tols`` = the tolerances (1e-4, 1e-6, 1e-8),
+    ``options.tol`` the success column's, beta 0.5 (ccik's choice; the paper gives
+    none), DLS's 0.01, VVL's 1/3, lm's defaults."""
     seed: int = 0
     """Root of every random stream of targets."""
     rng_block: int = field(default=RNG_BLOCK)
@@ -102,18 +77,10 @@ class Protocol:
                 f"methods name the same method twice; got {list(self.methods)}")
         object.__setattr__(self, "methods", resolved)
 
-    def solve_options(self) -> dict[str, Any]:
-        """Keyword options of ``ccik.solve_batch`` for this protocol (tolerances aside).
-
-        The study applies the paper's criterion (``e_V < tol``, lengths in units
-        of the robot's length unit) and stores each method's raw last iterate
-        (no best-iterate selection, no canonical form), as the paper's methods
-        define them."""
-        return {"beta": self.beta, "damping": self.damping, "length_ratio": self.length_ratio,
-                "max_iter": self.max_iter, "seed": self.lm_seed, "patience": self.lm_patience,
-                "bending_limit": self.lm_bending_limit, "lm_scale": self.lm_scale,
-                "lm_floor": self.lm_floor, "restart_range": self.lm_restart_range,
-                **PAPER_CONVENTIONS}
+    @property
+    def tolerances(self) -> tuple[float, ...]:
+        """Tolerances epsilon recorded for every trial (the columns of ``first_hit``)."""
+        return self.options.recorded_tols
 
     def robot(self, n: int) -> Robot:
         """The n-segment robot of the study."""
@@ -123,7 +90,7 @@ class Protocol:
     @property
     def max_iter(self) -> int:
         """The largest iteration limit: every run goes this far."""
-        return max(self.iteration_limits)
+        return self.options.max_iter
 
     @property
     def solves(self) -> int:
@@ -131,19 +98,28 @@ class Protocol:
         return self.trials * self.groups * len(self.segments) * len(self.methods)
 
     def to_json(self) -> dict[str, Any]:
-        """Plain-JSON form (tuples as lists)."""
-        return {k: list(v) if isinstance(v, tuple) else v
-                for k, v in dataclasses.asdict(self).items()}
+        """Plain-JSON form (tuples as lists, the options as :meth:`SolveOptions.to_json`)."""
+        out: dict[str, Any] = plain(self)
+        return out
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> Protocol:
+    def from_json(cls, data: Any) -> Protocol:
         """Inverse of :meth:`to_json`; unknown or missing fields are errors."""
+        if not isinstance(data, dict):
+            raise InvalidOptionError(f"a protocol must be a JSON object; got {data!r}")
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = set(data) - names
         if unknown:
             raise InvalidOptionError(f"unknown protocol field(s): {sorted(unknown)}")
-        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
-                                  for k, v in data.items()}
+        missing = names - set(data)
+        if missing:
+            raise InvalidOptionError(f"missing protocol field(s): {sorted(missing)}")
+        values: dict[str, Any] = {}
+        for k, v in data.items():
+            if k == "options":
+                values[k] = SolveOptions.from_json(v)
+            else:
+                values[k] = tuple(v) if isinstance(v, list) else v
         return cls(**values)
 
     def replace(self, **changes: Any) -> Protocol:
@@ -185,24 +161,18 @@ def _check(p: Protocol) -> None:
     for name in p.methods:
         get_method(name)
     _positive_ints(p.iteration_limits, "iteration_limits", low=0)
-    if not p.tolerances:
-        raise InvalidOptionError("tolerances must not be empty")
-    for t in p.tolerances:
-        real_option(t, "tolerances entry", low=0.0)
     int_option(p.groups, "groups", low=1)
     int_option(p.trials, "trials", low=1)
     _range(p.theta_range, "theta_range")
     _range(p.phi_range, "phi_range")
-    real_option(p.beta, "beta", low=0.0, high=2.0)
-    real_option(p.damping, "damping", low=0.0, low_open=False)
-    real_option(p.length_ratio, "length_ratio", low=0.0)
     int_option(p.seed, "seed", low=0)
     int_option(p.rng_block, "rng_block", low=1)
-    SolveOptions.create("lm", beta=p.beta, damping=p.damping, length_ratio=p.length_ratio,
-                        max_iter=max(p.iteration_limits), tol=min(p.tolerances), tols=None,
-                        rcond=1e-15, seed=p.lm_seed, patience=p.lm_patience,
-                        bending_limit=p.lm_bending_limit, lm_scale=p.lm_scale,
-                        lm_floor=p.lm_floor, restart_range=p.lm_restart_range)
+    if not isinstance(p.options, SolveOptions):
+        raise InvalidOptionError(f"options must be a ccik.SolveOptions; got {p.options!r}")
+    if max(p.iteration_limits) != p.options.max_iter:
+        raise InvalidOptionError(
+            f"the largest iteration limit ({max(p.iteration_limits)}) must equal "
+            f"options.max_iter ({p.options.max_iter}): every run goes that far")
 
 
 PRESETS: dict[str, Protocol] = {

@@ -18,6 +18,7 @@ from rich.progress import (
 )
 from rich.text import Text
 
+from ccik._console import wide_console
 from ccik.study.chunks import plan
 from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import Protocol
@@ -51,9 +52,7 @@ def run_study(protocol: Protocol, out: Path, executor: LocalExecutor | DaskExecu
     import time
 
     if console is None:
-        console = Console(stderr=True)
-        if not console.is_terminal and console.width < 110:
-            console = Console(stderr=True, width=110)
+        console = wide_console(110, stderr=True)
     store = ResultsStore(out, protocol, chunk_trials)
     start = time.perf_counter()
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(),

@@ -24,8 +24,8 @@ import pyarrow.parquet as pq
 
 from ccik.errors import ProtocolMismatchError, StudyError
 from ccik.study.chunks import ChunkKey
-from ccik.study.compute import SCHEMA_VERSION
 from ccik.study.protocol import Protocol
+from ccik.study.schema import SCHEMA_VERSION
 
 PROTOCOL_FILE = "protocol.json"
 CHUNK_DIR = "chunks"
@@ -163,10 +163,18 @@ def _protocol_tag(protocol: Protocol) -> bytes:
     return json.dumps(protocol.to_json(), sort_keys=True).encode()
 
 
-def _differences(a: dict[str, Any], b: dict[str, Any]) -> str:
-    keys = sorted(set(a) | set(b))
-    diffs = [f"{k}: stored {a.get(k)!r}, requested {b.get(k)!r}" for k in keys
-             if a.get(k) != b.get(k)]
+def _differences(a: Any, b: Any, prefix: str = "") -> str:
+    """The fields that differ between two protocol records, nested ones by dotted path."""
+    if not (isinstance(a, dict) and isinstance(b, dict)):
+        return f"{prefix or 'protocol'}: stored {a!r}, requested {b!r}"
+    diffs = []
+    for k in sorted(set(a) | set(b)):
+        x, y = a.get(k), b.get(k)
+        if x == y:
+            continue
+        name = f"{prefix}.{k}" if prefix else k
+        diffs.append(_differences(x, y, name) if isinstance(x, dict) and isinstance(y, dict)
+                     else f"{name}: stored {x!r}, requested {y!r}")
     return "; ".join(diffs) if diffs else "unknown difference"
 
 

@@ -7,18 +7,25 @@ import pandas as pd
 import pyarrow as pa
 
 from ccik.study.protocol import Protocol
+from ccik.study.schema import HIT_COLUMNS
 from ccik.study.stats import wilson_interval
+from ccik.study.storage import ResultsStore
 
 SUMMARY_COLUMNS = ["n_segments", "method", "max_iter", "tol", "criterion", "trials",
                    "success_rate", "ci_low", "ci_high", "mean_iterations", "median_iterations"]
-CRITERIA = {"success": "first_hit", "pose": "pose_first_hit"}
-"""ccik's criterion (pose and lengths back at L) and the paper's (pose only)."""
+CRITERIA = HIT_COLUMNS
 
 
 def hit_matrix(table: pa.Table, column: str, n_tols: int) -> np.ndarray:
     """The (rows, n_tols) matrix of first iterations (-1 = never) of a list column."""
     flat = table.column(column).combine_chunks().flatten().to_numpy(zero_copy_only=False)
     return np.asarray(flat, dtype=np.int64).reshape(-1, n_tols)
+
+
+def summarize_store(store: ResultsStore) -> pd.DataFrame:
+    """:func:`summarize` of every stored row of ``store``."""
+    columns = ["n_segments", "method", *HIT_COLUMNS.values()]
+    return summarize(store.read(columns=columns), store.protocol)
 
 
 def summarize(table: pa.Table, protocol: Protocol) -> pd.DataFrame:

@@ -6,8 +6,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from ccik.report.data import StudyData
 from ccik.report.style import method_color, new_figure, styled
+from ccik.study.data import StudyData
 
 
 @styled

@@ -8,8 +8,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ccik.report.data import StudyData
 from ccik.report.style import method_color, new_figure, styled
+from ccik.study.data import StudyData
 
 
 @styled

@@ -8,14 +8,15 @@ from mpl_toolkits.mplot3d.axes3d import Axes3D
 
 import ccik
 from ccik import paper_case
+from ccik.experiments.validation_case import CaseRun, ValidationCase, first_coiled
 from ccik.report.style import FAILURE_COLOR, TARGET_COLOR, method_color, new_figure, styled
-from ccik.report.validation_case import CaseRun, first_coiled, mechanism_runs
+from ccik.solvers.result import COIL_ANGLE
 
 SNAPSHOT_EVERY = 6
 SNAPSHOT_UNTIL = 60
 
 
-def _reach(robot: ccik.Robot, runs: list[CaseRun]) -> float:
+def _reach(robot: ccik.Robot, runs: tuple[CaseRun, ...]) -> float:
     """Half-width of a cube holding the target and every drawn snapshot."""
     pts = [robot.backbone(paper_case.KAPPA, paper_case.PHI).reshape(-1, 3)]
     for run in runs:
@@ -43,7 +44,7 @@ def _draw(ax: Axes3D, robot: ccik.Robot, kappa: np.ndarray, phi: np.ndarray,
           lengths: np.ndarray, color: str, alpha: float, width: float) -> None:
     pts = robot.backbone(kappa, phi, np.maximum(lengths, 1e-9), points_per_segment=48)
     for seg, line in enumerate(pts):
-        coiled = abs(kappa[seg] * lengths[seg]) > 2 * np.pi
+        coiled = abs(kappa[seg] * lengths[seg]) > COIL_ANGLE
         ax.plot(*line.T, color=FAILURE_COLOR if coiled else color, alpha=1.0 if coiled else alpha,
                 linewidth=width * (1.5 if coiled else 1.0))
 
@@ -75,13 +76,14 @@ def _snapshots(ax: Axes3D, robot: ccik.Robot, run: CaseRun) -> None:
 
 
 @styled
-def mechanism(beta: float = 0.5) -> Figure:
+def mechanism(case: ValidationCase) -> Figure:
     """(a) target; (b) jacobian from the straight start; (c) jacobian from a start
     bending away from the target, coiled segments in red; (d) the first coiled
     configuration; (e) vvl from the straight start with lengths L/3; (f) e_V and
-    vvl's virtual lengths per iteration."""
+    vvl's virtual lengths per iteration (the runs of ``case``)."""
     robot = paper_case.robot()
-    runs = mechanism_runs(beta)
+    runs = case.mechanism
+    beta = case.beta
     reach = _reach(robot, runs)
     fig = new_figure(13.5, 8.6)
     ax = fig.add_subplot(2, 3, 1, projection="3d")

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ccik.report.data import StudyData
 from ccik.report.style import method_color, new_figure, styled
+from ccik.study.data import StudyData
 from ccik.study.stats import wilson_bounds
 
 

@@ -5,16 +5,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ccik.report.data import StudyData
 from ccik.report.style import FAILURE_COLOR, SUCCESS_COLOR, new_figure, styled
-
-
-def target_tips(data: StudyData, n: int, method: str) -> np.ndarray:
-    """Tip positions (trials, 3) of the targets of (n, method)."""
-    runs = data.runs(n, method)
-    robot = data.protocol.robot(n)
-    T = robot.fk(runs.theta / robot.lengths, runs.phi)
-    return np.asarray(T[:, :3, 3])
+from ccik.study.data import StudyData
 
 
 @styled
@@ -31,7 +23,7 @@ def workspace_failures(data: StudyData, limit: int = 500, tol: float = 1e-4,
             ax = fig.add_subplot(len(methods), len(ns), r * len(ns) + c + 1, projection="3d")
             runs = data.runs(n, method)
             pick = np.flatnonzero(runs.group == group)[:max_points]
-            tips = target_tips(data, n, method)[pick]
+            tips = data.target_tips(n)[pick]
             failed = ~runs.solved(limit, j)[pick]
             ok = ~failed
             size = float(np.clip(2000.0 / max(len(pick), 1), 0.3, 6.0))

@@ -1,4 +1,5 @@
-"""The stored rows of a study, as per-(n, method) NumPy arrays for the figures and claims."""
+"""The stored rows of a study, as per-(n, method) NumPy arrays (for experiments,
+figures and claims)."""
 
 from __future__ import annotations
 
@@ -11,10 +12,13 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from ccik.study.protocol import Protocol
+from ccik.study.sampling import targets_from_joints
+from ccik.study.schema import HIT_COLUMNS
 from ccik.study.storage import ResultsStore, open_existing
 
 COLUMNS = ["n_segments", "method", "group", "trial", "target_theta", "target_phi", "success",
-           "iterations", "coiled", "max_bending", "first_hit", "pose_first_hit"]
+           "iterations", "coiled", "max_bending", *HIT_COLUMNS.values()]
+"""The stored columns that :class:`Runs` holds (see :mod:`ccik.study.schema`)."""
 
 
 @dataclass(frozen=True)
@@ -91,3 +95,17 @@ class StudyData:
 
     def tol_index(self, tol: float) -> int:
         return list(self.protocol.tolerances).index(tol)
+
+    def targets(self, n: int, group: int | None = None,
+                count: int | None = None) -> np.ndarray:
+        """Target poses (trials, 4, 4) of the n-segment trials (of one group, the
+        first ``count``), rebuilt from the stored joint values by the study's FK."""
+        runs = self.runs(n, self.protocol.methods[0])
+        pick = np.arange(runs.trial.size) if group is None else np.flatnonzero(runs.group
+                                                                               == group)
+        pick = pick[:count]
+        return targets_from_joints(self.protocol.robot(n), runs.theta[pick], runs.phi[pick])
+
+    def target_tips(self, n: int) -> np.ndarray:
+        """Tip positions (trials, 3) of every n-segment target."""
+        return np.asarray(self.targets(n)[:, :3, 3])

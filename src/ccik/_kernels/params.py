@@ -1,0 +1,28 @@
+"""What the kernel is told about a solve: the method, the options array and the bounds.
+
+:class:`Settings` is built once per call by :meth:`ccik.SolveOptions.kernel_settings`
+and passed to every target's solve. ``params`` holds every numeric option at the
+``PARAM_*`` index below (integers stored exactly as floats); ``thresholds`` is the
+(T, 4) table of :mod:`ccik._kernels.convergence`.
+"""
+
+from collections import namedtuple
+
+Settings = namedtuple("Settings", "method params thresholds")
+"""``method`` (a ``METHOD_*`` id), ``params`` (N_PARAMS,), ``thresholds`` (T, 4)."""
+
+PARAM_MAX_ITER = 0
+PARAM_BETA = 1
+PARAM_RCOND = 2
+PARAM_DAMPING = 3
+PARAM_LENGTH_UNIT = 4
+PARAM_MAIN_TOL = 5
+PARAM_BEST = 6
+PARAM_CANONICAL = 7
+PARAM_LM_SEED = 8
+PARAM_LM_PATIENCE = 9
+PARAM_LM_BENDING_LIMIT = 10
+PARAM_LM_SCALE = 11
+PARAM_LM_FLOOR = 12
+PARAM_LM_RESTART_RANGE = 13
+N_PARAMS = 14
