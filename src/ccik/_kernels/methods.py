@@ -1,9 +1,10 @@
 """The IK methods' ids in the kernel, and the behaviours that differ between them.
 
 Each method is an integer id. What a method does in a step is chosen in one place,
-:func:`ccik._kernels.steps.take_step`; the few structural differences are these
-predicates. Adding a method means: an id and, if needed, a predicate here, its step
-in ``steps.py``, a registry entry (:mod:`ccik.solvers.methods`) and, if it has
+:func:`ccik._kernels.steps.step_rule`; the few structural differences are these
+predicates. Adding a method means: an id and, if needed, a predicate here, its rule
+in ``step_rule`` (a new kind of step beside ``wide_step`` / ``tall_step`` in
+``steps.py``), a registry entry (:mod:`ccik.solvers.methods`) and, if it has
 options, an options part of :class:`ccik.SolveOptions` written into the
 ``PARAM_*`` layout.
 """

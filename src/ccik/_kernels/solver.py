@@ -4,7 +4,7 @@ Configuration ``x = [kappa (n), phi (n), l (n)]``. Each iteration evaluates the
 frames at ``x``, the error twist ``V_D = log(T_D T_e^-1)`` and the convergence
 measures (:mod:`ccik._kernels.convergence`), records the first iteration at which
 each tolerance is met, and, unless finished, takes one step of the method
-(:func:`ccik._kernels.steps.take_step`, applied by ``advance``); lm restarts when
+(the rule chosen by :func:`ccik._kernels.steps.step_rule`, applied by ``advance``); lm restarts when
 its error stalls (:mod:`ccik._kernels.restarts`). Iteration k means "after k
 steps"; at most ``max_iter`` steps are taken, a restart counting as one.
 

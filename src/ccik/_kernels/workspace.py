@@ -30,7 +30,7 @@ Tall = namedtuple("Tall", "Q W norms U s Vt")
 Augmented = namedtuple("Augmented", "J Q W norms U s Vt rhs dx")
 """Scratch of the thin SVD of VVL's ``J_a`` when 2n < 6."""
 StepScratch = namedtuple("StepScratch", "ws6 wsv tall aug")
-"""Scratch of :func:`ccik._kernels.steps.take_step`: ``ws6``, ``wsv`` of
+"""Scratch of the steps (:mod:`ccik._kernels.steps`): ``ws6``, ``wsv`` of
 :func:`~ccik._kernels.steps.wide_step` (2n >= 6), ``tall``, ``aug`` of
 :func:`~ccik._kernels.steps.tall_step` (2n < 6)."""
 State = namedtuple("State", "L x x_new x_best dy dl d best stall")

@@ -5,7 +5,8 @@ the study, the benchmark) only ever go through this registry. Adding a method
 means four things:
 
 1. an id (and, if its structure differs, a predicate) in ``ccik/_kernels/methods.py``;
-2. its step in ``ccik/_kernels/steps.py``, chosen in ``take_step``;
+2. its update rule in ``ccik/_kernels/steps.py``, chosen in ``step_rule`` (and, for a
+   new kind of step, a function beside ``wide_step`` and ``tall_step``);
 3. a registry entry here;
 4. if it has options of its own, an options part of :class:`ccik.SolveOptions`
    (``ccik/solvers/options.py``) written into the kernel's ``PARAM_*`` layout
