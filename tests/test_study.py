@@ -100,7 +100,7 @@ def test_rows_match_solve_batch_on_the_same_targets(tmp_path: Path) -> None:
     store = run_local(SMALL, tmp_path / "r", chunk=30)
     rows = stored_rows(tmp_path / "r")
     key = plan(SMALL, 30)[3]  # n = 4, group 1
-    theta, phi = chunk_joints(SMALL, key)
+    theta, phi, _ = chunk_joints(SMALL, key)
     robot = ccik.Robot(np.ones(4))
     mine = rows[(rows.n_segments == 4) & (rows.group == 1) & (rows.method == "vvl")]
     np.testing.assert_array_equal(np.stack(list(mine.target_theta)), theta)

@@ -2,7 +2,9 @@
 
 Public API (shapes are documented on each function):
 
-- :class:`Robot`: forward kinematics, frames, backbone points and the analytic Jacobian.
+- :class:`Robot`: forward kinematics, frames, backbone points and the analytic Jacobian;
+  limits (bending, curvature, extensible lengths), actuators (:class:`Tendons`,
+  :class:`Bellows`) and robot files (``Robot.from_file``, ``Robot.to_file``).
 - :func:`solve`, :func:`solve_batch`: IK by ccik's ``"lm"`` (``"auto"``) and the
   paper's benchmark Jacobian (``"jacobian"``), damped least squares (``"dls"``) and
   Virtual-Variable-Length (``"vvl"``) methods, with :class:`SolveOptions` (parts
@@ -14,6 +16,7 @@ Public API (shapes are documented on each function):
 """
 
 from ccik import se3
+from ccik.actuators import Bellows, Tendons
 from ccik.errors import (
     CcikError,
     ClusterConnectionError,
@@ -23,6 +26,7 @@ from ccik.errors import (
     InvalidTransformError,
     NonFiniteError,
     ProtocolMismatchError,
+    RobotFileError,
     ShapeError,
     StudyError,
     UnknownMethodError,
@@ -41,6 +45,7 @@ __all__ = [
     "METHODS",
     "BatchHistory",
     "BatchResult",
+    "Bellows",
     "CcikError",
     "ClusterConnectionError",
     "DLSOptions",
@@ -55,10 +60,12 @@ __all__ = [
     "NonFiniteError",
     "ProtocolMismatchError",
     "Robot",
+    "RobotFileError",
     "ShapeError",
     "SolveOptions",
     "Status",
     "StudyError",
+    "Tendons",
     "UnknownMethodError",
     "VVLOptions",
     "get_method",

@@ -40,6 +40,10 @@ class UnknownMethodError(CcikError, ValueError):
     """An IK method name is not in the registry."""
 
 
+class RobotFileError(CcikError, ValueError):
+    """A robot description file is missing, malformed or describes an invalid robot."""
+
+
 class StudyError(CcikError):
     """Base of the errors of the statistical study (configuration, storage, executors)."""
 

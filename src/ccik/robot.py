@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ccik._jit import announce_compilation
 from ccik._kernels import kinematics_batch
-from ccik._validation import int_option, positive_lengths, segment_array
-from ccik.errors import ShapeError
+from ccik._validation import as_float_array, int_option, positive_lengths, segment_array
+from ccik.actuators.routing import BoundRouting, Routing, as_routing, routing_from_dict
+from ccik.errors import InvalidOptionError, ShapeError
+from ccik.limits import SegmentLimits, kernel_arrays
 
 FloatArray = NDArray[np.float64]
 
@@ -33,9 +37,21 @@ class Robot:
     shape ``(..., n)`` with broadcastable leading batch axes. ``lengths=None``
     means the nominal ``L``; other lengths evaluate the virtual-variable-length
     model of the paper.
+
+    Limits (keyword-only; None: unlimited): ``max_bending`` bounds every bending
+    angle ``|kappa_i l_i|`` [rad], ``max_curvature`` every ``|kappa_i|``
+    [1/length] (scalars or one value per segment), and ``length_limits``
+    (``[l_min, l_max]`` or (n, 2)) makes segments extensible: their lengths become
+    unknowns of the IK within those ranges, starting at the nominal ``lengths``.
+    ``actuators`` (:class:`ccik.Tendons` or :class:`ccik.Bellows`) adds actuator
+    lengths and their displacement limits. IK results always lie within every
+    limit; ``fk`` and ``jacobian`` accept any configuration. ``name`` labels the
+    robot and ``unit`` names its length unit (a label: files, reports, the CLI).
     """
 
-    def __init__(self, lengths: ArrayLike) -> None:
+    def __init__(self, lengths: ArrayLike, *, max_bending: Any = None,
+                 max_curvature: Any = None, length_limits: Any = None,
+                 actuators: Routing | None = None, name: str = "", unit: str = "") -> None:
         L = positive_lengths(lengths, "lengths")
         if L.ndim != 1 or L.size == 0:
             raise ShapeError(
@@ -44,6 +60,17 @@ class Robot:
         self._lengths = L
         self._total_length = float(L.sum())
         self._length_unit = float(L.mean())
+        self._limits = SegmentLimits.build(L, max_bending, max_curvature, length_limits)
+        spec = as_routing(actuators)
+        self._actuators: BoundRouting | None = None if spec is None else spec.bind(L)
+        if self._actuators is not None:
+            self._actuators.check_invertible(self._limits.extensible)
+        for label, value in (("name", name), ("unit", unit)):
+            if not isinstance(value, str):
+                raise InvalidOptionError(f"{label} must be a string; got {value!r}")
+        self._name = name
+        self._unit = unit
+        self._kernel_limits = kernel_arrays(L, self._length_unit, self._limits, self._actuators)
 
     @property
     def lengths(self) -> FloatArray:
@@ -67,18 +94,144 @@ class Robot:
         """Number of segments n."""
         return int(self._lengths.size)
 
+    @property
+    def name(self) -> str:
+        """The robot's label ("" if none)."""
+        return self._name
+
+    @property
+    def unit(self) -> str:
+        """The name of the length unit ("" if not given); a label only."""
+        return self._unit
+
+    @property
+    def limits(self) -> SegmentLimits:
+        """Per-segment bending, curvature and length limits (:class:`ccik.limits.SegmentLimits`)."""
+        return self._limits
+
+    @property
+    def extensible(self) -> NDArray[np.bool_]:
+        """Whether each segment's length is an unknown of the IK (n,)."""
+        return self._limits.extensible
+
+    @property
+    def actuators(self) -> Routing | None:
+        """The robot's tendons or bellows, or None."""
+        return None if self._actuators is None else self._actuators.spec
+
+    @property
+    def routing(self) -> BoundRouting | None:
+        """The actuators checked against this robot (geometry, linear map), or None."""
+        return self._actuators
+
+    @property
+    def has_limits(self) -> bool:
+        """Whether the IK has any limit to keep (segments or actuators)."""
+        return self._limits.any or (self._actuators is not None
+                                    and self._actuators.limits is not None)
+
+    @property
+    def kernel_limits(self) -> Any:
+        """The limits in the IK kernel's units (:class:`ccik._kernels.limits.LimitArrays`)."""
+        return self._kernel_limits
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain description (the robot file's content; JSON-serialisable)."""
+        out: dict[str, Any] = {"lengths": self._lengths.tolist()}
+        if self._name:
+            out["name"] = self._name
+        if self._unit:
+            out["unit"] = self._unit
+        out.update(self._limits.to_dict())
+        if self._actuators is not None:
+            out[self._actuators.spec.kind] = self._actuators.spec.to_dict()
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Robot:
+        """Inverse of :meth:`to_dict`."""
+        data = dict(data)
+        kinds = [k for k in ("tendons", "bellows") if k in data]
+        if len(kinds) > 1:
+            raise InvalidOptionError("a robot has tendons or bellows, not both")
+        actuators = routing_from_dict(kinds[0], data.pop(kinds[0])) if kinds else None
+        lengths = data.pop("lengths")
+        return cls(lengths, actuators=actuators, **data)
+
+    @classmethod
+    def from_file(cls, path: Any) -> Robot:
+        """The robot described by a TOML robot file (see :mod:`ccik.robot_file`)."""
+        from ccik.robot_file import read_robot
+
+        return read_robot(path)
+
+    def to_file(self, path: Any) -> None:
+        """Write this robot as a TOML robot file."""
+        from ccik.robot_file import write_robot
+
+        write_robot(self, path)
+
     def __repr__(self) -> str:
-        return f"Robot(lengths={self._lengths.tolist()!r})"
+        extra = {k: v for k, v in self.to_dict().items() if k != "lengths"}
+        more = "".join(f", {k}={v!r}" for k, v in extra.items())
+        return f"Robot(lengths={self._lengths.tolist()!r}{more})"
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, Robot) and np.array_equal(self._lengths, other._lengths)
+        return isinstance(other, Robot) and self.to_dict() == other.to_dict()
 
     def __hash__(self) -> int:
         return hash(self._lengths.tobytes())
 
+    def within_limits(self, kappa: ArrayLike, phi: ArrayLike,
+                      lengths: ArrayLike | None = None) -> NDArray[np.bool_]:
+        """Whether each configuration (..., n) lies within every limit (segments and
+        actuators) to a relative 1e-9 of the limit (rounding of the caller's units).
+        Any configuration is accepted (a non-positive length is outside)."""
+        x = self.configuration(kappa, phi, lengths, positive=False)
+        n = self.n_segments
+        k, p, ell = x[..., :n], x[..., n:2 * n], x[..., 2 * n:]
+        ok = (self._limits.violation(k, ell) <= 1e-9) & (ell > 0).all(axis=-1)
+        a = self._actuators
+        if a is not None and a.limits is not None:
+            d = a.displacements(k, p, ell)
+            scale = np.maximum(np.abs(a.limits).max(axis=1), self._lengths)[:, None] * 1e-9
+            inside = (d >= a.limits[:, None, 0] - scale) & (d <= a.limits[:, None, 1] + scale)
+            ok = ok & inside.all(axis=(-2, -1))
+        return ok
+
+    def actuator_lengths(self, kappa: ArrayLike, phi: ArrayLike,
+                         lengths: ArrayLike | None = None) -> FloatArray:
+        """Lengths of the robot's tendons or chambers, shape (..., n, count) [length]:
+        actuator j of segment i at angle ``offset_i + 2 pi j / count`` (see
+        :mod:`ccik.actuators.routing`)."""
+        a = self._require_actuators()
+        x = self.configuration(kappa, phi, lengths)
+        n = self.n_segments
+        return a.lengths(x[..., :n], x[..., n:2 * n], x[..., 2 * n:])
+
+    def configuration_from_actuators(self, values: ArrayLike
+                                     ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(kappa, phi, lengths)`` (each (..., n)) from actuator lengths (..., n, count):
+        exact for consistent values, least squares otherwise (inextensible segments keep
+        their nominal lengths; a straight segment gets ``phi = 0``)."""
+        a = self._require_actuators()
+        v = as_float_array(values, "actuator lengths")
+        if v.ndim < 2 or v.shape[-2:] != (self.n_segments, a.count):
+            raise ShapeError(f"actuator lengths must have shape (..., {self.n_segments}, "
+                             f"{a.count}); got shape {v.shape}")
+        return a.configuration(v, self._lengths, self._limits.extensible)
+
+    def _require_actuators(self) -> BoundRouting:
+        if self._actuators is None:
+            raise InvalidOptionError("this robot has no actuators; build it with "
+                                     "actuators=ccik.Tendons(...) or ccik.Bellows(...)")
+        return self._actuators
+
     def configuration(self, kappa: ArrayLike, phi: ArrayLike,
-                      lengths: ArrayLike | None = None) -> FloatArray:
-        """Checked configurations ``x = [kappa, phi, lengths]`` of shape (..., 3n)."""
+                      lengths: ArrayLike | None = None, *,
+                      positive: bool = True) -> FloatArray:
+        """Checked configurations ``x = [kappa, phi, lengths]`` of shape (..., 3n)
+        (lengths > 0 unless ``positive=False``)."""
         n = self.n_segments
         k = segment_array(kappa, "kappa", n)
         p = segment_array(phi, "phi", n)
@@ -86,7 +239,8 @@ class Robot:
             ell = self._lengths
         else:
             ell = segment_array(lengths, "lengths", n)
-            positive_lengths(ell, "lengths")
+            if positive:
+                positive_lengths(ell, "lengths")
         try:
             k, p, ell = np.broadcast_arrays(k, p, ell)
         except ValueError as exc:

@@ -3,13 +3,17 @@
 :class:`Settings` is built once per call by :meth:`ccik.SolveOptions.kernel_settings`
 and passed to every target's solve. ``params`` holds every numeric option at the
 ``PARAM_*`` index below (integers stored exactly as floats); ``thresholds`` is the
-(T, 4) table of :mod:`ccik._kernels.convergence`.
+(T, 4) table of :mod:`ccik._kernels.convergence`; ``limits`` the robot's limits
+(:mod:`ccik._kernels.limits`), enforced when ``PARAM_LIMITED`` is set; with
+``PARAM_FREE_LENGTHS`` set the lengths of extensible segments are unknowns.
 """
 
 from collections import namedtuple
 
-Settings = namedtuple("Settings", "method params thresholds")
-"""``method`` (a ``METHOD_*`` id), ``params`` (N_PARAMS,), ``thresholds`` (T, 4)."""
+Settings = namedtuple("Settings", "method params thresholds segments matrix bounds")
+"""``method`` (a ``METHOD_*`` id), ``params`` (N_PARAMS,), ``thresholds`` (T, 4),
+and the fields of a :class:`ccik._kernels.limits.LimitArrays` (flat: numba's
+parallel driver cannot take nested tuples of arrays)."""
 
 PARAM_MAX_ITER = 0
 PARAM_BETA = 1
@@ -25,4 +29,6 @@ PARAM_LM_BENDING_LIMIT = 10
 PARAM_LM_SCALE = 11
 PARAM_LM_FLOOR = 12
 PARAM_LM_RESTART_RANGE = 13
-N_PARAMS = 14
+PARAM_LIMITED = 14
+PARAM_FREE_LENGTHS = 15
+N_PARAMS = 16

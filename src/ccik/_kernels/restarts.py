@@ -4,7 +4,9 @@ The run restarts when ``e_V`` has not halved for ``patience`` iterations. Restar
 number r of a seed draws bending angles uniform in ``[-range, range]`` (``range`` the
 smaller of the restart range and the bending limit) and planes uniform in
 ``[-pi, pi)`` from :func:`ccik._kernels.counter_rng.uniform`, so a target's restarts
-depend only on the target and the seed, never on the batch or thread.
+depend only on the target and the seed, never on the batch or thread. Restarts lie
+within the segment limits: angles within each segment's bounds, and the lengths of
+extensible segments uniform in their ranges.
 """
 
 import math
@@ -12,7 +14,9 @@ import math
 from numba import njit
 
 from ccik._kernels.counter_rng import uniform
+from ccik._kernels.limits import SEG_BENDING, SEG_CURVATURE, SEG_FREE, SEG_LMAX, SEG_LMIN
 from ccik._kernels.params import (
+    PARAM_FREE_LENGTHS,
     PARAM_LM_BENDING_LIMIT,
     PARAM_LM_PATIENCE,
     PARAM_LM_RESTART_RANGE,
@@ -24,6 +28,9 @@ from ccik._kernels.params import (
 STALL_BEST = 0
 STALL_COUNT = 1
 STALL_RESTARTS = 2
+
+# Counter offset of the lengths drawn for extensible segments, far from the angles'.
+LENGTH_STREAM = 2**60
 
 
 @njit(cache=True)
@@ -45,21 +52,30 @@ def stalled(stall, err, params):
 
 
 @njit(cache=True)
-def restart_configuration(x, n, L, seed, restart, restart_range):
-    """Overwrite kappa, phi of ``x`` with restart number ``restart`` of ``seed``:
-    bending angles uniform in [-restart_range, restart_range], planes in [-pi, pi)."""
+def restart_configuration(x, n, L, seed, restart, restart_range, seg, free):
+    """Overwrite ``x`` with restart number ``restart`` of ``seed``: bending angles
+    uniform in ``[-range_i, range_i]`` (``restart_range``, or the segment's bending and
+    curvature bounds ``seg`` if tighter), planes in [-pi, pi); with ``free`` lengths,
+    an extensible segment's length uniform in its range (a separate stream)."""
     base = restart * 2 * n
     for i in range(n):
-        theta = restart_range * (2.0 * uniform(seed, base + 2 * i) - 1.0)
-        x[i] = theta / L[i]
+        if free and seg[i, SEG_FREE] != 0.0:
+            u = uniform(seed, LENGTH_STREAM + restart * n + i)
+            x[2 * n + i] = seg[i, SEG_LMIN] + u * (seg[i, SEG_LMAX] - seg[i, SEG_LMIN])
+        ell = x[2 * n + i] if free else L[i]
+        limit = min(restart_range, seg[i, SEG_BENDING], seg[i, SEG_CURVATURE] * ell)
+        theta = limit * (2.0 * uniform(seed, base + 2 * i) - 1.0)
+        x[i] = theta / ell
         x[n + i] = math.pi * (2.0 * uniform(seed, base + 2 * i + 1) - 1.0)
 
 
 @njit(cache=True)
-def restart(stall, x, n, L, params):
-    """Take the next restart: new kappa, phi in ``x``, the stall record reset."""
+def restart(stall, x, n, L, params, seg):
+    """Take the next restart: a new configuration in ``x`` (within the segment limits
+    ``seg``; the caller enforces actuator limits), the stall record reset."""
     stall[STALL_RESTARTS] += 1.0
     restart_configuration(x, n, L, int(params[PARAM_LM_SEED]), int(stall[STALL_RESTARTS]),
-                          min(params[PARAM_LM_RESTART_RANGE], params[PARAM_LM_BENDING_LIMIT]))
+                          min(params[PARAM_LM_RESTART_RANGE], params[PARAM_LM_BENDING_LIMIT]),
+                          seg, params[PARAM_FREE_LENGTHS] != 0.0)
     stall[STALL_BEST] = math.inf
     stall[STALL_COUNT] = 0.0

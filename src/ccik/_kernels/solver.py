@@ -16,6 +16,12 @@ dimensionless and a robot scaled by s (with its targets) takes the same
 iterations. At ``u = 1`` (the paper's unit segments) nothing is rescaled. Inputs
 and outputs are in the caller's units.
 
+Limits: with ``PARAM_LIMITED`` set, the start, every restart and every step are
+moved within the robot's limits (:mod:`ccik._kernels.limits`), so every iterate, and
+the returned configuration, lies within them. With ``PARAM_FREE_LENGTHS`` the
+lengths of extensible segments are unknowns: the Jacobian keeps their length
+columns (3n unknowns) and they take no part in the length error.
+
 Output: the returned configuration is the last iterate, or, when ``PARAM_BEST``
 is set and the run did not succeed, the iterate closest to success. With
 ``PARAM_CANONICAL`` set it is returned in canonical form
@@ -31,11 +37,21 @@ from numba import njit
 from ccik._kernels.canonical import canonicalize
 from ccik._kernels.chain import chain_frames, chain_jacobian
 from ccik._kernels.convergence import distance_to_success, record_hits, succeeds, tip_measures
-from ccik._kernels.methods import restarts_on_stall, varies_lengths
+from ccik._kernels.limits import (
+    SEG_FREE,
+    enforce_limits,
+    freeze_blocked,
+    straight_anchor,
+    truncate_step,
+)
+from ccik._kernels.methods import full_steps, restarts_on_stall, varies_lengths
 from ccik._kernels.params import (
     PARAM_BEST,
+    PARAM_BETA,
     PARAM_CANONICAL,
+    PARAM_FREE_LENGTHS,
     PARAM_LENGTH_UNIT,
+    PARAM_LIMITED,
     PARAM_MAIN_TOL,
     PARAM_MAX_ITER,
     PARAM_RCOND,
@@ -68,15 +84,17 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     the pose alone), -1 if never; ``history`` (max_iter + 1, 3n + 1) rows
     ``[x, e_V]`` per iteration (NaN after the last), or shape (0, *) for none.
     """
-    method, params, thresholds = settings.method, settings.params, settings.thresholds
+    method, params, thresholds, seg, act_matrix, act_bounds = settings
+    limits = (seg, act_matrix, act_bounds)
     n = L.shape[0]
     u = params[PARAM_LENGTH_UNIT]
     max_iter = int(params[PARAM_MAX_ITER])
     main = int(params[PARAM_MAIN_TOL])
     keep_best = params[PARAM_BEST] != 0.0
-    wide = 2 * n >= 6
+    limited = params[PARAM_LIMITED] != 0.0
+    free = params[PARAM_FREE_LENGTHS] != 0.0
     vvl = varies_lengths(method)
-    frames, pose, jac, step, st = solver_workspace(method, n)  # unpacked once: see workspace
+    frames, pose, jac, step, st, lim = solver_workspace(method, n, free)  # see workspace
     Rs, ps, cache, Rseg, pseg = frames
     RD, pD, M3, V = pose
     J, local, glob = jac
@@ -84,8 +102,14 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     Qt, Wt, norms_t, Ut, s_t, Vt_t = tall
     Ja, Qa, Wa, norms_a, Ua, s_a, Vt_a, rhs_a, dx_a = aug
     Ln, xn, x_new, x_best, dy, dl, d, best, stall = st
+    z, za, zt, xt, anchor = lim
+    m = dy.shape[0]  # unknowns per step: 2n, or 3n with free lengths
+    wide = m >= 6
     enter_units(L, target, x0, u, Ln, xn, RD, pD)
     reset_records(first_hit, pose_first_hit, history, stall, best)
+    if limited:  # a start outside the limits is moved inside
+        straight_anchor(xn, n, Ln, anchor)
+        enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt)
     status = STATUS_MAX_ITERATIONS
     it = 0
     while True:
@@ -93,7 +117,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
         error_twist(RD, pD, Rs[n], ps[n], M3, V)
         err, pos, rot = tip_measures(V, pD, ps, n)
         pos = pos * u
-        lerr = length_error(Ln, xn, d) * u
+        lerr = length_error(Ln, xn, d, seg, free) * u
         if history.shape[0] > 0:
             record_iterate(history, it, xn, n, u, err)
         done = record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
@@ -102,22 +126,36 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
         if done or it >= max_iter:
             break
         if restarts_on_stall(method, params) and stalled(stall, err, params):
-            restart(stall, xn, n, Ln, params)
+            restart(stall, xn, n, Ln, params, seg)
+            if limited:
+                straight_anchor(xn, n, Ln, anchor)
+                enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt)
             it += 1
             continue
         chain_jacobian(xn, n, Rs, ps, cache, J.shape[1], J, local, glob)
+        if free:
+            fix_lengths(J, n, seg)
         damped, damping = step_rule(method, params, err)
         rcond = params[PARAM_RCOND]
-        if wide:
-            wide_step(vvl, damped, J, 2 * n, n, V, d, damping, rcond, ws6, wsv, dy, dl)
-        elif vvl:
-            augmented_pinv_step(J, n, V, d, rcond, Ja, Qa, Wa, norms_a, Ua, s_a, Vt_a, rhs_a,
-                                dx_a, dy, dl)
-        else:
-            tall_step(damped, J, 2 * n, V, damping, rcond, Qt, Wt, norms_t, Ut, s_t, Vt_t, dy)
+        while True:  # once, or again without variables blocked by a limit
+            if wide:
+                wide_step(vvl, damped, J, m, n, V, d, damping, rcond, ws6, wsv, dy, dl)
+            elif vvl:
+                augmented_pinv_step(J, n, V, d, rcond, Ja, Qa, Wa, norms_a, Ua, s_a, Vt_a,
+                                    rhs_a, dx_a, dy, dl)
+            else:
+                tall_step(damped, J, m, V, damping, rcond, Qt, Wt, norms_t, Ut, s_t, Vt_t, dy)
+            if not (limited and freeze_blocked(J, xn, dy, n, m, seg)):
+                break
+        if limited:
+            truncate_step(xn, dy, n, m, seg, 1.0 if full_steps(method) else params[PARAM_BETA])
         if not advance(method, params, xn, x_new, dy, dl, Ln):
             status = STATUS_NON_FINITE
             break
+        if limited:
+            enforce_limits(x_new, xn, n, Ln, limits, z, za, zt, xt)
+        for j in range(3 * n):
+            xn[j] = x_new[j]
         it += 1
     success, err, pos, rot, lerr = finish(params, thresholds, u, err, pos, rot, lerr, xn,
                                           x_best, x_new, best, Rs, ps, cache, Rseg, pseg, RD,
@@ -165,15 +203,25 @@ def reset_records(first_hit, pose_first_hit, history, stall, best):
 
 
 @njit(cache=True)
-def length_error(Ln, xn, d):
-    """``max |L - l|`` in kernel units; leaves ``d = L - l``."""
+def length_error(Ln, xn, d, seg, free):
+    """``max |L - l|`` over the inextensible segments, in kernel units; leaves
+    ``d = L - l`` (0 for extensible segments, whose lengths are unknowns)."""
     n = Ln.shape[0]
     lerr = 0.0
     for i in range(n):
-        d[i] = Ln[i] - xn[2 * n + i]
+        d[i] = 0.0 if (free and seg[i, SEG_FREE] != 0.0) else Ln[i] - xn[2 * n + i]
         if abs(d[i]) > lerr:
             lerr = abs(d[i])
     return lerr
+
+
+@njit(cache=True)
+def fix_lengths(J, n, seg):
+    """Zero the length columns of inextensible segments (their lengths stay)."""
+    for i in range(n):
+        if seg[i, SEG_FREE] == 0.0:
+            for r in range(6):
+                J[r, 2 * n + i] = 0.0
 
 
 @njit(cache=True)

@@ -72,6 +72,7 @@ from ccik._kernels.methods import METHOD_DLS, METHOD_LM, bounds_bending, full_st
 from ccik._kernels.params import (
     PARAM_BETA,
     PARAM_DAMPING,
+    PARAM_FREE_LENGTHS,
     PARAM_LM_BENDING_LIMIT,
     PARAM_LM_FLOOR,
     PARAM_LM_SCALE,
@@ -398,9 +399,10 @@ def step_rule(method, params, err):
 
 @njit(cache=True)
 def advance(method, params, x, x_new, dy, dl, L):
-    """Apply the step: ``x += beta dx`` (lm: full steps, bending clamped to
-    ``|kappa_i L_i| <= limit``); returns False, leaving ``x`` unchanged, if the new
-    iterate is not finite. ``x_new`` is scratch."""
+    """The next iterate ``x_new = x + beta dx`` (lm: full steps, bending clamped to
+    ``|kappa_i l_i| <= limit``); returns False if it is not finite. VVL's virtual
+    lengths move by ``beta dl``; with free lengths (``PARAM_FREE_LENGTHS``) the lengths
+    take the last n entries of ``dy``."""
     n = L.shape[0]
     m = 2 * n
     finite = True
@@ -409,22 +411,24 @@ def advance(method, params, x, x_new, dy, dl, L):
         x_new[j] = x[j] + step * dy[j]
         if not math.isfinite(x_new[j]):
             finite = False
+    vvl = varies_lengths(method)
+    free = params[PARAM_FREE_LENGTHS] != 0.0
+    beta = params[PARAM_BETA]
+    for i in range(n):
+        if vvl:
+            x_new[m + i] = x[m + i] + beta * dl[i]
+        elif free:
+            x_new[m + i] = x[m + i] + step * dy[m + i]
+        else:
+            x_new[m + i] = x[m + i]
+        if not math.isfinite(x_new[m + i]):
+            finite = False
     if bounds_bending(method):
         bending_limit = params[PARAM_LM_BENDING_LIMIT]
         for i in range(n):
-            limit = bending_limit / abs(L[i])
+            limit = bending_limit / abs(x_new[m + i])
             if x_new[i] > limit:
                 x_new[i] = limit
             elif x_new[i] < -limit:
                 x_new[i] = -limit
-    vvl = varies_lengths(method)
-    beta = params[PARAM_BETA]
-    for i in range(n):
-        x_new[m + i] = x[m + i] + beta * dl[i] if vvl else x[m + i]
-        if not math.isfinite(x_new[m + i]):
-            finite = False
-    if not finite:
-        return False
-    for j in range(3 * n):
-        x[j] = x_new[j]
-    return True
+    return finite

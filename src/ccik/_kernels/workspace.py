@@ -36,15 +36,19 @@ StepScratch = namedtuple("StepScratch", "ws6 wsv tall aug")
 State = namedtuple("State", "L x x_new x_best dy dl d best stall")
 """Lengths ``L`` and iterate ``x`` in kernel units, the next iterate, the closest
 iterate to success and its record ``best`` = [distance, e_V, position, rotation,
-lengths], the step ``dy`` (2n,), ``dl`` (n,), ``d = L - l``, lm's stall record."""
-Workspace = namedtuple("Workspace", "frames pose jac step state")
+lengths], the step ``dy`` (2n, or 3n with free lengths), ``dl`` (n,), ``d = L - l``,
+lm's stall record."""
+LimitScratch = namedtuple("LimitScratch", "z za zt xt anchor")
+"""Scratch (3n,) each of :func:`ccik._kernels.limits.enforce_limits`."""
+Workspace = namedtuple("Workspace", "frames pose jac step state lim")
 
 
 @njit(cache=True, inline="always")
-def solver_workspace(method, n):
-    """Every scratch array of one solve of ``method`` for n segments."""
-    m = 2 * n
+def solver_workspace(method, n, free_lengths):
+    """Every scratch array of one solve of ``method`` for n segments; with
+    ``free_lengths`` the step has 3n unknowns (extensible segments)."""
     vvl = varies_lengths(method)
+    m = 3 * n if (free_lengths and not vvl) else 2 * n
     f = frames_workspace(n)
     frames = Frames(f[0], f[1], f[2], f[3], f[4])
     pose = Pose(np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(6))
@@ -69,4 +73,6 @@ def solver_workspace(method, n):
                     np.empty(pa), np.empty(ma))
     state = State(np.empty(n), np.empty(3 * n), np.empty(3 * n), np.empty(3 * n),
                   np.empty(m), np.empty(n), np.empty(n), np.empty(5), np.empty(3))
-    return Workspace(frames, pose, jac, StepScratch(ws6, wsv, tall, aug), state)
+    lim = LimitScratch(np.empty(3 * n), np.empty(3 * n), np.empty(3 * n), np.empty(3 * n),
+                       np.empty(3 * n))
+    return Workspace(frames, pose, jac, StepScratch(ws6, wsv, tall, aug), state, lim)

@@ -77,17 +77,57 @@ def solve_table(console: Console) -> None:
                   "some segment bent past 2 pi.", markup=False, highlight=False)
 
 
+def robot_demo(path: Path, gif: Path | None, console: Console) -> None:
+    """IK of a random reachable target of the robot in the file ``path`` (drawn within its
+    limits, seed 0) by every method that applies, and lm's run as a GIF."""
+    from ccik.report.animation import ik_animation
+    from ccik.study.sampling import configurations_within
+
+    robot = ccik.Robot.from_file(path)
+    console.rule(f"[bold]ccik demo: {robot.name or path.name}")
+    console.print(repr(robot), markup=False, highlight=False)
+    rng = np.random.default_rng(0)
+    theta, phi, ell = configurations_within(rng, 1, robot, (0.0, np.pi / 2), (-np.pi, np.pi))
+    goal = (theta[0] / ell[0], phi[0], ell[0])
+    target = robot.fk(*goal)
+    console.print("target: FK of bending angles " + np.array2string(theta[0], precision=4)
+                  + " rad, planes " + np.array2string(phi[0], precision=4) + " rad, lengths "
+                  + np.array2string(ell[0], precision=4), markup=False, highlight=False)
+    table = Table(title="\nIK from the straight start (ccik's defaults)")
+    for col in ("method", "status", "iterations", "position error", "rotation error [rad]",
+                "within limits"):
+        table.add_column(col, justify="left" if col in ("method", "status") else "right")
+    for name in ccik.method_names():
+        if name == "vvl" and robot.extensible.any():
+            continue
+        res = ccik.solve(robot, target, name)
+        inside = bool(robot.within_limits(res.kappa, res.phi, res.lengths))
+        table.add_row(name, res.status.name, str(res.iterations), f"{res.position_error:.3g}",
+                      f"{res.rotation_error:.3g}", "yes" if inside else "NO")
+    console.print(table)
+    if gif is not None:
+        res = ccik.solve(robot, target, "lm", history=True)
+        ik_animation(gif, res, 1.0, robot=robot, goal=goal)
+        console.print(f"\nanimation of lm ({res.status.name}, {res.iterations} iterations) "
+                      f"written to {gif}", markup=False, highlight=False)
+
+
 def demo(gif: Path | None = None, gif_method: str = "vvl",
-         gif_beta: float = ccik.SolveOptions().beta) -> None:
-    """The paper's 4-segment validation case: kinematics and IK by each method.
+         gif_beta: float = ccik.SolveOptions().beta, robot: Path | None = None) -> None:
+    """The paper's 4-segment validation case: kinematics and IK by each method; or, with
+    --robot FILE, IK of a random reachable target of that robot.
 
     Args:
         gif: also write an animated GIF of one IK run in 3D to this path.
         gif_method: the method of the animated run.
         gif_beta: its step factor (ccik's default; at 0.5 vvl does not converge on this
             case, at 0.3 it does: see the report's beta table).
+        robot: a robot file (TOML): demonstrate that robot instead (with --gif: lm's run).
     """
     console = wide_console(110)
+    if robot is not None:
+        robot_demo(robot, gif, console)
+        return
     run(console)
     solve_table(console)
     if gif is not None:

@@ -16,6 +16,7 @@ COMMANDS = {
     "demo": ("ccik.cli.demo", "the paper's 4-segment validation case: kinematics and IK runs"),
     "report": ("ccik.cli.report", "report.md and the figures of a stored study"),
     "bench": ("ccik.cli.bench", "speed of the compiled engine against a NumPy loop"),
+    "solve": ("ccik.cli.solve", "the IK of one target pose for a robot file"),
 }
 
 

@@ -13,6 +13,7 @@ from rich.console import Console
 
 from ccik._console import wide_console
 from ccik.errors import InvalidOptionError
+from ccik.robot import Robot
 from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import PRESETS, Protocol
 from ccik.study.runner import DEFAULT_CHUNK_TRIALS, run_study
@@ -44,6 +45,9 @@ class StudyCommand:
     length: tuple[float, ...] | None = None
     """Segment lengths in any unit: one for every segment (e.g. --length 0.04) or one per
     segment (--length 0.3 0.25 0.2; the n-segment robot takes the first n). Default 1."""
+    robot: Path | None = None
+    """A robot file (TOML, see ccik.robot_file): study that robot, its n segments, targets
+    drawn within its limits (replaces --length and --segments)."""
     beta: float | None = None
     """Step factor of the paper's methods (default 0.5)."""
     theta_range: tuple[float, float] | None = None
@@ -76,6 +80,14 @@ class StudyCommand:
                                      ("seed", self.seed)) if v is not None}
         if self.beta is not None:
             changes["options"] = preset.options.replace(beta=self.beta)
+        if self.robot is not None:
+            if self.length is not None:
+                raise InvalidOptionError("give either --robot FILE or --length, not both")
+            robot = Robot.from_file(self.robot)
+            changes["robot_description"] = robot.to_dict()
+            changes.setdefault("segments", (robot.n_segments,))
+            if robot.extensible.any() and self.methods is None:
+                changes["methods"] = tuple(m for m in preset.methods if m != "vvl")
         return preset.replace(**changes)
 
 
@@ -88,7 +100,8 @@ def run(cmd: StudyCommand, console: Console) -> Path:
         raise InvalidOptionError("give either --dask ADDRESS or --workers K, not both")
     if cmd.workers is not None and cmd.workers < 1:
         raise InvalidOptionError(f"--workers must be >= 1; got {cmd.workers}")
-    out = cmd.out or Path("results") / cmd.preset
+    out = cmd.out or Path("results") / (cmd.preset if cmd.robot is None
+                                        else f"{cmd.preset}-{cmd.robot.stem}")
     executor: LocalExecutor | DaskExecutor
     if cmd.dask is not None:
         executor = DaskExecutor(address=cmd.dask)

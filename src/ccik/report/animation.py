@@ -15,15 +15,20 @@ from ccik.solvers.result import COIL_ANGLE
 
 @styled
 def ik_animation(path: Path, res: ccik.IKResult, beta: float, frames: int = 60,
-                 fps: int = 8) -> None:
+                 fps: int = 8, *, robot: ccik.Robot | None = None,
+                 goal: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> None:
     """Write a GIF of the traced run ``res`` of the paper's validation case (from
-    :func:`ccik.experiments.validation_case.traced_run` with step factor ``beta``).
+    :func:`ccik.experiments.validation_case.traced_run` with step factor ``beta``), or of
+    a run on ``robot`` towards the configuration ``goal`` = (kappa, phi, lengths).
 
     The backbone is drawn at every iteration (up to ``frames``), the target in green,
     segments bent past the coil angle in red; the title gives the iteration, e_V and
     the virtual lengths.
     """
-    robot = paper_case.robot()
+    if robot is None:
+        robot = paper_case.robot()
+        goal = (paper_case.KAPPA, paper_case.PHI, robot.lengths)
+    assert goal is not None
     method = res.method
     h = res.history
     if h is None:
@@ -32,12 +37,13 @@ def ik_animation(path: Path, res: ccik.IKResult, beta: float, frames: int = 60,
     count = min(frames, res.iterations + 1)
     fig = new_figure(5.0, 5.0)
     ax = fig.add_subplot(projection="3d")
-    goal = robot.backbone(paper_case.KAPPA, paper_case.PHI, points_per_segment=40)
-    reach = 3.0
+    goal_points = robot.backbone(*goal, points_per_segment=40)
+    reach = 0.75 * robot.total_length
+    unit = robot.unit or "L"
 
     def draw(k: int) -> None:
         ax.clear()
-        for line in goal:
+        for line in goal_points:
             ax.plot(*line.T, color=TARGET_COLOR, linewidth=2.2)
         pts = robot.backbone(h.kappa[k], h.phi[k], np.maximum(h.lengths[k], 1e-9),
                              points_per_segment=40)
@@ -49,12 +55,13 @@ def ik_animation(path: Path, res: ccik.IKResult, beta: float, frames: int = 60,
         ax.set_ylim(-reach, reach)
         ax.set_zlim(-reach, reach)
         ax.set_box_aspect((1, 1, 1))
-        ax.set_xlabel("x [L]")
-        ax.set_ylabel("y [L]")
-        ax.set_zlabel("z [L]")
-        lengths = np.array2string(h.lengths[k], precision=2)
-        ax.set_title(f"{method}, beta {beta:g}: iteration {k}, e_V = {h.error[k]:.2e}\n"
-                     f"lengths {lengths} L", fontsize=8)
+        ax.set_xlabel(f"x [{unit}]")
+        ax.set_ylabel(f"y [{unit}]")
+        ax.set_zlabel(f"z [{unit}]")
+        lengths = np.array2string(h.lengths[k], precision=3)
+        step = "full steps" if method == "lm" else f"beta {beta:g}"
+        ax.set_title(f"{method}, {step}: iteration {k}, e_V = {h.error[k]:.2e}\n"
+                     f"lengths {lengths} {unit}", fontsize=8)
 
     anim = FuncAnimation(fig, draw, frames=count, interval=1000 / fps)
     anim.save(str(path), writer=PillowWriter(fps=fps))

@@ -257,12 +257,18 @@ class SolveOptions:
         out[_layout.PARAM_LM_SCALE] = self.lm.scale
         out[_layout.PARAM_LM_FLOOR] = self.lm.floor
         out[_layout.PARAM_LM_RESTART_RANGE] = self.lm.restart_range
+        out[_layout.PARAM_LIMITED] = float(robot.has_limits)
+        out[_layout.PARAM_FREE_LENGTHS] = float(bool(robot.extensible.any()))
         return out
 
     def kernel_settings(self, robot: Robot, method: Method) -> _layout.Settings:
         """What the kernel is told: method id, options array and bounds."""
+        if method.uses_virtual_lengths and robot.extensible.any():
+            raise InvalidOptionError(
+                f"method {method.name!r} varies virtual lengths and cannot solve a robot with "
+                f"extensible segments (length_limits); use 'lm', 'jacobian' or 'dls'")
         return _layout.Settings(method.kernel_id, self.kernel_params(robot),
-                                self.thresholds(robot))
+                                self.thresholds(robot), *robot.kernel_limits)
 
     def to_json(self) -> dict[str, Any]:
         """Plain-JSON form (nested parts as objects, tuples as lists)."""

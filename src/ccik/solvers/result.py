@@ -88,6 +88,9 @@ class IKResult:
     """Some final ``|kappa_i l_i| > 2 pi``: the deadlock the paper describes."""
     history: IKHistory | None
     """Per-iteration trace when ``history=True`` was asked, else None."""
+    actuators: FloatArray | None = None
+    """Actuator lengths (n, count) of the solution [length] when the robot has tendons
+    or bellows (:meth:`ccik.Robot.actuator_lengths`), else None."""
 
 
 @dataclass(frozen=True)
@@ -148,6 +151,8 @@ class BatchResult:
     pose_first_hit: IntArray
     """(N, len(tols)) first iteration with e_V < tol, -1 if never."""
     history: BatchHistory | None = None
+    actuators: FloatArray | None = None
+    """(N, n, count) actuator lengths of the solutions [length], or None."""
 
     def __len__(self) -> int:
         return int(self.success.shape[0])
@@ -192,6 +197,7 @@ class BatchResult:
             max_bending=float(self.max_bending[i]),
             coiled=bool(self.coiled[i]),
             history=hist,
+            actuators=None if self.actuators is None else frozen(self.actuators[i].copy()),
         )
 
 

@@ -156,4 +156,6 @@ def _batch_result(robot: Robot, method: str, opts: SolveOptions, out: Outputs,
         length_error=frozen(m[:, 1].copy()), position_error=frozen(m[:, 2].copy()),
         rotation_error=frozen(m[:, 3].copy()), max_bending=frozen(max_bending),
         coiled=frozen(max_bending > COIL_ANGLE), first_hit=frozen(out.first_hit),
-        pose_first_hit=frozen(out.pose_first_hit), history=batch_history)
+        pose_first_hit=frozen(out.pose_first_hit), history=batch_history,
+        actuators=None if robot.routing is None
+        else frozen(robot.routing.lengths(kappa, phi, lengths)))

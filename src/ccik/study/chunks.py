@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ccik.study.protocol import Protocol
-from ccik.study.sampling import joint_space_samples
+from ccik.study.sampling import configurations_within
 
 
 @dataclass(frozen=True, order=True)
@@ -46,20 +46,23 @@ def plan(protocol: Protocol, chunk_trials: int) -> list[ChunkKey]:
     return keys
 
 
-def chunk_joints(protocol: Protocol,
-                 key: ChunkKey) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Target bending angles and planes (trials, n) of the chunk's trials."""
+def chunk_joints(protocol: Protocol, key: ChunkKey
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Target bending angles, planes and lengths (trials, n) of the chunk's trials."""
     block = protocol.rng_block
     n = key.n_segments
-    thetas, phis = [], []
+    robot = protocol.robot(n)
+    thetas, phis, ells = [], [], []
     for b in range(key.start // block, (key.stop - 1) // block + 1):
         first = b * block
         count = min(block, protocol.trials - first)
         rng = np.random.default_rng(np.random.SeedSequence(protocol.seed,
                                                            spawn_key=(n, key.group, b)))
-        theta, phi = joint_space_samples(rng, count, n, protocol.theta_range, protocol.phi_range)
+        theta, phi, ell = configurations_within(rng, count, robot, protocol.theta_range,
+                                                protocol.phi_range)
         lo = max(key.start, first) - first
         hi = min(key.stop, first + count) - first
         thetas.append(theta[lo:hi])
         phis.append(phi[lo:hi])
-    return np.concatenate(thetas), np.concatenate(phis)
+        ells.append(ell[lo:hi])
+    return np.concatenate(thetas), np.concatenate(phis), np.concatenate(ells)

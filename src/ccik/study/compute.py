@@ -28,8 +28,8 @@ def solve_chunk(protocol: Protocol, key: ChunkKey, threads: int | None = None) -
     """
     n = key.n_segments
     robot = protocol.robot(n)
-    theta, phi = chunk_joints(protocol, key)
-    targets = targets_from_joints(robot, theta, phi)
+    theta, phi, ell = chunk_joints(protocol, key)
+    targets = targets_from_joints(robot, theta, phi, ell if robot.extensible.any() else None)
     trials = np.arange(key.start, key.stop, dtype=np.int32)
     parts = []
     for name in protocol.methods:
@@ -42,6 +42,7 @@ def solve_chunk(protocol: Protocol, key: ChunkKey, threads: int | None = None) -
             "trial": pa.array(trials),
             "target_theta": _lists(theta, pa.float64()),
             "target_phi": _lists(phi, pa.float64()),
+            "target_lengths": _lists(ell, pa.float64()),
             "success": pa.array(res.success),
             "status": pa.array(status, type=pa.string()),
             "iterations": pa.array(res.iterations.astype(np.int32)),
@@ -56,5 +57,6 @@ def solve_chunk(protocol: Protocol, key: ChunkKey, threads: int | None = None) -
             "final_kappa": _lists(np.ascontiguousarray(res.kappa), pa.float64()),
             "final_phi": _lists(np.ascontiguousarray(res.phi), pa.float64()),
             "final_lengths": _lists(np.ascontiguousarray(res.lengths), pa.float64()),
+            "within_limits": pa.array(robot.within_limits(res.kappa, res.phi, res.lengths)),
         }, schema=SCHEMA))
     return pa.concat_tables(parts)

@@ -16,8 +16,9 @@ from ccik.study.sampling import targets_from_joints
 from ccik.study.schema import HIT_COLUMNS
 from ccik.study.storage import ResultsStore, open_existing
 
-COLUMNS = ["n_segments", "method", "group", "trial", "target_theta", "target_phi", "success",
-           "iterations", "coiled", "max_bending", *HIT_COLUMNS.values()]
+COLUMNS = ["n_segments", "method", "group", "trial", "target_theta", "target_phi",
+           "target_lengths", "success", "iterations", "coiled", "max_bending", "within_limits",
+           *HIT_COLUMNS.values()]
 """The stored columns that :class:`Runs` holds (see :mod:`ccik.study.schema`)."""
 
 
@@ -33,6 +34,10 @@ class Runs:
     """(trials, n) target bending angles [rad]."""
     phi: np.ndarray
     """(trials, n) target planes [rad]."""
+    lengths: np.ndarray
+    """(trials, n) target segment lengths [length]."""
+    within_limits: np.ndarray
+    """(trials,) the returned configuration lies within the robot's limits."""
     iterations: np.ndarray
     coiled: np.ndarray
     max_bending: np.ndarray
@@ -80,7 +85,8 @@ class StudyData:
 
                 out[(n, method)] = Runs(
                     n, method, sub["group"].to_numpy(), sub["trial"].to_numpy(),
-                    lists("target_theta", n), lists("target_phi", n),
+                    lists("target_theta", n), lists("target_phi", n), lists("target_lengths", n),
+                    sub["within_limits"].to_numpy(zero_copy_only=False),
                     sub["iterations"].to_numpy(), sub["coiled"].to_numpy(zero_copy_only=False),
                     sub["max_bending"].to_numpy(), lists("first_hit", n_tols),
                     lists("pose_first_hit", n_tols))
@@ -104,7 +110,9 @@ class StudyData:
         pick = np.arange(runs.trial.size) if group is None else np.flatnonzero(runs.group
                                                                                == group)
         pick = pick[:count]
-        return targets_from_joints(self.protocol.robot(n), runs.theta[pick], runs.phi[pick])
+        robot = self.protocol.robot(n)
+        return targets_from_joints(robot, runs.theta[pick], runs.phi[pick],
+                                   runs.lengths[pick] if robot.extensible.any() else None)
 
     def target_tips(self, n: int) -> np.ndarray:
         """Tip positions (trials, 3) of every n-segment target."""

@@ -64,6 +64,10 @@ class Protocol:
     last iterates), ``options.recorded_tols`` = the tolerances (1e-4, 1e-6, 1e-8),
     ``options.tol`` the success column's, beta 0.5 (ccik's choice; the paper gives
     none), DLS's 0.01, VVL's 1/3, lm's defaults."""
+    robot_description: dict[str, Any] | None = None
+    """A robot of one's own (the content of a robot file, :meth:`ccik.Robot.to_dict`):
+    its lengths, limits and actuators replace ``segment_lengths``; ``segments`` must be
+    its n, and targets are drawn within its limits. None: the paper's robots."""
     seed: int = 0
     """Root of every random stream of targets."""
     rng_block: int = field(default=RNG_BLOCK)
@@ -84,6 +88,8 @@ class Protocol:
 
     def robot(self, n: int) -> Robot:
         """The n-segment robot of the study."""
+        if self.robot_description is not None:
+            return Robot.from_dict(self.robot_description)
         lengths = self.segment_lengths
         return Robot(np.full(n, lengths[0]) if len(lengths) == 1 else np.array(lengths[:n]))
 
@@ -147,6 +153,18 @@ def _range(values: tuple[float, float], name: str) -> None:
 
 def _check(p: Protocol) -> None:
     _positive_ints(p.segments, "segments", low=1)
+    if p.robot_description is not None:
+        if not isinstance(p.robot_description, dict):
+            raise InvalidOptionError(f"robot_description must be a robot's to_dict(); got "
+                                     f"{p.robot_description!r}")
+        robot = Robot.from_dict(p.robot_description)
+        if tuple(p.segments) != (robot.n_segments,):
+            raise InvalidOptionError(
+                f"a study of the robot {robot.name or '(unnamed)'} runs its n = "
+                f"{robot.n_segments} segments only; got segments {list(p.segments)}")
+        if robot.extensible.any() and "vvl" in [get_method(m).name for m in p.methods]:
+            raise InvalidOptionError("vvl cannot solve a robot with extensible segments; "
+                                     "leave it out of methods")
     if not p.segment_lengths:
         raise InvalidOptionError("segment_lengths must not be empty")
     for v in p.segment_lengths:

@@ -23,7 +23,48 @@ def joint_space_samples(rng: np.random.Generator, count: int, n: int,
     return theta, phi
 
 
-def targets_from_joints(robot: Robot, theta: NDArray[np.float64],
-                        phi: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Target poses (count, 4, 4): forward kinematics of ``kappa = theta / L``, ``phi``."""
-    return robot.fk(theta / robot.lengths, phi)
+def configurations_within(rng: np.random.Generator, count: int, robot: Robot,
+                          theta_range: tuple[float, float], phi_range: tuple[float, float],
+                          ) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                     NDArray[np.float64]]:
+    """Bending angles, planes and lengths (count, n) uniform within the robot's limits.
+
+    For a robot without limits these are :func:`joint_space_samples` (the same draws)
+    at the nominal lengths. Otherwise each row draws ``[theta, phi]`` as there and,
+    for extensible segments, n more uniforms for the lengths (uniform in their
+    ranges); each bending angle is uniform in ``theta_range`` cut to the segment's
+    bending and curvature bounds; rows outside the actuator limits are drawn again
+    (rejection, so the accepted rows are uniform within the limits).
+    """
+    n = robot.n_segments
+    if not robot.has_limits:
+        theta, phi = joint_space_samples(rng, count, n, theta_range, phi_range)
+        return theta, phi, np.broadcast_to(robot.lengths, theta.shape).copy()
+    lim = robot.limits
+    parts: list[tuple[NDArray[np.float64], ...]] = []
+    have = 0
+    for _ in range(10_000):
+        u = rng.random((count, 3 * n if lim.extensible.any() else 2 * n))
+        lo, hi = lim.length_limits[:, 0], lim.length_limits[:, 1]
+        ell = lo + (hi - lo) * u[:, 2 * n:] if lim.extensible.any() \
+            else np.broadcast_to(robot.lengths, (count, n)).copy()
+        top = np.minimum(np.minimum(theta_range[1], lim.max_bending), lim.max_curvature * ell)
+        theta = theta_range[0] + (np.maximum(top, theta_range[0]) - theta_range[0]) * u[:, :n]
+        phi = phi_range[0] + (phi_range[1] - phi_range[0]) * u[:, n:2 * n]
+        keep = robot.within_limits(theta / ell, phi, ell)
+        parts.append((theta[keep], phi[keep], ell[keep]))
+        have += int(keep.sum())
+        if have >= count:
+            break
+    else:  # pragma: no cover - limits leaving almost nothing
+        raise ValueError("the robot's limits accept almost no configuration in theta_range")
+    theta, phi, ell = (np.concatenate([p[i] for p in parts])[:count] for i in range(3))
+    return theta, phi, ell
+
+
+def targets_from_joints(robot: Robot, theta: NDArray[np.float64], phi: NDArray[np.float64],
+                        lengths: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """Target poses (count, 4, 4): forward kinematics of ``kappa = theta / l``, ``phi``
+    (lengths ``l``, default the nominal ones)."""
+    ell = robot.lengths if lengths is None else lengths
+    return robot.fk(theta / ell, phi, None if lengths is None else lengths)

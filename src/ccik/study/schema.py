@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import pyarrow as pa
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 """Version of the row layout, stored in ``protocol.json`` (2: tip position and rotation
-errors added)."""
+errors added; 3: target lengths and ``within_limits``)."""
 
 _FLOATS = pa.list_(pa.float64())
 _HITS = pa.list_(pa.int32())
@@ -23,6 +23,7 @@ SCHEMA = pa.schema([
     pa.field("trial", pa.int32(), metadata={"doc": "trial index within the group"}),
     pa.field("target_theta", _FLOATS, metadata={"doc": "target bending angles (n) [rad]"}),
     pa.field("target_phi", _FLOATS, metadata={"doc": "target bending planes (n) [rad]"}),
+    pa.field("target_lengths", _FLOATS, metadata={"doc": "target segment lengths (n) [length]"}),
     pa.field("success", pa.bool_(), metadata={"doc": "success criterion met at options.tol"}),
     pa.field("status", pa.string(), metadata={"doc": "CONVERGED, MAX_ITERATIONS, NON_FINITE"}),
     pa.field("iterations", pa.int32(), metadata={"doc": "steps taken"}),
@@ -39,6 +40,8 @@ SCHEMA = pa.schema([
     pa.field("final_kappa", _FLOATS, metadata={"doc": "final curvatures (n) [1/length]"}),
     pa.field("final_phi", _FLOATS, metadata={"doc": "final planes (n) [rad]"}),
     pa.field("final_lengths", _FLOATS, metadata={"doc": "final lengths (n) [length]"}),
+    pa.field("within_limits", pa.bool_(),
+             metadata={"doc": "the final configuration lies within the robot's limits"}),
 ])
 """The columns of a chunk file, in order."""
 

@@ -1,0 +1,76 @@
+"""Robot description files (TOML): read with :mod:`tomllib`, written with ``tomli-w``.
+
+A file holds the keyword arguments of :class:`ccik.Robot` at its top level and at
+most one actuator table::
+
+    name = "3-section tendon robot"
+    unit = "m"                       # a label: every length in the file uses it
+    lengths = [0.1, 0.1, 0.1]        # nominal segment lengths
+    max_bending = 1.5707963267948966 # optional, rad, scalar or one per segment
+    max_curvature = 20.0             # optional, 1/unit
+    length_limits = [[0.05, 0.15], [0.05, 0.15], [0.05, 0.15]]  # optional: extensible
+
+    [tendons]                        # or [bellows]
+    radius = 0.042                   # routing radius [unit], scalar or per segment
+    offsets = [0.0, 1.396, 0.698]    # angle of actuator 0 per segment [rad]
+    count = 3                        # actuators per segment
+    limits = [-0.02, 0.02]           # optional displacement range [unit]
+
+Errors name the file and the key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from ccik.errors import CcikError, RobotFileError
+from ccik.robot import Robot
+
+ROBOT_KEYS = ("name", "unit", "lengths", "max_bending", "max_curvature", "length_limits")
+ACTUATOR_TABLES = ("tendons", "bellows")
+ACTUATOR_KEYS = ("radius", "offsets", "count", "limits")
+
+
+def read_robot(path: str | Path) -> Robot:
+    """The robot described by the TOML file ``path``."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise RobotFileError(f"cannot read robot file {p}: {exc.strerror or exc}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise RobotFileError(f"robot file {p} is not valid TOML: {exc}") from exc
+    return robot_from_data(data, str(p))
+
+
+def robot_from_data(data: dict[str, Any], source: str) -> Robot:
+    """The robot of a parsed file (``source`` names it in errors)."""
+    unknown = sorted(set(data) - set(ROBOT_KEYS) - set(ACTUATOR_TABLES))
+    if unknown:
+        raise RobotFileError(f"{source}: unknown key(s) {unknown}; valid keys are "
+                             f"{list(ROBOT_KEYS)} and the tables {list(ACTUATOR_TABLES)}")
+    if "lengths" not in data:
+        raise RobotFileError(f"{source}: missing key 'lengths' (the nominal segment lengths)")
+    for table in ACTUATOR_TABLES:
+        if table in data:
+            if not isinstance(data[table], dict):
+                raise RobotFileError(f"{source}: '{table}' must be a table ([{table}])")
+            bad = sorted(set(data[table]) - set(ACTUATOR_KEYS))
+            if bad:
+                raise RobotFileError(f"{source}: unknown key(s) {bad} in [{table}]; valid "
+                                     f"keys are {list(ACTUATOR_KEYS)}")
+            if "radius" not in data[table]:
+                raise RobotFileError(f"{source}: missing key 'radius' in [{table}]")
+    try:
+        return Robot.from_dict(data)
+    except CcikError as exc:
+        raise RobotFileError(f"{source}: {exc}") from exc
+
+
+def write_robot(robot: Robot, path: str | Path) -> None:
+    """Write ``robot`` as a TOML robot file (read back equal by :func:`read_robot`)."""
+    Path(path).write_text(tomli_w.dumps(robot.to_dict()), encoding="utf-8")

@@ -1,0 +1,126 @@
+"""Robots with limits: bending, curvature, extensible lengths, actuator displacements.
+
+Checked against invariants independent of the kernel: every returned configuration
+lies within the limits (``Robot.within_limits``, recomputed in NumPy), success is
+verified by forward kinematics, and unreachable targets never give an answer outside.
+"""
+
+import numpy as np
+import pytest
+
+import ccik
+from ccik.study.sampling import configurations_within
+
+
+def _targets(robot, count, seed=0):
+    rng = np.random.default_rng(seed)
+    theta, phi, ell = configurations_within(rng, count, robot, (0.0, np.pi / 2), (-np.pi, np.pi))
+    return robot.fk(theta / ell, phi, ell), (theta, phi, ell)
+
+
+def _check_inside(robot, batch):
+    assert robot.within_limits(batch.kappa, batch.phi, batch.lengths).all()
+    theta = np.abs(batch.kappa * batch.lengths)
+    assert (theta <= robot.limits.max_bending).all()
+    lo, hi = robot.limits.length_limits.T
+    assert ((batch.lengths >= lo) & (batch.lengths <= hi)).all()
+
+
+def _verified(robot, batch, targets):
+    T = robot.fk(batch.kappa, batch.phi, batch.lengths)
+    pos = np.linalg.norm(T[:, :3, 3] - targets[:, :3, 3], axis=1)
+    return batch.success & (pos < 1e-7 * robot.total_length)
+
+
+ROBOTS = {
+    "bending": lambda: ccik.Robot([0.1, 0.08, 0.06], max_bending=np.pi / 2),
+    "curvature": lambda: ccik.Robot([0.1, 0.08, 0.06], max_curvature=12.0),
+    "extensible": lambda: ccik.Robot([0.2, 0.2, 0.2], length_limits=[0.1, 0.3],
+                                     max_bending=np.pi / 2),
+    "tendons": lambda: ccik.Robot([0.1, 0.1, 0.1], max_bending=np.pi / 2,
+                                  actuators=ccik.Tendons(0.01, limits=(-0.012, 0.012))),
+    "bellows": lambda: ccik.Robot([0.2, 0.2], length_limits=[0.1, 0.3],
+                                  actuators=ccik.Bellows(0.05, limits=(-0.09, 0.09))),
+}
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+@pytest.mark.parametrize("method", ["lm", "jacobian", "dls"])
+def test_answers_lie_within_limits_and_reachable_targets_are_solved(name, method):
+    robot = ROBOTS[name]()
+    targets, _ = _targets(robot, 150)
+    batch = ccik.solve_batch(robot, targets, method)
+    _check_inside(robot, batch)
+    if method == "lm":
+        assert _verified(robot, batch, targets).mean() >= 0.97
+
+
+def test_extensible_lengths_are_unknowns_of_the_ik():
+    robot = ROBOTS["extensible"]()
+    targets, (_, _, _ell) = _targets(robot, 100, seed=3)
+    batch = ccik.solve_batch(robot, targets)
+    assert _verified(robot, batch, targets).mean() >= 0.97
+    # the solved lengths differ from the nominal ones (they are real unknowns)
+    assert np.abs(batch.lengths - robot.lengths).max() > 0.05
+    assert (batch.length_error == 0.0).all()
+
+
+def test_unreachable_target_returns_a_configuration_within_limits():
+    robot = ccik.Robot([0.1, 0.1, 0.1], max_bending=0.3)
+    far = robot.fk(np.full(3, 20.0), np.zeros(3))  # bent far past the limit
+    beyond = np.eye(4)
+    beyond[2, 3] = 0.5  # beyond the robot's length
+    batch = ccik.solve_batch(robot, np.stack([far, beyond]))
+    assert not batch.success.any()
+    assert (batch.status == ccik.Status.MAX_ITERATIONS).all()
+    _check_inside(robot, batch)
+    # the closest configuration found: straight for the point straight ahead
+    assert batch.position_error[1] == pytest.approx(0.2, abs=1e-6)
+
+
+def test_a_start_outside_the_limits_is_moved_inside():
+    robot = ccik.Robot([0.1, 0.1], max_bending=0.5, length_limits=[0.05, 0.15])
+    target = robot.fk(np.array([3.0, 2.0]), np.array([0.3, 1.0]))
+    res = ccik.solve(robot, target, kappa0=[100.0, -100.0], phi0=[0.0, 0.0],
+                     options=ccik.SolveOptions(max_iter=0))
+    assert robot.within_limits(res.kappa, res.phi, res.lengths)
+
+
+def test_unlimited_robot_is_not_limited():
+    robot = ccik.Robot([1.0, 1.0])
+    assert not robot.has_limits
+    assert np.isinf(robot.limits.max_bending).all()
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"max_bending": -1.0}, "max_bending must be > 0"),
+    ({"max_bending": [1.0, 2.0, 3.0]}, "shape (2,)"),
+    ({"length_limits": [0.5, 0.9]}, "do not contain its nominal length"),
+    ({"length_limits": [[0.5, 2.0]]}, "shape (2, 2)"),
+    ({"max_curvature": float("nan")}, "must not be NaN"),
+    ({"actuators": ccik.Tendons(0.1, limits=(0.01, 0.02))}, "low <= 0 <= high"),
+    ({"actuators": ccik.Tendons(0.1, count=2, offsets=0.0),
+      "length_limits": [0.5, 2.0]}, "do not determine"),
+    ({"actuators": "tendons"}, "must be a ccik.Tendons"),
+])
+def test_bad_limits_are_refused_with_a_clear_message(kwargs, message):
+    with pytest.raises(ccik.CcikError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        ccik.Robot([1.0, 1.0], **kwargs)
+
+
+def test_vvl_refuses_extensible_robots():
+    robot = ROBOTS["extensible"]()
+    with pytest.raises(ccik.InvalidOptionError, match="extensible"):
+        ccik.solve(robot, np.eye(4), "vvl")
+
+
+def test_unlimited_results_are_unchanged_by_the_limit_machinery():
+    """Limits that are never active (huge bounds) give the unlimited iterations."""
+    free = ccik.Robot([1.0, 1.0, 1.0])
+    loose = ccik.Robot([1.0, 1.0, 1.0], max_bending=1e6)
+    rng = np.random.default_rng(5)
+    targets = free.fk(rng.uniform(0, 1.5, (50, 3)), rng.uniform(-3, 3, (50, 3)))
+    a = ccik.solve_batch(free, targets)
+    b = ccik.solve_batch(loose, targets)
+    np.testing.assert_array_equal(a.iterations, b.iterations)
+    np.testing.assert_allclose(a.kappa, b.kappa, rtol=0, atol=1e-9)

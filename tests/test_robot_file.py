@@ -1,0 +1,80 @@
+"""Robot files (TOML), the shipped examples and ``ccik solve``."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ccik
+from ccik.actuators.routing import BoundRouting
+from ccik.cli.main import main
+
+ROBOTS = sorted(Path("robots").glob("*.toml"))
+
+
+def _routing(robot: ccik.Robot) -> BoundRouting:
+    assert robot.routing is not None
+    return robot.routing
+
+
+def test_the_examples_are_shipped():
+    assert {p.name for p in ROBOTS} >= {"tendon-3section.toml", "benchmark-2x4cm.toml",
+                                         "bellows-3segment.toml"}
+
+
+@pytest.mark.parametrize("path", ROBOTS, ids=lambda p: p.stem)
+def test_examples_read_and_round_trip(path, tmp_path):
+    robot = ccik.Robot.from_file(path)
+    robot.to_file(tmp_path / "copy.toml")
+    assert ccik.Robot.from_file(tmp_path / "copy.toml") == robot
+
+
+def test_micsolver_layout():
+    robot = ccik.Robot.from_file("robots/tendon-3section.toml")
+    spec = robot.actuators
+    assert isinstance(spec, ccik.Tendons)
+    assert spec.count == 3
+    assert spec.radius == 0.042
+    np.testing.assert_allclose(np.rad2deg(_routing(robot).offsets), [0, 80, 40])
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("lengths = [1, 2]\nmax_bendng = 1\n", "unknown key(s) ['max_bendng']"),
+    ("max_bending = 1\n", "missing key 'lengths'"),
+    ("lengths = [1, 2]\n[tendons]\ncount = 3\n", "missing key 'radius' in [tendons]"),
+    ("lengths = [1, 2]\n[tendons]\nradius = 0.1\ncuont = 3\n", "unknown key(s) ['cuont']"),
+    ("lengths = [1, -2]\n", "lengths must all be > 0"),
+    ("lengths = [1, 2\n", "not valid TOML"),
+])
+def test_bad_files_name_the_file_and_the_key(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ccik.RobotFileError) as info:
+        ccik.Robot.from_file(path)
+    assert str(path) in str(info.value)
+    assert message in str(info.value)
+
+
+def test_ccik_solve_prints_json_with_actuators(capsys):
+    robot = ccik.Robot.from_file("robots/tendon-3section.toml")
+    kappa, phi = np.array([4.0, 6.0, 2.0]), np.array([0.3, -1.0, 2.0])
+    T = robot.fk(kappa, phi)
+    rv = ccik.se3.log(T)[:3]  # rotation vector of the target
+    code = main(["solve", "robots/tendon-3section.toml", "--position", *map(str, T[:3, 3]),
+                 "--rotation-vector", *map(str, rv), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert out["success"]
+    assert out["within_limits"]
+    reached = robot.fk(np.array(out["kappa"]), np.array(out["phi"]))
+    np.testing.assert_allclose(reached, T, atol=1e-8)
+    np.testing.assert_allclose(out["actuator_lengths"],
+                               robot.actuator_lengths(np.array(out["kappa"]),
+                                                      np.array(out["phi"])), atol=1e-15)
+
+
+def test_ccik_solve_without_rotation_is_a_one_line_error(capsys):
+    code = main(["solve", "robots/benchmark-2x4cm.toml", "--position", "0", "0", "0.08"])
+    assert code == 2
+    assert "--quaternion" in capsys.readouterr().err
