@@ -34,10 +34,14 @@ PARTS = {"damping": ("dls", "damping"), "length_ratio": ("vvl", "length_ratio"),
          "lm_floor": ("lm", "floor"), "restart_range": ("lm", "restart_range")}
 
 
+# Defaults of the time that have changed since (lm.patience: 8 since issue 12).
+RECORDED_DEFAULTS = {"patience": 15}
+
+
 def case_options(recorded: dict[str, Any]) -> ccik.SolveOptions:
     top: dict[str, Any] = {}
     parts: dict[str, dict[str, Any]] = {"dls": {}, "vvl": {}, "lm": {}}
-    for key, value in recorded.items():
+    for key, value in {**RECORDED_DEFAULTS, **recorded}.items():
         if key in PARTS:
             part, name = PARTS[key]
             parts[part][name] = value

@@ -124,3 +124,47 @@ def test_unlimited_results_are_unchanged_by_the_limit_machinery():
     b = ccik.solve_batch(loose, targets)
     np.testing.assert_array_equal(a.iterations, b.iterations)
     np.testing.assert_allclose(a.kappa, b.kappa, rtol=0, atol=1e-9)
+
+
+def test_bending_coordinates_match_finite_differences_of_fk():
+    """The step's Jacobian in (theta, phi, l), theta = kappa l, against central
+    differences of FK (spatial twist of T(q + h dq) T(q)^-1)."""
+    from ccik._kernels.limits import bending_coordinates
+
+    robot = ccik.Robot([0.1, 0.15, 0.08], length_limits=[0.05, 0.2])
+    rng = np.random.default_rng(11)
+    kappa, phi, ell = rng.uniform(-8, 8, 3), rng.uniform(-3, 3, 3), rng.uniform(0.06, 0.18, 3)
+    J = robot.jacobian(kappa, phi, ell, wrt_lengths=True)
+    x = np.concatenate([kappa, phi, ell])
+    bending_coordinates(J, x, 3)
+    theta = kappa * ell
+    h = 1e-6
+    for j in range(9):
+        q = np.concatenate([theta, phi, ell])
+        qp, qm = q.copy(), q.copy()
+        qp[j] += h
+        qm[j] -= h
+        Tp = robot.fk(qp[:3] / qp[6:], qp[3:6], qp[6:])
+        Tm = robot.fk(qm[:3] / qm[6:], qm[3:6], qm[6:])
+        twist = ccik.se3.log(Tp @ np.linalg.inv(Tm)) / (2 * h)
+        np.testing.assert_allclose(J[:, j], twist, atol=1e-6 * max(1.0, np.abs(twist).max()))
+
+
+def test_targets_on_the_edge_of_the_actuator_limits_are_solved():
+    """Configurations whose largest tendon displacement is 99.9% of its limit: the
+    solution lies on (or next to) an actuator bound, where a step that ignores the
+    bound zig-zags against it."""
+    limit = 0.008
+    robot = ccik.Robot(np.full(5, 0.1), max_bending=np.pi / 2,
+                       actuators=ccik.Tendons(0.01, limits=(-limit, limit)))
+    rng = np.random.default_rng(4)
+    theta = rng.uniform(0.2, 1.2, (200, 5))
+    phi = rng.uniform(-np.pi, np.pi, (200, 5))
+    ell = np.full((200, 5), 0.1)
+    straight = robot.actuator_lengths(np.zeros((200, 5)), phi)
+    shift = np.abs(robot.actuator_lengths(theta / ell, phi) - straight).max(axis=(1, 2))
+    theta *= (0.999 * limit / shift)[:, None]  # displacement is linear in theta
+    targets = robot.fk(theta / ell, phi)
+    batch = ccik.solve_batch(robot, targets)
+    _check_inside(robot, batch)
+    assert _verified(robot, batch, targets).mean() >= 0.99

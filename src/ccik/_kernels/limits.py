@@ -4,9 +4,11 @@ Segment limits (rows of ``segments`` (n, N_SEG), kernel units, already tightened
 the relative margin of :data:`ccik.limits.MARGIN`): a bound on the bending angle
 ``|kappa_i l_i|``, on the curvature ``|kappa_i|``, and for an extensible segment
 (``SEG_FREE``) a length range. They are kept by clamping: the length into its range,
-then kappa to ``+-min(bending / l, curvature)``; and a variable on its bound whose
-step points outward is left out of the step (:func:`freeze_blocked`, an active set),
-so the others move along the bound instead of being clamped back.
+then kappa to ``+-min(bending / l, curvature)`` (a projection: steps are taken in
+full and their end clamped); and a variable on its bound whose step points outward is
+left out of the step (:func:`freeze_blocked`, an active set), so the others move along
+the bound instead of being clamped back. With free lengths the step is taken in
+bending angles (:func:`bending_coordinates`), where the bending bound is a box.
 
 Actuator limits are linear in ``z = [l - L (n), w_x (n), w_y (n)]``, where
 ``w = kappa l (cos phi, sin phi)`` is the bending angle as a vector
@@ -15,7 +17,10 @@ Actuator limits are linear in ``z = [l - L (n), w_x (n), w_y (n)]``, where
 ``|w_i| <= min(bending_i, curvature_i l_i)``, length boxes), so a point violating
 them is moved to a feasible one by alternating projections onto the slabs (moving
 only free coordinates: the lengths of inextensible segments stay) and onto the
-segment sets, aimed at the slabs tightened to ``[LO_T, HI_T]``. If that has not
+segment sets, aimed at the slabs tightened to ``[LO_T, HI_T]``; and a displacement
+on a bound whose step points outward is held there to first order
+(:func:`hold_actuators`: its gradient is projected out of the Jacobian, an active set
+on the slabs). If the projections have not
 converged, or rounding leaves the point outside, the iterate is pulled back along the
 straight line in z towards the previous, feasible iterate (bisection), which is
 feasible on the whole segment by convexity. Every iterate therefore stays within the
@@ -41,6 +46,7 @@ ACT_HI_T = 3
 N_ACT = 4
 
 ACTIVE = 1.0 - 1e-9  # a kappa within this factor of its cap is on the bound
+ACTIVE_SLAB = 1e-9  # a displacement within this fraction of its range of a bound is on it
 MAX_SWEEPS = 100
 BISECTIONS = 60
 
@@ -93,31 +99,100 @@ def freeze_blocked(J, x, dy, n, m, seg):
 
 
 @njit(cache=True)
-def truncate_step(x, dy, n, m, seg, step):
-    """Shorten the step ``step * dy`` so that no variable crosses a segment bound
-    (the first bound reached stops it; that variable is then active), instead of
-    clamping the step's end, which would distort its direction."""
-    alpha = 1.0
+def bending_coordinates(J, x, n):
+    """Turn the Jacobian in ``(kappa, phi, l)`` into one in ``(theta, phi, l)``,
+    ``theta = kappa l`` the bending angle: ``J_theta = J_kappa / l`` and, at fixed
+    theta, ``J_l' = J_l - (kappa / l) J_kappa``. With free lengths the bending bound
+    is then a box on its own variable, not a curve coupling kappa and l, so the
+    active set moves along it exactly."""
     for i in range(n):
-        cap = min(seg[i, SEG_BENDING] / abs(x[2 * n + i]), seg[i, SEG_CURVATURE])
-        alpha = _fraction(x[i], step * dy[i], -cap, cap, alpha)
-        if m > 2 * n and seg[i, SEG_FREE] != 0.0:
-            alpha = _fraction(x[2 * n + i], step * dy[2 * n + i], seg[i, SEG_LMIN],
-                              seg[i, SEG_LMAX], alpha)
-    if alpha < 1.0:
-        for j in range(m):
-            dy[j] *= alpha
+        ell = x[2 * n + i]
+        ratio = x[i] / ell
+        for r in range(6):
+            jk = J[r, i]
+            J[r, i] = jk / ell
+            J[r, 2 * n + i] -= ratio * jk
 
 
 @njit(cache=True)
-def _fraction(v, dv, lo, hi, alpha):
-    """The largest ``a <= alpha`` keeping ``v + a dv`` in ``[lo, hi]`` (v inside)."""
-    end = v + alpha * dv
-    if end > hi and dv > 0.0:
-        return max(0.0, (hi - v) / dv)
-    if end < lo and dv < 0.0:
-        return max(0.0, (lo - v) / dv)
-    return alpha
+def reset_actuator_set(active):
+    for k in range(active.shape[0]):
+        active[k] = False
+
+
+@njit(cache=True)
+def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp):
+    """Active set of the actuator limits: for every displacement on one of its bounds
+    whose linearised change ``c . dy`` points outward, project its gradient ``c`` out
+    of the Jacobian (``J <- J (I - q q^T)``, ``q`` the gradient orthonormalised against
+    the frozen variables and the constraints already held), so the recomputed step
+    moves along that bound; returns whether one was newly held. ``disp`` holds the
+    displacements of ``x`` (as :func:`enforce_limits` leaves them); ``active`` (K,)
+    and ``q`` (K, 3n) persist over one iteration (reset by :func:`reset_actuator_set`)."""
+    changed = False
+    for k in range(matrix.shape[0]):
+        if active[k]:
+            continue
+        d = disp[k]
+        tol = ACTIVE_SLAB * (bounds[k, ACT_HI] - bounds[k, ACT_LO])
+        upper = d >= bounds[k, ACT_HI_T] - tol
+        lower = d <= bounds[k, ACT_LO_T] + tol
+        if not (upper or lower):
+            continue
+        _constraint_gradient(matrix, k, x, n, m, c)
+        rate = 0.0
+        for j in range(m):
+            rate += c[j] * dy[j]
+        if not ((upper and rate > 0.0) or (lower and rate < 0.0)):
+            continue
+        for j in range(m):  # frozen variables are held already
+            col = 0.0
+            for r in range(6):
+                col += abs(J[r, j])
+            if col == 0.0:
+                c[j] = 0.0
+        for h in range(matrix.shape[0]):  # Gram-Schmidt against the held ones
+            if active[h]:
+                dot = 0.0
+                for j in range(m):
+                    dot += q[h, j] * c[j]
+                for j in range(m):
+                    c[j] -= dot * q[h, j]
+        norm = 0.0
+        for j in range(m):
+            norm += c[j] * c[j]
+        norm = math.sqrt(norm)
+        active[k] = True
+        if norm <= 1e-12:
+            continue
+        for j in range(m):
+            q[k, j] = c[j] / norm
+        for r in range(6):
+            acc = 0.0
+            for j in range(m):
+                acc += J[r, j] * q[k, j]
+            for j in range(m):
+                J[r, j] -= acc * q[k, j]
+        changed = True
+    return changed
+
+
+@njit(cache=True)
+def _constraint_gradient(matrix, k, x, n, m, c):
+    """Gradient of displacement k with respect to the step's unknowns: ``(kappa, phi)``
+    (m = 2n), or ``(theta, phi, l)`` with free lengths (m = 3n)."""
+    for i in range(n):
+        ell = x[2 * n + i]
+        theta = x[i] * ell
+        cp = math.cos(x[n + i])
+        sp = math.sin(x[n + i])
+        gx = matrix[k, n + i]
+        gy = matrix[k, 2 * n + i]
+        scale = 1.0 if m > 2 * n else ell  # d theta / d kappa at fixed length
+        c[i] = scale * (gx * cp + gy * sp)
+        c[n + i] = theta * (gy * cp - gx * sp)
+        if m > 2 * n:
+            c[2 * n + i] = matrix[k, i]
 
 
 @njit(cache=True)
@@ -162,13 +237,16 @@ def _displacement(matrix, k, z):
 
 
 @njit(cache=True)
-def actuators_within(z, matrix, bounds, lo, hi):
-    """Whether every displacement lies within columns ``lo``, ``hi`` of ``bounds``."""
+def actuators_within(z, matrix, bounds, lo, hi, disp):
+    """Whether every displacement lies within columns ``lo``, ``hi`` of ``bounds``;
+    writes the displacements to ``disp`` (K,)."""
+    inside = True
     for k in range(matrix.shape[0]):
         d = _displacement(matrix, k, z)
+        disp[k] = d
         if d < bounds[k, lo] or d > bounds[k, hi]:
-            return False
-    return True
+            inside = False
+    return inside
 
 
 @njit(cache=True)
@@ -226,26 +304,28 @@ def _project(z, n, L, seg, matrix, bounds):
 
 
 @njit(cache=True)
-def _within(x, n, L, seg, matrix, bounds, z):
+def _within(x, n, L, seg, matrix, bounds, z, disp):
     clamp_segments(x, n, seg)
     to_z(x, n, L, z)
-    return actuators_within(z, matrix, bounds, ACT_LO, ACT_HI)
+    return actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp)
 
 
 @njit(cache=True)
-def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt):
+def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt, disp):
     """Move ``x`` (3n,) within every limit; ``anchor`` is a configuration within them
-    (the previous iterate). ``z``, ``za``, ``zt``, ``xt`` (3n,) are scratch."""
+    (the previous iterate). ``z``, ``za``, ``zt``, ``xt`` (3n,) are scratch; with
+    actuator limits ``disp`` (K,) is left holding the displacements of the final ``x``
+    (read by :func:`hold_actuators`)."""
     seg, matrix, bounds = limits
     clamp_segments(x, n, seg)
     if matrix.shape[0] == 0:
         return
     to_z(x, n, L, z)
-    if actuators_within(z, matrix, bounds, ACT_LO, ACT_HI):
+    if actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp):
         return
     _project(z, n, L, seg, matrix, bounds)
     from_z(z, n, L, x)
-    if _within(x, n, L, seg, matrix, bounds, zt):
+    if _within(x, n, L, seg, matrix, bounds, zt, disp):
         return
     # Pull back towards the anchor along the segment in z (feasible near t = 0).
     to_z(anchor, n, L, za)
@@ -256,7 +336,7 @@ def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt):
             zt[j] = za[j] + t * (z[j] - za[j])
             xt[j] = anchor[j]
         from_z(zt, n, L, xt)
-        if _within(xt, n, L, seg, matrix, bounds, zt):
+        if _within(xt, n, L, seg, matrix, bounds, zt, disp):
             lo = t
         else:
             hi = t
@@ -268,6 +348,8 @@ def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt):
         clamp_segments(xt, n, seg)
     for j in range(3 * n):
         x[j] = xt[j]
+    to_z(x, n, L, z)
+    actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp)
 
 
 @njit(cache=True)

@@ -18,9 +18,11 @@ and outputs are in the caller's units.
 
 Limits: with ``PARAM_LIMITED`` set, the start, every restart and every step are
 moved within the robot's limits (:mod:`ccik._kernels.limits`), so every iterate, and
-the returned configuration, lies within them. With ``PARAM_FREE_LENGTHS`` the
-lengths of extensible segments are unknowns: the Jacobian keeps their length
-columns (3n unknowns) and they take no part in the length error.
+the returned configuration, lies within them; variables and actuator displacements on
+a bound the step pushes against are held there (active sets). With
+``PARAM_FREE_LENGTHS`` the lengths of extensible segments are unknowns: the Jacobian
+keeps their length columns (3n unknowns, in bending angles rather than curvatures)
+and they take no part in the length error.
 
 Output: the returned configuration is the last iterate, or, when ``PARAM_BEST``
 is set and the run did not succeed, the iterate closest to success. With
@@ -39,15 +41,16 @@ from ccik._kernels.chain import chain_frames, chain_jacobian
 from ccik._kernels.convergence import distance_to_success, record_hits, succeeds, tip_measures
 from ccik._kernels.limits import (
     SEG_FREE,
+    bending_coordinates,
     enforce_limits,
     freeze_blocked,
+    hold_actuators,
+    reset_actuator_set,
     straight_anchor,
-    truncate_step,
 )
-from ccik._kernels.methods import full_steps, restarts_on_stall, varies_lengths
+from ccik._kernels.methods import restarts_on_stall, varies_lengths
 from ccik._kernels.params import (
     PARAM_BEST,
-    PARAM_BETA,
     PARAM_CANONICAL,
     PARAM_FREE_LENGTHS,
     PARAM_LENGTH_UNIT,
@@ -94,7 +97,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     limited = params[PARAM_LIMITED] != 0.0
     free = params[PARAM_FREE_LENGTHS] != 0.0
     vvl = varies_lengths(method)
-    frames, pose, jac, step, st, lim = solver_workspace(method, n, free)  # see workspace
+    frames, pose, jac, step, st, lim = solver_workspace(method, n, free,
+                                                       act_matrix.shape[0])  # see workspace
     Rs, ps, cache, Rseg, pseg = frames
     RD, pD, M3, V = pose
     J, local, glob = jac
@@ -102,14 +106,15 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     Qt, Wt, norms_t, Ut, s_t, Vt_t = tall
     Ja, Qa, Wa, norms_a, Ua, s_a, Vt_a, rhs_a, dx_a = aug
     Ln, xn, x_new, x_best, dy, dl, d, best, stall = st
-    z, za, zt, xt, anchor = lim
+    z, za, zt, xt, anchor, disp, c_act, q_act, held = lim
+    held_actuators = limited and act_matrix.shape[0] > 0
     m = dy.shape[0]  # unknowns per step: 2n, or 3n with free lengths
     wide = m >= 6
     enter_units(L, target, x0, u, Ln, xn, RD, pD)
     reset_records(first_hit, pose_first_hit, history, stall, best)
     if limited:  # a start outside the limits is moved inside
         straight_anchor(xn, n, Ln, anchor)
-        enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt)
+        enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp)
     status = STATUS_MAX_ITERATIONS
     it = 0
     while True:
@@ -129,14 +134,17 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             restart(stall, xn, n, Ln, params, seg)
             if limited:
                 straight_anchor(xn, n, Ln, anchor)
-                enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt)
+                enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp)
             it += 1
             continue
         chain_jacobian(xn, n, Rs, ps, cache, J.shape[1], J, local, glob)
         if free:
+            bending_coordinates(J, xn, n)
             fix_lengths(J, n, seg)
         damped, damping = step_rule(method, params, err)
         rcond = params[PARAM_RCOND]
+        if held_actuators:
+            reset_actuator_set(held)
         while True:  # once, or again without variables blocked by a limit
             if wide:
                 wide_step(vvl, damped, J, m, n, V, d, damping, rcond, ws6, wsv, dy, dl)
@@ -145,15 +153,19 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
                                     rhs_a, dx_a, dy, dl)
             else:
                 tall_step(damped, J, m, V, damping, rcond, Qt, Wt, norms_t, Ut, s_t, Vt_t, dy)
-            if not (limited and freeze_blocked(J, xn, dy, n, m, seg)):
+            if not limited:
                 break
-        if limited:
-            truncate_step(xn, dy, n, m, seg, 1.0 if full_steps(method) else params[PARAM_BETA])
+            blocked = freeze_blocked(J, xn, dy, n, m, seg)
+            if held_actuators and hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds,
+                                                 held, c_act, q_act, disp):
+                blocked = True
+            if not blocked:
+                break
         if not advance(method, params, xn, x_new, dy, dl, Ln):
             status = STATUS_NON_FINITE
             break
         if limited:
-            enforce_limits(x_new, xn, n, Ln, limits, z, za, zt, xt)
+            enforce_limits(x_new, xn, n, Ln, limits, z, za, zt, xt, disp)
         for j in range(3 * n):
             xn[j] = x_new[j]
         it += 1

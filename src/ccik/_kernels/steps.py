@@ -401,8 +401,8 @@ def step_rule(method, params, err):
 def advance(method, params, x, x_new, dy, dl, L):
     """The next iterate ``x_new = x + beta dx`` (lm: full steps, bending clamped to
     ``|kappa_i l_i| <= limit``); returns False if it is not finite. VVL's virtual
-    lengths move by ``beta dl``; with free lengths (``PARAM_FREE_LENGTHS``) the lengths
-    take the last n entries of ``dy``."""
+    lengths move by ``beta dl``; with free lengths (``PARAM_FREE_LENGTHS``) ``dy`` is in
+    ``(theta, phi, l)`` (bending angles; :func:`ccik._kernels.limits.bending_coordinates`)."""
     n = L.shape[0]
     m = 2 * n
     finite = True
@@ -417,11 +417,12 @@ def advance(method, params, x, x_new, dy, dl, L):
     for i in range(n):
         if vvl:
             x_new[m + i] = x[m + i] + beta * dl[i]
-        elif free:
+        elif free:  # dy in (theta, phi, l): see limits.bending_coordinates
             x_new[m + i] = x[m + i] + step * dy[m + i]
+            x_new[i] = (x[i] * x[m + i] + step * dy[i]) / x_new[m + i]
         else:
             x_new[m + i] = x[m + i]
-        if not math.isfinite(x_new[m + i]):
+        if not math.isfinite(x_new[m + i]) or not math.isfinite(x_new[i]):
             finite = False
     if bounds_bending(method):
         bending_limit = params[PARAM_LM_BENDING_LIMIT]

@@ -78,9 +78,10 @@ class LMOptions:
 
     seed: int = 0
     """Seed of the restart configurations (ccik's choice)."""
-    patience: int = 15
+    patience: int = 8
     """Restart when e_V has not halved in this many iterations; 0 never restarts
-    (ccik's choice, from the ablation in the report)."""
+    (ccik's choice: 8 since issue 12, 15 before; measured by
+    ``benchmarks/patience.py``: fewest failures on hard and on limited targets)."""
     bending_limit: float = 2.0 * math.pi
     """Bound on every ``|kappa_i l_i|`` [rad]; ``inf`` for none (2 pi: no coiling)."""
     scale: float = 0.1
