@@ -138,6 +138,9 @@ def kernel_arrays(nominal: FloatArray, unit: float, limits: SegmentLimits,
     slack = MARGIN * np.maximum(np.maximum(np.abs(lo), np.abs(hi)),
                                 np.repeat(nominal, count) / unit)
     tight = lo + slack < hi - slack
+    touches = (matrix.reshape(-1, 3, n) != 0.0).any(axis=1)  # (K, n) segments per row
+    first = np.where(touches.any(axis=1), touches.argmax(axis=1), 0)
+    last = np.where(touches.any(axis=1), n - 1 - touches[:, ::-1].argmax(axis=1), -1)
     bounds = np.stack([lo, hi, np.where(tight, lo + slack, lo),
-                       np.where(tight, hi - slack, hi)], axis=1)
+                       np.where(tight, hi - slack, hi), first, last], axis=1)
     return k.LimitArrays(seg, np.ascontiguousarray(matrix), bounds)

@@ -43,7 +43,9 @@ ACT_LO = 0
 ACT_HI = 1
 ACT_LO_T = 2
 ACT_HI_T = 3
-N_ACT = 4
+ACT_FIRST = 4  # the segments a displacement depends on: ACT_FIRST..ACT_LAST
+ACT_LAST = 5
+N_ACT = 6
 
 ACTIVE = 1.0 - 1e-9  # a kappa within this factor of its cap is on the bound
 ACTIVE_SLAB = 1e-9  # a displacement within this fraction of its range of a bound is on it
@@ -52,7 +54,8 @@ BISECTIONS = 60
 
 LimitArrays = namedtuple("LimitArrays", "segments matrix bounds")
 """``segments`` (n, N_SEG), ``matrix`` (K, 3n) and ``bounds`` (K, N_ACT) in kernel
-units; K = 0 for no actuator limits."""
+units (rows of ``bounds``: the limits, the tightened limits, the first and last segment
+the displacement depends on); K = 0 for no actuator limits."""
 
 
 @njit(cache=True)
@@ -133,17 +136,14 @@ def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp):
     for k in range(matrix.shape[0]):
         if active[k]:
             continue
-        d = disp[k]
-        tol = ACTIVE_SLAB * (bounds[k, ACT_HI] - bounds[k, ACT_LO])
-        upper = d >= bounds[k, ACT_HI_T] - tol
-        lower = d <= bounds[k, ACT_LO_T] + tol
-        if not (upper or lower):
+        side = _side(disp, bounds, k)
+        if side == 0:
             continue
         _constraint_gradient(matrix, k, x, n, m, c)
         rate = 0.0
         for j in range(m):
             rate += c[j] * dy[j]
-        if not ((upper and rate > 0.0) or (lower and rate < 0.0)):
+        if side * rate <= 0.0:
             continue
         for j in range(m):  # frozen variables are held already
             col = 0.0
@@ -205,7 +205,7 @@ def _zero_column(J, j):
     return nonzero
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def to_z(x, n, L, z):
     """``z = [l - L, w_x, w_y]`` of the configuration ``x``."""
     for i in range(n):
@@ -228,21 +228,25 @@ def from_z(z, n, L, x):
             x[n + i] = math.atan2(z[2 * n + i], z[n + i])
 
 
-@njit(cache=True)
-def _displacement(matrix, k, z):
+@njit(cache=True, inline="always")
+def _displacement(matrix, bounds, k, z):
+    """``matrix[k] @ z`` over the segments the row depends on (a tendon of segment i
+    runs through segments 1..i, a chamber through its own)."""
+    n = z.shape[0] // 3
     acc = 0.0
-    for j in range(z.shape[0]):
-        acc += matrix[k, j] * z[j]
+    for s in range(int(bounds[k, ACT_FIRST]), int(bounds[k, ACT_LAST]) + 1):
+        acc += (matrix[k, s] * z[s] + matrix[k, n + s] * z[n + s]
+                + matrix[k, 2 * n + s] * z[2 * n + s])
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def actuators_within(z, matrix, bounds, lo, hi, disp):
     """Whether every displacement lies within columns ``lo``, ``hi`` of ``bounds``;
     writes the displacements to ``disp`` (K,)."""
     inside = True
     for k in range(matrix.shape[0]):
-        d = _displacement(matrix, k, z)
+        d = _displacement(matrix, bounds, k, z)
         disp[k] = d
         if d < bounds[k, lo] or d > bounds[k, hi]:
             inside = False
@@ -278,7 +282,7 @@ def _project(z, n, L, seg, matrix, bounds):
     for _ in range(MAX_SWEEPS):
         moved = False
         for k in range(matrix.shape[0]):
-            d = _displacement(matrix, k, z)
+            d = _displacement(matrix, bounds, k, z)
             if d < bounds[k, ACT_LO_T]:
                 target = bounds[k, ACT_LO_T]
             elif d > bounds[k, ACT_HI_T]:
@@ -315,18 +319,18 @@ def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt, disp):
     """Move ``x`` (3n,) within every limit; ``anchor`` is a configuration within them
     (the previous iterate). ``z``, ``za``, ``zt``, ``xt`` (3n,) are scratch; with
     actuator limits ``disp`` (K,) is left holding the displacements of the final ``x``
-    (read by :func:`hold_actuators`)."""
+    (read by :func:`hold_actuators`). Returns whether a displacement is on a bound."""
     seg, matrix, bounds = limits
     clamp_segments(x, n, seg)
     if matrix.shape[0] == 0:
-        return
+        return False
     to_z(x, n, L, z)
     if actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp):
-        return
+        return _on_a_bound(disp, bounds)
     _project(z, n, L, seg, matrix, bounds)
     from_z(z, n, L, x)
     if _within(x, n, L, seg, matrix, bounds, zt, disp):
-        return
+        return _on_a_bound(disp, bounds)
     # Pull back towards the anchor along the segment in z (feasible near t = 0).
     to_z(anchor, n, L, za)
     lo, hi = 0.0, 1.0
@@ -350,6 +354,26 @@ def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt, disp):
         x[j] = xt[j]
     to_z(x, n, L, z)
     actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp)
+    return _on_a_bound(disp, bounds)
+
+
+@njit(cache=True, inline="always")
+def _side(disp, bounds, k):
+    """+1 (-1) if displacement k is on its upper (lower) bound, else 0."""
+    tol = ACTIVE_SLAB * (bounds[k, ACT_HI] - bounds[k, ACT_LO])
+    if disp[k] >= bounds[k, ACT_HI_T] - tol:
+        return 1
+    if disp[k] <= bounds[k, ACT_LO_T] + tol:
+        return -1
+    return 0
+
+
+@njit(cache=True, inline="always")
+def _on_a_bound(disp, bounds):
+    for k in range(disp.shape[0]):  # noqa: SIM110 (a loop numba compiles)
+        if _side(disp, bounds, k) != 0:
+            return True
+    return False
 
 
 @njit(cache=True)

@@ -107,14 +107,14 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     Ja, Qa, Wa, norms_a, Ua, s_a, Vt_a, rhs_a, dx_a = aug
     Ln, xn, x_new, x_best, dy, dl, d, best, stall = st
     z, za, zt, xt, anchor, disp, c_act, q_act, held = lim
-    held_actuators = limited and act_matrix.shape[0] > 0
+    on_bound = False  # an actuator displacement of xn is on one of its bounds
     m = dy.shape[0]  # unknowns per step: 2n, or 3n with free lengths
     wide = m >= 6
     enter_units(L, target, x0, u, Ln, xn, RD, pD)
     reset_records(first_hit, pose_first_hit, history, stall, best)
     if limited:  # a start outside the limits is moved inside
         straight_anchor(xn, n, Ln, anchor)
-        enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp)
+        on_bound = enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp)
     status = STATUS_MAX_ITERATIONS
     it = 0
     while True:
@@ -134,7 +134,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             restart(stall, xn, n, Ln, params, seg)
             if limited:
                 straight_anchor(xn, n, Ln, anchor)
-                enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp)
+                on_bound = enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp)
             it += 1
             continue
         chain_jacobian(xn, n, Rs, ps, cache, J.shape[1], J, local, glob)
@@ -143,7 +143,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             fix_lengths(J, n, seg)
         damped, damping = step_rule(method, params, err)
         rcond = params[PARAM_RCOND]
-        if held_actuators:
+        if on_bound:
             reset_actuator_set(held)
         while True:  # once, or again without variables blocked by a limit
             if wide:
@@ -156,7 +156,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             if not limited:
                 break
             blocked = freeze_blocked(J, xn, dy, n, m, seg)
-            if held_actuators and hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds,
+            if on_bound and hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds,
                                                  held, c_act, q_act, disp):
                 blocked = True
             if not blocked:
@@ -165,7 +165,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             status = STATUS_NON_FINITE
             break
         if limited:
-            enforce_limits(x_new, xn, n, Ln, limits, z, za, zt, xt, disp)
+            on_bound = enforce_limits(x_new, xn, n, Ln, limits, z, za, zt, xt, disp)
         for j in range(3 * n):
             xn[j] = x_new[j]
         it += 1

@@ -158,12 +158,12 @@ class BoundRouting:
         theta = kappa * ell
         sigma = self.angles  # (n, k)
         if self.spec.cumulative:
-            # contribution of segment s to the actuators of segment i >= s at angle sigma_ij
-            contrib = (ell[..., None, :, None]
-                       - theta[..., None, :, None] * self.radius[None, :, None]
-                       * np.cos(sigma[:, None, :] - phi[..., None, :, None]))  # (..., i, s, j)
-            mask = np.tril(np.ones((n, n), dtype=bool))[:, :, None]
-            out: FloatArray = np.where(mask, contrib, 0.0).sum(axis=-2)
+            # sum over s <= i of l_s - r_s theta_s cos(sigma_ij - phi_s), with the cosine
+            # expanded so that the sums over s are running sums: O(n k), not O(n^2 k)
+            wx = np.cumsum(theta * self.radius * np.cos(phi), axis=-1)[..., :, None]
+            wy = np.cumsum(theta * self.radius * np.sin(phi), axis=-1)[..., :, None]
+            out: FloatArray = (np.cumsum(ell, axis=-1)[..., :, None]
+                               - np.cos(sigma) * wx - np.sin(sigma) * wy)
             return out
         return (ell[..., :, None] - theta[..., :, None] * self.radius[:, None]
                 * np.cos(sigma - phi[..., :, None])).reshape((*kappa.shape[:-1], n, k))

@@ -80,7 +80,7 @@ class LMOptions:
     """Seed of the restart configurations (ccik's choice)."""
     patience: int = 8
     """Restart when e_V has not halved in this many iterations; 0 never restarts
-    (ccik's choice: 8 since issue 12, 15 before; measured by
+    (ccik's choice: 8, 15 in 0.1.0; measured by
     ``benchmarks/patience.py``: fewest failures on hard and on limited targets)."""
     bending_limit: float = 2.0 * math.pi
     """Bound on every ``|kappa_i l_i|`` [rad]; ``inf`` for none (2 pi: no coiling)."""
