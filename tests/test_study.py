@@ -46,7 +46,8 @@ def test_presets() -> None:
     assert PRESETS["paper"].options.criterion == "twist"  # the paper's conventions
     stored = SMALL.to_json()
     del stored["groups"]
-    with pytest.raises(ccik.InvalidOptionError, match=r"missing protocol field\(s\): \['groups'\]"):
+    with pytest.raises(ccik.InvalidOptionError,
+                       match=r"missing field\(s\) of protocol: \['groups'\]"):
         Protocol.from_json(stored)
 
 

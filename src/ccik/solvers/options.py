@@ -17,7 +17,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ccik._json import plain
+from ccik._json import dataclass_fields, plain
 from ccik._kernels import convergence as _bounds
 from ccik._kernels import params as _layout
 from ccik._validation import bool_option, int_option, real_option
@@ -36,13 +36,6 @@ MAX_SEED = 2**53
 
 def _set(obj: object, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
-
-
-def _check_keys(data: dict[str, Any], names: set[str], what: str) -> None:
-    unknown = set(data) - names
-    if unknown:
-        raise InvalidOptionError(f"unknown field(s) of {what}: {sorted(unknown)}; valid "
-                                 f"fields are {sorted(names)}")
 
 
 @dataclass(frozen=True)
@@ -279,21 +272,11 @@ class SolveOptions:
     @classmethod
     def from_json(cls, data: Any) -> SolveOptions:
         """Inverse of :meth:`to_json`; unknown fields are errors, missing ones default."""
-        if not isinstance(data, dict):
-            raise InvalidOptionError(f"solve options must be a JSON object; got {data!r}")
-        parts = {"dls": DLSOptions, "vvl": VVLOptions, "lm": LMOptions}
-        values: dict[str, Any] = {}
-        _check_keys(data, {f.name for f in dataclasses.fields(cls)}, "solve options")
-        for key, value in data.items():
-            if key in parts:
-                if not isinstance(value, dict):
-                    raise InvalidOptionError(f"options.{key} must be a JSON object; "
-                                             f"got {value!r}")
-                kind = parts[key]
-                _check_keys(value, {f.name for f in dataclasses.fields(kind)}, f"options.{key}")
-                values[key] = kind(**value)
-            else:
-                values[key] = tuple(value) if isinstance(value, list) else value
+        values = dataclass_fields(data, cls, "solve options", required=False)
+        for key, kind in (("dls", DLSOptions), ("vvl", VVLOptions), ("lm", LMOptions)):
+            if key in values:
+                values[key] = kind(**dataclass_fields(values[key], kind, f"options.{key}",
+                                                      required=False))
         return cls(**values)
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ccik._json import plain
+from ccik._json import dataclass_fields, plain
 from ccik._validation import int_option, real_option
 from ccik.errors import InvalidOptionError
 from ccik.robot import Robot
@@ -111,21 +111,8 @@ class Protocol:
     @classmethod
     def from_json(cls, data: Any) -> Protocol:
         """Inverse of :meth:`to_json`; unknown or missing fields are errors."""
-        if not isinstance(data, dict):
-            raise InvalidOptionError(f"a protocol must be a JSON object; got {data!r}")
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = set(data) - names
-        if unknown:
-            raise InvalidOptionError(f"unknown protocol field(s): {sorted(unknown)}")
-        missing = names - set(data)
-        if missing:
-            raise InvalidOptionError(f"missing protocol field(s): {sorted(missing)}")
-        values: dict[str, Any] = {}
-        for k, v in data.items():
-            if k == "options":
-                values[k] = SolveOptions.from_json(v)
-            else:
-                values[k] = tuple(v) if isinstance(v, list) else v
+        values = dataclass_fields(data, cls, "protocol", required=True)
+        values["options"] = SolveOptions.from_json(values["options"])
         return cls(**values)
 
     def replace(self, **changes: Any) -> Protocol:
