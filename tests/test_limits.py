@@ -168,3 +168,27 @@ def test_targets_on_the_edge_of_the_actuator_limits_are_solved():
     batch = ccik.solve_batch(robot, targets)
     _check_inside(robot, batch)
     assert _verified(robot, batch, targets).mean() >= 0.99
+
+
+def test_the_movement_bound_that_skips_actuator_checks_holds():
+    """While the iterate is far from its actuator bounds the kernel skips evaluating the
+    displacements, trusting a bound on how far they can have moved; check that bound
+    against the displacements' true change (NumPy's actuator lengths) on random moves."""
+    from ccik._kernels.limits import _movement_bound, init_slack
+
+    robot = ccik.Robot([1.0, 1.0, 1.0], length_limits=[0.5, 1.5],
+                       actuators=ccik.Tendons([0.1, 0.08, 0.05], offsets=[0.0, 0.7, 1.9],
+                                              limits=(-0.3, 0.3)))
+    _, matrix, _ = robot.kernel_limits
+    slack = np.empty(3)
+    init_slack(matrix, 3, slack)
+    rng = np.random.default_rng(8)
+    for scale in (1e-6, 1e-3, 0.1, 1.0):
+        for _ in range(200):
+            a = np.concatenate([rng.uniform(-2, 2, 3), rng.uniform(-4, 4, 3),
+                                rng.uniform(0.5, 1.5, 3)])
+            x = a + scale * rng.normal(size=9)
+            x[6:] = np.clip(x[6:], 0.5, 1.5)
+            moved = np.abs(robot.actuator_lengths(x[:3], x[3:6], x[6:])
+                           - robot.actuator_lengths(a[:3], a[3:6], a[6:])).max()
+            assert moved <= _movement_bound(x, a, 3, slack) * (1 + 1e-12) + 1e-15

@@ -49,6 +49,13 @@ N_ACT = 6
 
 ACTIVE = 1.0 - 1e-9  # a kappa within this factor of its cap is on the bound
 ACTIVE_SLAB = 1e-9  # a displacement within this fraction of its range of a bound is on it
+# Layout of the slack record (3,) of enforce_limits: how far every displacement is known
+# to stay inside its on-bound band (<= 0: unknown or on a bound), and the largest
+# coefficients of a bending vector and of a length change in any displacement.
+SLACK_LEFT = 0
+SLACK_W = 1
+SLACK_L = 2
+
 MAX_SWEEPS = 100
 BISECTIONS = 60
 
@@ -115,6 +122,18 @@ def bending_coordinates(J, x, n):
             jk = J[r, i]
             J[r, i] = jk / ell
             J[r, 2 * n + i] -= ratio * jk
+
+
+@njit(cache=True)
+def descent_direction(J, V, m, out):
+    """``out[:m] = J^T V``, the steepest descent direction of ``|V - J dx|^2`` at 0: the
+    step's likely direction, used to hold actuator bounds before the step is computed
+    (a bound it does not push against may still be held after, by the step itself)."""
+    for j in range(m):
+        acc = 0.0
+        for r in range(6):
+            acc += J[r, j] * V[r]
+        out[j] = acc
 
 
 @njit(cache=True)
@@ -315,22 +334,34 @@ def _within(x, n, L, seg, matrix, bounds, z, disp):
 
 
 @njit(cache=True)
-def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt, disp):
+def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt, disp, slack):
     """Move ``x`` (3n,) within every limit; ``anchor`` is a configuration within them
-    (the previous iterate). ``z``, ``za``, ``zt``, ``xt`` (3n,) are scratch; with
-    actuator limits ``disp`` (K,) is left holding the displacements of the final ``x``
-    (read by :func:`hold_actuators`). Returns whether a displacement is on a bound."""
+    (the previous iterate). ``z``, ``za``, ``zt``, ``xt`` (3n,) are scratch. Returns
+    whether an actuator displacement is on a bound; if so ``disp`` (K,) holds the
+    displacements of the final ``x`` (read by :func:`hold_actuators`).
+
+    ``slack`` (:func:`init_slack`) saves the displacements' evaluation (2n sines and
+    cosines, K rows) while the iterate is far from every actuator bound: a displacement
+    moves by at most ``SLACK_W sum |dw_s| + SLACK_L sum |dl_s|``, and
+    ``|dw_s| <= |d theta_s| + |theta_s| |d phi_s|``, so while that bound stays below the
+    distance left, ``x`` is inside without evaluating them. Set ``slack[SLACK_LEFT]``
+    to -1 when ``anchor`` is not the configuration last passed here."""
     seg, matrix, bounds = limits
     clamp_segments(x, n, seg)
     if matrix.shape[0] == 0:
         return False
+    if slack[SLACK_LEFT] > 0.0:
+        moved = _movement_bound(x, anchor, n, slack)
+        if moved < slack[SLACK_LEFT]:
+            slack[SLACK_LEFT] -= moved
+            return False
     to_z(x, n, L, z)
     if actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp):
-        return _on_a_bound(disp, bounds)
+        return _settle(disp, bounds, slack)
     _project(z, n, L, seg, matrix, bounds)
     from_z(z, n, L, x)
     if _within(x, n, L, seg, matrix, bounds, zt, disp):
-        return _on_a_bound(disp, bounds)
+        return _settle(disp, bounds, slack)
     # Pull back towards the anchor along the segment in z (feasible near t = 0).
     to_z(anchor, n, L, za)
     lo, hi = 0.0, 1.0
@@ -354,7 +385,33 @@ def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt, disp):
         x[j] = xt[j]
     to_z(x, n, L, z)
     actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp)
-    return _on_a_bound(disp, bounds)
+    return _settle(disp, bounds, slack)
+
+
+@njit(cache=True)
+def init_slack(matrix, n, slack):
+    """The slack record of a solve: distance unknown, and the largest coefficients."""
+    gw = 0.0
+    gl = 0.0
+    for k in range(matrix.shape[0]):
+        for s in range(n):
+            gw = max(gw, math.hypot(matrix[k, n + s], matrix[k, 2 * n + s]))
+            gl = max(gl, abs(matrix[k, s]))
+    slack[SLACK_LEFT] = -1.0
+    slack[SLACK_W] = gw
+    slack[SLACK_L] = gl
+
+
+@njit(cache=True, inline="always")
+def _movement_bound(x, anchor, n, slack):
+    """An upper bound on how far any displacement moved from ``anchor`` to ``x``."""
+    acc = 0.0
+    for s in range(n):
+        ta = anchor[s] * anchor[2 * n + s]
+        tx = x[s] * x[2 * n + s]
+        acc += (slack[SLACK_W] * (abs(tx - ta) + abs(ta) * abs(x[n + s] - anchor[n + s]))
+                + slack[SLACK_L] * abs(x[2 * n + s] - anchor[2 * n + s]))
+    return acc
 
 
 @njit(cache=True, inline="always")
@@ -369,11 +426,16 @@ def _side(disp, bounds, k):
 
 
 @njit(cache=True, inline="always")
-def _on_a_bound(disp, bounds):
-    for k in range(disp.shape[0]):  # noqa: SIM110 (a loop numba compiles)
-        if _side(disp, bounds, k) != 0:
-            return True
-    return False
+def _settle(disp, bounds, slack):
+    """Record in ``slack`` how far the displacements ``disp`` are from their on-bound
+    bands; returns whether one is on a bound."""
+    left = math.inf
+    for k in range(disp.shape[0]):
+        tol = ACTIVE_SLAB * (bounds[k, ACT_HI] - bounds[k, ACT_LO])
+        left = min(left, disp[k] - (bounds[k, ACT_LO_T] + tol),
+                   (bounds[k, ACT_HI_T] - tol) - disp[k])
+    slack[SLACK_LEFT] = left
+    return left <= 0.0
 
 
 @njit(cache=True)

@@ -41,10 +41,13 @@ from ccik._kernels.chain import chain_frames, chain_jacobian
 from ccik._kernels.convergence import distance_to_success, record_hits, succeeds, tip_measures
 from ccik._kernels.limits import (
     SEG_FREE,
+    SLACK_LEFT,
     bending_coordinates,
+    descent_direction,
     enforce_limits,
     freeze_blocked,
     hold_actuators,
+    init_slack,
     reset_actuator_set,
     straight_anchor,
 )
@@ -106,7 +109,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     Qt, Wt, norms_t, Ut, s_t, Vt_t = tall
     Ja, Qa, Wa, norms_a, Ua, s_a, Vt_a, rhs_a, dx_a = aug
     Ln, xn, x_new, x_best, dy, dl, d, best, stall = st
-    z, za, zt, xt, anchor, disp, c_act, q_act, held = lim
+    z, za, zt, xt, anchor, disp, slack, c_act, q_act, held = lim
     on_bound = False  # an actuator displacement of xn is on one of its bounds
     m = dy.shape[0]  # unknowns per step: 2n, or 3n with free lengths
     wide = m >= 6
@@ -114,7 +117,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     reset_records(first_hit, pose_first_hit, history, stall, best)
     if limited:  # a start outside the limits is moved inside
         straight_anchor(xn, n, Ln, anchor)
-        on_bound = enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp)
+        init_slack(act_matrix, n, slack)
+        on_bound = enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp, slack)
     status = STATUS_MAX_ITERATIONS
     it = 0
     while True:
@@ -134,7 +138,9 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             restart(stall, xn, n, Ln, params, seg)
             if limited:
                 straight_anchor(xn, n, Ln, anchor)
-                on_bound = enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp)
+                slack[SLACK_LEFT] = -1.0  # the restart is not a step from the last iterate
+                on_bound = enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp,
+                                          slack)
             it += 1
             continue
         chain_jacobian(xn, n, Rs, ps, cache, J.shape[1], J, local, glob)
@@ -143,8 +149,10 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             fix_lengths(J, n, seg)
         damped, damping = step_rule(method, params, err)
         rcond = params[PARAM_RCOND]
-        if on_bound:
+        if on_bound:  # hold the bounds the steepest descent J^T V pushes against
             reset_actuator_set(held)
+            descent_direction(J, V, m, dy)
+            hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds, held, c_act, q_act, disp)
         while True:  # once, or again without variables blocked by a limit
             if wide:
                 wide_step(vvl, damped, J, m, n, V, d, damping, rcond, ws6, wsv, dy, dl)
@@ -156,8 +164,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             if not limited:
                 break
             blocked = freeze_blocked(J, xn, dy, n, m, seg)
-            if on_bound and hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds,
-                                                 held, c_act, q_act, disp):
+            if on_bound and hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds, held,
+                                           c_act, q_act, disp):
                 blocked = True
             if not blocked:
                 break
@@ -165,7 +173,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             status = STATUS_NON_FINITE
             break
         if limited:
-            on_bound = enforce_limits(x_new, xn, n, Ln, limits, z, za, zt, xt, disp)
+            on_bound = enforce_limits(x_new, xn, n, Ln, limits, z, za, zt, xt, disp, slack)
         for j in range(3 * n):
             xn[j] = x_new[j]
         it += 1
