@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -90,3 +91,26 @@ def test_study_length_option(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     rows = pd.read_parquet(next((out / "chunks").glob("*.parquet")))
     assert rows.success.all()
     assert (rows.position_error < 1e-8 * 25 * 4).all()
+
+
+def test_study_task_option(tmp_path: Path) -> None:
+    """``--task position`` with one segment: the protocol records the task and the
+    stored answers reach the targets' points (checked by FK), not their rotations."""
+    import json
+
+    import ccik
+
+    out = tmp_path / "position"
+    args = ["study", "--task", "position", "--trials", "20", "--segments", "1", "2",
+            "--methods", "lm", "--out", str(out), "--no-report", "--no-progress"]
+    assert main(args) == 0
+    stored = json.loads((out / "protocol.json").read_text())
+    assert stored["protocol"]["options"]["task"] == "position"
+    rows = pd.concat([pd.read_parquet(f) for f in (out / "chunks").glob("*.parquet")])
+    assert rows.success.all()
+    assert len(rows) == 40
+    for _, row in rows.iterrows():
+        robot = ccik.Robot(np.ones(row.n_segments))
+        target = robot.fk(np.stack(row.target_theta), np.stack(row.target_phi))
+        reached = robot.fk(np.stack(row.final_kappa), np.stack(row.final_phi))
+        assert np.linalg.norm(reached[:3, 3] - target[:3, 3]) < 1e-7

@@ -31,11 +31,13 @@ CASES: list[dict[str, Any]] = json.loads(str(STORED["cases"]))
 PARTS = {"damping": ("dls", "damping"), "length_ratio": ("vvl", "length_ratio"),
          "seed": ("lm", "seed"), "patience": ("lm", "patience"),
          "bending_limit": ("lm", "bending_limit"), "lm_scale": ("lm", "scale"),
+         "polish": ("lm", "polish"),
          "lm_floor": ("lm", "floor"), "restart_range": ("lm", "restart_range")}
 
 
-# Defaults of the time that have changed since (lm.patience: 8 since issue 12).
-RECORDED_DEFAULTS = {"patience": 15}
+# Defaults of the time that have changed since (lm.patience: 8 since issue 12; lm.polish,
+# new in issue 13, did not exist).
+RECORDED_DEFAULTS = {"patience": 15, "polish": 0}
 
 
 def case_options(recorded: dict[str, Any]) -> ccik.SolveOptions:

@@ -74,7 +74,33 @@ def test_ccik_solve_prints_json_with_actuators(capsys):
                                                       np.array(out["phi"])), atol=1e-15)
 
 
-def test_ccik_solve_without_rotation_is_a_one_line_error(capsys):
-    code = main(["solve", "robots/benchmark-2x4cm.toml", "--position", "0", "0", "0.08"])
+def test_ccik_solve_without_rotation_solves_the_position(capsys):
+    robot = ccik.Robot.from_file("robots/benchmark-2x4cm.toml")
+    point = robot.fk(np.array([20.0, 30.0]), np.array([0.4, -1.2]))[:3, 3]
+    code = main(["solve", "robots/benchmark-2x4cm.toml", "--position", *map(str, point),
+                 "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert out["task"] == "position"
+    reached = robot.fk(np.array(out["kappa"]), np.array(out["phi"]))[:3, 3]
+    np.testing.assert_allclose(reached, point, atol=1e-9)
+
+
+def test_ccik_solve_with_a_direction_solves_the_pointing(capsys):
+    robot = ccik.Robot.from_file("robots/tendon-3section.toml")
+    T = robot.fk(np.array([4.0, 6.0, 2.0]), np.array([0.3, -1.0, 2.0]))
+    code = main(["solve", "robots/tendon-3section.toml", "--position", *map(str, T[:3, 3]),
+                 "--direction", *map(str, 2.0 * T[:3, 2]), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert out["task"] == "pointing"
+    reached = robot.fk(np.array(out["kappa"]), np.array(out["phi"]))
+    np.testing.assert_allclose(reached[:3, 3], T[:3, 3], atol=1e-9)
+    np.testing.assert_allclose(reached[:3, 2], T[:3, 2], atol=1e-8)
+
+
+def test_ccik_solve_with_two_rotations_is_a_one_line_error(capsys):
+    code = main(["solve", "robots/benchmark-2x4cm.toml", "--position", "0", "0", "0.08",
+                 "--quaternion", "1", "0", "0", "0", "--direction", "0", "0", "1"])
     assert code == 2
-    assert "--quaternion" in capsys.readouterr().err
+    assert "--quaternion and --direction" in capsys.readouterr().err

@@ -19,13 +19,16 @@ def unreachable_target(robot: ccik.Robot) -> np.ndarray:
 
 def test_best_iterate_is_the_closest_of_the_whole_run() -> None:
     """With the twist criterion (lm: no lengths) the returned configuration is the
-    iterate of smallest e_V, checked against the history and by scipy's kinematics."""
+    iterate of smallest e_V, checked against the history and by scipy's kinematics
+    (without lm's closing polish, so that both runs take the same iterates)."""
     robot = ccik.Robot([1.0, 1.0, 1.0])
     T = unreachable_target(robot)
-    res = ccik.solve(robot, T, "lm", ccik.SolveOptions(criterion="twist", max_iter=200),
-                     history=True)
+    no_polish = ccik.LMOptions(polish=0)
+    res = ccik.solve(robot, T, "lm", ccik.SolveOptions(criterion="twist", max_iter=200,
+                                                      lm=no_polish), history=True)
     raw = ccik.solve(robot, T, "lm", ccik.SolveOptions(criterion="twist", max_iter=200,
-                                                      best_iterate=False, canonical=False))
+                                                      best_iterate=False, canonical=False,
+                                                      lm=no_polish))
     assert not res.success
     assert res.history is not None
     k = int(np.argmin(res.history.error))

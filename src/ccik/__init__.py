@@ -38,6 +38,7 @@ from ccik.solvers.options import DLSOptions, LMOptions, SolveOptions, VVLOptions
 from ccik.solvers.result import BatchHistory, BatchResult, IKHistory, IKResult
 from ccik.solvers.solve import solve, solve_batch
 from ccik.solvers.status import Status
+from ccik.solvers.targets import pointing_target
 
 __version__ = "0.1.0"
 
@@ -70,6 +71,7 @@ __all__ = [
     "VVLOptions",
     "get_method",
     "method_names",
+    "pointing_target",
     "pose_error",
     "se3",
     "solve",

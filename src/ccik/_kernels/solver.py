@@ -58,9 +58,17 @@ from ccik._kernels.params import (
     PARAM_FREE_LENGTHS,
     PARAM_LENGTH_UNIT,
     PARAM_LIMITED,
+    PARAM_LM_POLISH,
     PARAM_MAIN_TOL,
     PARAM_MAX_ITER,
     PARAM_RCOND,
+)
+from ccik._kernels.polish import (
+    POLISH_ACTIVE,
+    POLISH_DAMPING2,
+    judge_step,
+    reset_polish,
+    start_polish,
 )
 from ccik._kernels.restarts import reset_stall, restart, stalled
 from ccik._kernels.se3 import error_twist
@@ -71,6 +79,7 @@ from ccik._kernels.steps import (
     tall_step,
     wide_step,
 )
+from ccik._kernels.tasks import task_jacobian, task_measures, task_settings
 from ccik._kernels.workspace import solver_workspace
 
 STATUS_CONVERGED = 0
@@ -99,6 +108,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     keep_best = params[PARAM_BEST] != 0.0
     limited = params[PARAM_LIMITED] != 0.0
     free = params[PARAM_FREE_LENGTHS] != 0.0
+    task, w_rot, w_pos, tasked = task_settings(params)
     vvl = varies_lengths(method)
     frames, pose, jac, step, st, lim = solver_workspace(method, n, free,
                                                        act_matrix.shape[0])  # see workspace
@@ -108,13 +118,18 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     ws6, wsv, tall, aug = step
     Qt, Wt, norms_t, Ut, s_t, Vt_t = tall
     Ja, Qa, Wa, norms_a, Ua, s_a, Vt_a, rhs_a, dx_a = aug
-    Ln, xn, x_new, x_best, dy, dl, d, best, stall = st
+    Ln, xn, x_new, x_best, x_keep, dy, dl, d, best, stall, pol = st
+    polish_steps = int(params[PARAM_LM_POLISH])
+    polish_from = max_iter - polish_steps
+    polishes = (keep_best and restarts_on_stall(method, params) and polish_steps > 0
+                and polish_from >= polish_steps)
     z, za, zt, xt, anchor, disp, slack, c_act, q_act, held = lim
     on_bound = False  # an actuator displacement of xn is on one of its bounds
     m = dy.shape[0]  # unknowns per step: 2n, or 3n with free lengths
     wide = m >= 6
     enter_units(L, target, x0, u, Ln, xn, RD, pD)
     reset_records(first_hit, pose_first_hit, history, stall, best)
+    reset_polish(pol)
     if limited:  # a start outside the limits is moved inside
         straight_anchor(xn, n, Ln, anchor)
         init_slack(act_matrix, n, slack)
@@ -124,17 +139,28 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     while True:
         chain_frames(xn, n, Rs, ps, cache, Rseg, pseg)
         error_twist(RD, pD, Rs[n], ps[n], M3, V)
-        err, pos, rot = tip_measures(V, pD, ps, n)
+        if tasked:
+            err, pos, rot = task_measures(task, w_rot, w_pos, RD, pD, Rs[n], ps, n, V)
+        else:
+            err, pos, rot = tip_measures(V, pD, ps, n)
         pos = pos * u
         lerr = length_error(Ln, xn, d, seg, free) * u
         if history.shape[0] > 0:
             record_iterate(history, it, xn, n, u, err)
         done = record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
         if keep_best:
-            track_closest(thresholds, main, err, pos, rot, lerr, xn, best, x_best)
+            track_closest(thresholds, main, err, pos, rot, lerr, xn, best, x_best, tasked, u)
         if done or it >= max_iter:
             break
-        if restarts_on_stall(method, params) and stalled(stall, err, params):
+        polishing = pol[POLISH_ACTIVE] != 0.0
+        if polishes and not polishing and it >= polish_from:
+            start_polish(pol, params, x_best, best[1], xn, x_keep)
+            it += 1
+            continue
+        if polishing and not judge_step(pol, params, err, xn, x_keep):
+            it += 1
+            continue
+        if not polishing and restarts_on_stall(method, params) and stalled(stall, err, params):
             restart(stall, xn, n, Ln, params, seg)
             if limited:
                 straight_anchor(xn, n, Ln, anchor)
@@ -144,10 +170,14 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             it += 1
             continue
         chain_jacobian(xn, n, Rs, ps, cache, J.shape[1], J, local, glob)
+        if tasked:
+            task_jacobian(task, w_rot, w_pos, Rs[n], ps[n], J, J.shape[1])
         if free:
             bending_coordinates(J, xn, n)
             fix_lengths(J, n, seg)
         damped, damping = step_rule(method, params, err)
+        if polishing:
+            damping = math.sqrt(pol[POLISH_DAMPING2])
         rcond = params[PARAM_RCOND]
         if on_bound:  # hold the bounds the steepest descent J^T V pushes against
             reset_actuator_set(held)
@@ -254,10 +284,20 @@ def record_iterate(history, it, xn, n, u, err):
 
 
 @njit(cache=True)
-def track_closest(thresholds, main, err, pos, rot, lerr, xn, best, x_best):
-    """Keep the iterate closest to success (main tolerance) in ``x_best`` and its
-    record ``best`` = [distance, e_V, position, rotation, lengths]."""
-    dist = distance_to_success(thresholds, main, err, pos, rot, lerr)
+def closeness(thresholds, main, err, pos, rot, lerr, tasked, u):
+    """How far an iterate is from success: ``max measure / bound`` (main tolerance) for
+    the plain pose; for other tasks and weights the task's own measure, the weighted
+    residual (with the length error in kernel units)."""
+    if tasked:
+        return math.hypot(err, lerr / u)
+    return distance_to_success(thresholds, main, err, pos, rot, lerr)
+
+
+@njit(cache=True)
+def track_closest(thresholds, main, err, pos, rot, lerr, xn, best, x_best, tasked, u):
+    """Keep the iterate closest to success (:func:`closeness`) in ``x_best`` and its
+    record ``best`` = [closeness, e_V, position, rotation, lengths]."""
+    dist = closeness(thresholds, main, err, pos, rot, lerr, tasked, u)
     if dist < best[0]:
         best[0] = dist
         best[1] = err
@@ -276,8 +316,9 @@ def finish(params, thresholds, u, err, pos, rot, lerr, xn, x_best, x_raw, best, 
     n = xn.shape[0] // 3
     main = int(params[PARAM_MAIN_TOL])
     success = succeeds(thresholds, main, err, pos, rot, lerr)
+    tasked = task_settings(params)[3]
     if (params[PARAM_BEST] != 0.0 and not success
-            and best[0] < distance_to_success(thresholds, main, err, pos, rot, lerr)):
+            and best[0] < closeness(thresholds, main, err, pos, rot, lerr, tasked, u)):
         for j in range(3 * n):
             xn[j] = x_best[j]
         err, pos, rot, lerr = best[1], best[2], best[3], best[4]
@@ -288,7 +329,12 @@ def finish(params, thresholds, u, err, pos, rot, lerr, xn, x_best, x_raw, best, 
         if canonicalize(xn, n):
             chain_frames(xn, n, Rs, ps, cache, Rseg, pseg)
             error_twist(RD, pD, Rs[n], ps[n], M3, V)
-            c_err, c_pos, c_rot = tip_measures(V, pD, ps, n)
+            task, w_rot, w_pos, _ = task_settings(params)
+            if tasked:
+                c_err, c_pos, c_rot = task_measures(task, w_rot, w_pos, RD, pD, Rs[n], ps,
+                                                    n, V)
+            else:
+                c_err, c_pos, c_rot = tip_measures(V, pD, ps, n)
             c_pos = c_pos * u
             c_success = succeeds(thresholds, main, c_err, c_pos, c_rot, lerr)
             if success and not c_success:  # rounding of the same arcs: keep the raw form

@@ -17,6 +17,7 @@ from numba import njit
 
 from ccik._kernels.chain import frames_workspace
 from ccik._kernels.methods import varies_lengths
+from ccik._kernels.polish import N_POLISH
 
 Frames = namedtuple("Frames", "Rs ps cache Rseg pseg")
 """Frames of the chain (:func:`ccik._kernels.chain.chain_frames`)."""
@@ -33,11 +34,12 @@ StepScratch = namedtuple("StepScratch", "ws6 wsv tall aug")
 """Scratch of the steps (:mod:`ccik._kernels.steps`): ``ws6``, ``wsv`` of
 :func:`~ccik._kernels.steps.wide_step` (2n >= 6), ``tall``, ``aug`` of
 :func:`~ccik._kernels.steps.tall_step` (2n < 6)."""
-State = namedtuple("State", "L x x_new x_best dy dl d best stall")
+State = namedtuple("State", "L x x_new x_best x_keep dy dl d best stall polish")
 """Lengths ``L`` and iterate ``x`` in kernel units, the next iterate, the closest
 iterate to success and its record ``best`` = [distance, e_V, position, rotation,
 lengths], the step ``dy`` (2n, or 3n with free lengths), ``dl`` (n,), ``d = L - l``,
-lm's stall record."""
+lm's stall record, the iterate kept by its polish and the polish record
+(:mod:`ccik._kernels.polish`)."""
 LimitScratch = namedtuple("LimitScratch", "z za zt xt anchor disp slack c q active")
 """Scratch (3n,) each of :func:`ccik._kernels.limits.enforce_limits`, the displacements
 ``disp`` (K,) of K actuator limits it leaves, its ``slack`` record (3,), and the scratch of
@@ -75,7 +77,8 @@ def solver_workspace(method, n, free_lengths, n_actuators):
                     np.empty(ra), np.empty((ra, pa)), np.empty(ra), np.empty((ra, ma)),
                     np.empty(pa), np.empty(ma))
     state = State(np.empty(n), np.empty(3 * n), np.empty(3 * n), np.empty(3 * n),
-                  np.empty(m), np.empty(n), np.empty(n), np.empty(5), np.empty(3))
+                  np.empty(3 * n), np.empty(m), np.empty(n), np.empty(n), np.empty(5),
+                  np.empty(3), np.empty(N_POLISH))
     lim = LimitScratch(np.empty(3 * n), np.empty(3 * n), np.empty(3 * n), np.empty(3 * n),
                        np.empty(3 * n), np.empty(n_actuators), np.empty(3), np.empty(3 * n),
                        np.empty((n_actuators, 3 * n)),

@@ -1,4 +1,5 @@
-"""``ccik solve``: the IK of one target pose for a robot file."""
+"""``ccik solve``: the IK of one target (pose, point, or point and direction) for a
+robot file."""
 
 from __future__ import annotations
 
@@ -15,18 +16,28 @@ from scipy.spatial.transform import Rotation
 import ccik
 from ccik._console import wide_console
 from ccik.errors import InvalidOptionError
+from ccik.solvers.options import Task
 
 
-def target_pose(position: tuple[float, float, float],
-                quaternion: tuple[float, float, float, float] | None,
-                rotation_vector: tuple[float, float, float] | None) -> np.ndarray:
-    """The (4, 4) target from a position and one rotation (quaternion W X Y Z, scalar
-    first, normalised; or a rotation vector [rad])."""
-    if (quaternion is None) == (rotation_vector is None):
-        raise InvalidOptionError(
-            "give the target's rotation with exactly one of --quaternion W X Y Z or "
-            "--rotation-vector RX RY RZ (a full pose: position-only targets are not "
-            "supported yet)")
+def target_and_task(position: tuple[float, float, float],
+                    quaternion: tuple[float, float, float, float] | None,
+                    rotation_vector: tuple[float, float, float] | None,
+                    direction: tuple[float, float, float] | None) -> tuple[np.ndarray, Task]:
+    """The (4, 4) target and its task: a pose from a position and one rotation
+    (quaternion W X Y Z, scalar first, normalised; or a rotation vector [rad]), a
+    pointing target from a position and a direction, or a position alone."""
+    given = [name for name, v in (("--quaternion", quaternion),
+                                  ("--rotation-vector", rotation_vector),
+                                  ("--direction", direction)) if v is not None]
+    if len(given) > 1:
+        raise InvalidOptionError(f"give at most one of --quaternion, --rotation-vector and "
+                                 f"--direction; got {' and '.join(given)}")
+    if direction is not None:
+        return ccik.pointing_target(position, direction), "pointing"
+    if quaternion is None and rotation_vector is None:
+        T = np.eye(4)
+        T[:3, 3] = position
+        return T, "position"
     if quaternion is not None:
         q = np.asarray(quaternion, dtype=float)
         if not np.all(np.isfinite(q)) or np.linalg.norm(q) == 0.0:
@@ -37,13 +48,13 @@ def target_pose(position: tuple[float, float, float],
     T = np.eye(4)
     T[:3, :3] = R
     T[:3, 3] = position
-    return T
+    return T, "pose"
 
 
-def result_dict(robot: ccik.Robot, res: ccik.IKResult) -> dict[str, Any]:
+def result_dict(robot: ccik.Robot, res: ccik.IKResult, task: str) -> dict[str, Any]:
     """The result as plain JSON."""
     out: dict[str, Any] = {
-        "robot": robot.name, "unit": robot.unit, "method": res.method,
+        "robot": robot.name, "unit": robot.unit, "task": task, "method": res.method,
         "success": res.success, "status": res.status.name, "iterations": res.iterations,
         "position_error": res.position_error, "rotation_error": res.rotation_error,
         "kappa": res.kappa.tolist(), "phi": res.phi.tolist(), "lengths": res.lengths.tolist(),
@@ -60,32 +71,40 @@ def solve_command(robot: Annotated[Path, tyro.conf.Positional],
                   position: tuple[float, float, float],
                   quaternion: tuple[float, float, float, float] | None = None,
                   rotation_vector: tuple[float, float, float] | None = None,
+                  direction: tuple[float, float, float] | None = None,
                   method: str = "auto", max_iter: int = 500, tol: float = 1e-8,
                   json_output: Annotated[bool, tyro.conf.arg(name="json")] = False) -> int:
-    """Solve the IK of one target pose for the robot of a TOML robot file.
+    """Solve the IK of one target for the robot of a TOML robot file: a pose (position
+    and a rotation), a point and a direction for the tip's z axis (pointing), or a
+    point alone (position; the rotation is free). A target out of reach prints the
+    closest configuration found and exits 1.
 
     Args:
         robot: the robot file (see ccik.robot_file; examples in robots/).
         position: target tip position X Y Z, in the robot file's length unit.
         quaternion: target rotation as a unit quaternion W X Y Z (scalar first).
         rotation_vector: target rotation as a rotation vector RX RY RZ [rad].
+        direction: target direction DX DY DZ of the tip's z axis (pointing task).
         method: IK method (auto = lm, jacobian, dls, vvl).
         max_iter: maximum number of iterations.
         tol: relative tolerance (position: tol x the robot's total length; rotation: tol rad).
         json_output: print the result as JSON.
     """
     r = ccik.Robot.from_file(robot)
-    T = target_pose(position, quaternion, rotation_vector)
-    res = ccik.solve(r, T, method, ccik.SolveOptions(max_iter=max_iter, tol=tol))
-    data = result_dict(r, res)
+    T, task = target_and_task(position, quaternion, rotation_vector, direction)
+    res = ccik.solve(r, T, method, ccik.SolveOptions(max_iter=max_iter, tol=tol, task=task))
+    data = result_dict(r, res, task)
     if json_output:
         print(json.dumps(data, indent=2))
         return 0 if res.success else 1
     console = wide_console(100)
     unit = r.unit or "length unit"
-    console.print(f"{r.name or robot.name}: {res.method}, {res.status.name} after "
-                  f"{res.iterations} iterations; tip {res.position_error:.3g} {unit} and "
-                  f"{res.rotation_error:.3g} rad from the target; "
+    rotation = {"pose": f" and {res.rotation_error:.3g} rad",
+                "pointing": f" and its axis {res.rotation_error:.3g} rad",
+                "position": ""}[task]
+    console.print(f"{r.name or robot.name} ({task} task): {res.method}, {res.status.name} "
+                  f"after {res.iterations} iterations; tip {res.position_error:.3g} {unit}"
+                  f"{rotation} from the target; "
                   f"{'within' if data['within_limits'] else 'OUTSIDE'} the limits",
                   markup=False, highlight=False)
     table = Table(title="solution")

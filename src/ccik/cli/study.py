@@ -50,6 +50,9 @@ class StudyCommand:
     drawn within its limits (replaces --length and --segments)."""
     beta: float | None = None
     """Step factor of the paper's methods (default 0.5)."""
+    task: Literal["pose", "position", "pointing"] | None = None
+    """What the tip must reach (default pose): position (the targets' points, rotation
+    free) or pointing (their points and z axes); the targets are drawn as for pose."""
     theta_range: tuple[float, float] | None = None
     """Range of the target bending angles [rad], e.g. --theta-range 0 3.14159."""
     seed: int | None = None
@@ -78,8 +81,10 @@ class StudyCommand:
                                      ("segment_lengths", self.length),
                                      ("theta_range", self.theta_range),
                                      ("seed", self.seed)) if v is not None}
-        if self.beta is not None:
-            changes["options"] = preset.options.replace(beta=self.beta)
+        options = {k: v for k, v in (("beta", self.beta), ("task", self.task))
+                   if v is not None}
+        if options:
+            changes["options"] = preset.options.replace(**options)
         if self.robot is not None:
             if self.length is not None:
                 raise InvalidOptionError("give either --robot FILE or --length, not both")

@@ -20,12 +20,18 @@ import numpy as np
 from ccik._json import dataclass_fields, plain
 from ccik._kernels import convergence as _bounds
 from ccik._kernels import params as _layout
+from ccik._kernels import tasks as _tasks
 from ccik._validation import bool_option, int_option, real_option
 from ccik.errors import InputTypeError, InvalidOptionError
 from ccik.robot import Robot
 from ccik.solvers.methods import Method
 
 CRITERIA = ("tip", "twist")
+Task = Literal["pose", "position", "pointing"]
+"""A task type's name (see ``SolveOptions.task``)."""
+TASKS = {"pose": _tasks.TASK_POSE, "position": _tasks.TASK_POSITION,
+         "pointing": _tasks.TASK_POINTING}
+"""The task types (:mod:`ccik._kernels.tasks`) by name."""
 """Success criteria: ``"tip"``, the tip's position and rotation errors within
 ``position_tol`` [length] and ``rotation_tol`` [rad]; ``"twist"``, the paper's
 ``e_V < tol`` with lengths in units of the robot's length unit."""
@@ -83,6 +89,12 @@ class LMOptions:
     """Damping floor, keeping steps finite at singular configurations."""
     restart_range: float = math.pi
     """Restart bending angles are uniform in ``[-range, range]`` [rad]."""
+    polish: int = 50
+    """With ``best_iterate``, the last this many of the ``max_iter`` steps of a run that
+    has not succeeded refine its closest iterate by monotone Levenberg-Marquardt steps
+    (no restarts) to a local least-squares minimum: the closest answer to an
+    unreachable target (ccik's; 0: none; only when ``max_iter >= 2 polish``, so that
+    the main phase keeps at least half the steps; see ``ccik._kernels.polish``)."""
 
     def __post_init__(self) -> None:
         _set(self, "seed", int_option(self.seed, "lm.seed", low=0))
@@ -101,6 +113,7 @@ class LMOptions:
                                      "undamped steps at singular configurations)")
         _set(self, "restart_range", real_option(self.restart_range, "lm.restart_range",
                                                 low=0.0))
+        _set(self, "polish", int_option(self.polish, "lm.polish", low=0))
 
 
 @dataclass(frozen=True)
@@ -144,6 +157,20 @@ class SolveOptions:
     rcond: float = 1e-15
     """Pseudo-inverse cutoff: singular values ``<= rcond * max`` count as zero
     (NumPy's default; the paper gives none)."""
+    task: Task = "pose"
+    """What the tip must reach: ``"pose"`` (position and orientation), ``"position"``
+    (the target's translation; rotation free) or ``"pointing"`` (the translation and
+    the direction of the target's z axis, which the tip's z axis must take; rotation
+    about it free). The rotation error is then the rotation angle, 0, or the angle
+    between the two z axes."""
+    position_weight: float = 1.0
+    """Weight (> 0) of the position rows of the residual, whose lengths are in units of
+    ``robot.length_unit``: the solver drives ``[w_rot rho; w_pos dp / length_unit]`` to
+    zero (``rho`` the rotation error vector; for ``"pose"`` the rows of the error twist).
+    Only their ratio matters for a reachable target; for an unreachable one it sets the
+    trade-off of the closest answer (a weighted pose)."""
+    rotation_weight: float = 1.0
+    """Weight (> 0) of the rotation rows [per rad]; see ``position_weight``."""
     dls: DLSOptions = field(default_factory=DLSOptions)
     """Options of ``"dls"``."""
     vvl: VVLOptions = field(default_factory=VVLOptions)
@@ -175,6 +202,11 @@ class SolveOptions:
         _set(self, "beta", real_option(self.beta, "beta", low=0.0, high=2.0))
         _set(self, "rcond", real_option(self.rcond, "rcond", low=0.0, low_open=False,
                                         high=1.0, high_open=True))
+        if self.task not in TASKS:
+            raise InvalidOptionError(f"task must be one of {', '.join(map(repr, TASKS))}; "
+                                     f"got {self.task!r}")
+        for name in ("position_weight", "rotation_weight"):
+            _set(self, name, real_option(getattr(self, name), name, low=0.0))
         for name, kind in (("dls", DLSOptions), ("vvl", VVLOptions), ("lm", LMOptions)):
             if not isinstance(getattr(self, name), kind):
                 raise InputTypeError(f"{name} must be a ccik.{kind.__name__}; got "
@@ -251,7 +283,11 @@ class SolveOptions:
         out[_layout.PARAM_LM_SCALE] = self.lm.scale
         out[_layout.PARAM_LM_FLOOR] = self.lm.floor
         out[_layout.PARAM_LM_RESTART_RANGE] = self.lm.restart_range
+        out[_layout.PARAM_LM_POLISH] = self.lm.polish
         out[_layout.PARAM_LIMITED] = float(robot.has_limits)
+        out[_layout.PARAM_TASK] = TASKS[self.task]
+        out[_layout.PARAM_WEIGHT_ROTATION] = self.rotation_weight
+        out[_layout.PARAM_WEIGHT_POSITION] = self.position_weight
         out[_layout.PARAM_FREE_LENGTHS] = float(bool(robot.extensible.any()))
         return out
 

@@ -8,13 +8,14 @@ from numpy.typing import ArrayLike
 
 from ccik._jit import announce_compilation
 from ccik._kernels.solve_batch import Outputs, Problem, solve_parallel, solve_serial
-from ccik._validation import int_option, segment_array, transforms
+from ccik._validation import int_option, segment_array
 from ccik.errors import InputTypeError, ShapeError
 from ccik.robot import Robot
 from ccik.solvers.methods import get_method
-from ccik.solvers.options import DEFAULT_OPTIONS, SolveOptions
+from ccik.solvers.options import DEFAULT_OPTIONS, SolveOptions, Task
 from ccik.solvers.result import COIL_ANGLE, BatchHistory, BatchResult, IKResult, frozen
 from ccik.solvers.status import Status
+from ccik.solvers.targets import as_targets
 
 DEFAULT_METHOD = "auto"
 
@@ -23,20 +24,24 @@ ITEMS_PER_THREAD = 16
 
 
 def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD,
-          options: SolveOptions | None = None, *, kappa0: ArrayLike | None = None,
-          phi0: ArrayLike | None = None, history: bool = False) -> IKResult:
-    """Solve the IK of ``robot`` for one target pose.
+          options: SolveOptions | None = None, *, task: Task | None = None,
+          kappa0: ArrayLike | None = None, phi0: ArrayLike | None = None,
+          history: bool = False) -> IKResult:
+    """Solve the IK of ``robot`` for one target.
 
     Parameters
     ----------
     robot : the :class:`ccik.Robot`.
     target : (4, 4) rigid transform T_D in the robot's base frame, translation in the
-        robot's length unit.
+        robot's length unit; for the ``"position"`` task also a point (3,), and for
+        ``"pointing"`` the direction is T_D's z axis (see :func:`ccik.pointing_target`).
     method : a registered method name (``ccik.method_names()``): ``"auto"`` (the
         recommended method, currently ``"lm"``), or the paper's ``"jacobian"``,
         ``"dls"`` and ``"vvl"``.
     options : a :class:`ccik.SolveOptions` (default ``SolveOptions()``: ccik's
         defaults; ``SolveOptions.paper()`` for the paper's conventions).
+    task : ``"pose"``, ``"position"`` or ``"pointing"``; shorthand for
+        ``options.replace(task=task)`` (default: ``options.task``, ``"pose"``).
     kappa0, phi0 : (n,) start [1/length, rad], e.g. the previous solution to warm-start
         a path; default the straight configuration (zeros).
     history : record the configuration and e_V of every iteration.
@@ -44,33 +49,51 @@ def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD,
     The kernel works in lengths divided by ``robot.length_unit``, so the run does not
     depend on the unit in which the robot is described; lengths in the result are in
     the robot's unit, curvatures in its inverse. Non-convergence is reported in the
-    result (``status``), never raised.
+    result (``status``), never raised. A target out of reach returns the closest
+    configuration found (in the task's measure, within the robot's limits) with
+    ``success=False`` and the remaining errors.
     """
-    TD = transforms(target, "target")
+    opts = _options(options, task)
+    TD = as_targets(target, "target", opts.task, 2)
     if TD.shape != (4, 4):
-        raise ShapeError(f"target must have shape (4, 4); got shape {TD.shape} "
-                         "(use solve_batch for several targets)")
-    return _solve(robot, TD[None], method, options, kappa0, phi0, history, threads=None)[0]
+        raise ShapeError(f"target must have shape (4, 4){_POINT_SHAPES[opts.task][0]}; got "
+                         f"shape {TD.shape} (use solve_batch for several targets)")
+    return _solve(robot, TD[None], method, opts, kappa0, phi0, history, threads=None)[0]
 
 
 def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD,
-                options: SolveOptions | None = None, *, kappa0: ArrayLike | None = None,
-                phi0: ArrayLike | None = None, history: bool = False,
-                threads: int | None = None) -> BatchResult:
+                options: SolveOptions | None = None, *, task: Task | None = None,
+                kappa0: ArrayLike | None = None, phi0: ArrayLike | None = None,
+                history: bool = False, threads: int | None = None) -> BatchResult:
     """Solve the IK of ``robot`` for N targets in parallel.
 
-    ``targets`` is (N, 4, 4); ``kappa0``, ``phi0`` are (n,) shared or (N, n) per
-    target. ``threads`` caps numba's threads for this call (default: all of
-    numba's). Other arguments as in :func:`solve`. A target's result is bitwise
-    identical to :func:`solve` on it alone, whatever N, its position and the thread
-    count. History costs O(N * max_iter) memory.
+    ``targets`` is (N, 4, 4) (for the ``"position"`` task also (N, 3)); ``kappa0``,
+    ``phi0`` are (n,) shared or (N, n) per target. ``threads`` caps numba's threads for
+    this call (default: all of numba's). Other arguments as in :func:`solve`. A
+    target's result is bitwise identical to :func:`solve` on it alone, whatever N, its
+    position and the thread count. History costs O(N * max_iter) memory.
     """
-    TD = transforms(targets, "targets")
+    opts = _options(options, task)
+    TD = as_targets(targets, "targets", opts.task, 3)
     if TD.ndim != 3:
-        raise ShapeError(f"targets must have shape (N, 4, 4); got shape {TD.shape}")
+        raise ShapeError(f"targets must have shape (N, 4, 4){_POINT_SHAPES[opts.task][1]}; "
+                         f"got shape {TD.shape}")
     if threads is not None:
         threads = int_option(threads, "threads", low=1)
-    return _solve(robot, TD, method, options, kappa0, phi0, history, threads)
+    return _solve(robot, TD, method, opts, kappa0, phi0, history, threads)
+
+
+_POINT_SHAPES = {"pose": ("", ""), "pointing": ("", ""), "position": (" or (3,)", " or (N, 3)")}
+
+
+def _options(options: SolveOptions | None, task: Task | None) -> SolveOptions:
+    opts = DEFAULT_OPTIONS if options is None else options
+    if not isinstance(opts, SolveOptions):
+        raise InputTypeError(f"options must be a ccik.SolveOptions or None; got "
+                             f"{type(options).__name__}")
+    return opts if task is None else opts.replace(task=task)
+
+
 
 
 def start_configurations(robot: Robot, n_targets: int, uses_virtual_lengths: bool,
@@ -100,10 +123,7 @@ def _solve(robot: Robot, targets: np.ndarray, method_name: str,
     if not isinstance(robot, Robot):
         raise InputTypeError(f"robot must be a ccik.Robot; got {type(robot).__name__}")
     method = get_method(method_name)
-    opts = DEFAULT_OPTIONS if options is None else options
-    if not isinstance(opts, SolveOptions):
-        raise InputTypeError(f"options must be a ccik.SolveOptions or None; got "
-                             f"{type(options).__name__}")
+    opts = _options(options, None)
     if not isinstance(history, bool | np.bool_):
         raise InputTypeError(f"history must be True or False; got {history!r}")
     n = robot.n_segments
