@@ -182,3 +182,17 @@ def test_the_task_is_part_of_the_options_and_their_json():
     assert ccik.SolveOptions.from_json(options.to_json()) == options
     with pytest.raises(ccik.InvalidOptionError, match="position_weight"):
         ccik.SolveOptions(position_weight=0.0)
+
+
+def test_unreachable_points_on_an_actuator_limited_robot_stay_within_its_limits():
+    """Points mostly out of reach of a tendon robot: lm restarts, then polishes from an
+    earlier iterate; every answer must still lie within the tendon limits."""
+    robot = ccik.Robot(np.full(3, 0.1), max_bending=np.pi / 2,
+                       actuators=ccik.Tendons(0.01, limits=(-0.012, 0.012)))
+    points = np.random.default_rng(3).uniform(-0.3, 0.3, (300, 3))
+    batch = ccik.solve_batch(robot, points, task="position")
+    assert (~batch.success).sum() > 250
+    assert robot.within_limits(batch.kappa, batch.phi, batch.lengths).all()
+    tips = robot.fk(batch.kappa, batch.phi, batch.lengths)[:, :3, 3]
+    np.testing.assert_allclose(batch.position_error, np.linalg.norm(tips - points, axis=1),
+                               rtol=1e-9, atol=1e-13)

@@ -24,6 +24,12 @@ a bound the step pushes against are held there (active sets). With
 keeps their length columns (3n unknowns, in bending angles rather than curvatures)
 and they take no part in the length error.
 
+Tasks: a task other than the plain pose (``PARAM_TASK``, weights) rewrites the
+residual and the Jacobian rows (:mod:`ccik._kernels.tasks`); the measures are then the
+task's own errors and ``e_V`` the weighted residual's norm. With ``PARAM_BEST``, lm's
+last ``PARAM_LM_POLISH`` steps of a run that has not succeeded are monotone steps from
+its closest iterate (:mod:`ccik._kernels.polish`).
+
 Output: the returned configuration is the last iterate, or, when ``PARAM_BEST``
 is set and the run did not succeed, the iterate closest to success. With
 ``PARAM_CANONICAL`` set it is returned in canonical form
@@ -153,11 +159,16 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
         if done or it >= max_iter:
             break
         polishing = pol[POLISH_ACTIVE] != 0.0
+        jumped = False
         if polishes and not polishing and it >= polish_from:
             start_polish(pol, params, x_best, best[1], xn, x_keep)
-            it += 1
-            continue
-        if polishing and not judge_step(pol, params, err, xn, x_keep):
+            jumped = True
+        elif polishing and not judge_step(pol, params, err, xn, x_keep):
+            jumped = True
+        if jumped:  # xn is an earlier iterate: its actuator displacements afresh
+            if limited:
+                slack[SLACK_LEFT] = -1.0
+                on_bound = enforce_limits(xn, xn, n, Ln, limits, z, za, zt, xt, disp, slack)
             it += 1
             continue
         if not polishing and restarts_on_stall(method, params) and stalled(stall, err, params):

@@ -80,7 +80,7 @@ def task_residual(task, RD, pD, Re, pe, V):
 
 
 @njit(cache=True)
-def weigh_residual(task, w_rot, w_pos, V):
+def weigh_residual(w_rot, w_pos, V):
     """Scale the rotation rows of ``V`` by ``w_rot`` and the translation rows by
     ``w_pos`` (position tasks have no rotation rows to scale)."""
     for i in range(3):
@@ -119,7 +119,7 @@ def task_measures(task, w_rot, w_pos, RD, pD, Re, ps, n, V):
     the task's own (unweighted) errors."""
     task_residual(task, RD, pD, Re, ps[n], V)
     _, pos, rot = tip_measures(V, pD, ps, n)
-    weigh_residual(task, w_rot, w_pos, V)
+    weigh_residual(w_rot, w_pos, V)
     acc = 0.0
     for i in range(6):
         acc += V[i] * V[i]
