@@ -4,6 +4,8 @@ written from :class:`ccik.experiments.report_runs.ReportRuns`."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 from ccik.experiments.ablations import VARIANTS
 from ccik.experiments.outcome import Outcome
@@ -36,13 +38,8 @@ def section(data: StudyData, runs: LMRuns) -> list[str]:
         f"targets of group 0 for every n (the study's targets), tol {tol:g}, ccik's "
         "criterion: success within 100 / 500 iterations [%], median iterations of the "
         "solved, and the share of solutions that are coiled [%].", "",
-        "| variant | idea | " + " | ".join(f"n = {n}" for n in ns) + " |",
-        "| --- | --- | " + " | ".join("---" for _ in ns) + " |"]
-    for v in VARIANTS:
-        cells = []
-        for n in ns:
-            cells.append(_cell(abl[(v.label, n)]))
-        lines.append(f"| {v.label} | {v.idea} | " + " | ".join(cells) + " |")
+        *_grid(["variant", "idea"], ns, [(v.label, f"{v.label} | {v.idea}") for v in VARIANTS],
+               lambda label, n: _cell(abl[(label, n)]))]
     worst = min(abl[(base, n)].within_long for n in ns)
     worst_100 = min(abl[(base, n)].within_short for n in ns)
     worst_med = max(abl[(base, n)].median_iterations for n in ns)
@@ -62,14 +59,8 @@ def section(data: StudyData, runs: LMRuns) -> list[str]:
               f"{count} fresh targets per n with bending angles up to pi (same protocol "
               "otherwise); success within 100 / 500 iterations [%], median iterations, coiled "
               "solutions [%]:", "",
-              "| method | " + " | ".join(f"n = {n}" for n in ns) + " |",
-              "| --- | " + " | ".join("---" for _ in ns) + " |"]
-    for method in p.methods:
-        cells = []
-        for n in ns:
-            cells.append(_cell(hard[(method, n)]))
-        lines.append(f"| {method} | " + " | ".join(cells) + " |")
-    lines.append("")
+              *_grid(["method"], ns, [(m, m) for m in p.methods],
+                     lambda method, n: _cell(hard[(method, n)])), ""]
     lines += _scale_section(data, runs.scales, count)
     return lines
 
@@ -83,15 +74,19 @@ def _scale_section(data: StudyData, table: dict[tuple[float, int], Outcome],
              "in lengths divided by the mean segment length, so a robot in metres, "
              "millimetres or unit lengths takes the same iterations. Success within 100 / 500 "
              "iterations [%] and median iterations:", "",
-             "| scale s | " + " | ".join(f"n = {n}" for n in ns) + " |",
-             "| --- | " + " | ".join("---" for _ in ns) + " |"]
-    for s in SCALES:
-        cells = []
-        for n in ns:
-            cells.append(_cell(table[(s, n)], coiled=False))
-        lines.append(f"| {s:g} | " + " | ".join(cells) + " |")
-    lines.append("")
+             *_grid(["scale s"], ns, [(s, f"{s:g}") for s in SCALES],
+                    lambda s, n: _cell(table[(s, n)], coiled=False)), ""]
     return lines
+
+
+def _grid(first: list[str], ns: list[int], rows: list[tuple[Any, str]],
+          cell: Callable[[Any, int], str]) -> list[str]:
+    """A markdown table with the columns ``first`` then one per n; ``rows`` are
+    ``(key, leading cells)`` and ``cell(key, n)`` fills the rest."""
+    head = ["| " + " | ".join([*first, *(f"n = {n}" for n in ns)]) + " |",
+            "|" + " --- |" * (len(first) + len(ns))]
+    return head + [f"| {lead} | " + " | ".join(cell(key, n) for n in ns) + " |"
+                   for key, lead in rows]
 
 
 def _cell(o: Outcome, coiled: bool = True) -> str:
