@@ -123,7 +123,8 @@ def _one_segment_distance(L, point):
         return np.hypot(rho - L / t * (1 - np.cos(t)), z - L / t * np.sin(t))
 
     ts = np.linspace(-2 * np.pi, 2 * np.pi, 40001)
-    d = np.array([dist(t) for t in ts])
+    safe = np.where(np.abs(ts) < 1e-9, 1e-9, ts)
+    d = np.hypot(rho - L / safe * (1 - np.cos(safe)), z - L / safe * np.sin(safe))
     i = int(np.argmin(d))
     lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, len(ts) - 1)]
     refined = minimize_scalar(dist, bounds=(lo, hi), method="bounded",
@@ -196,3 +197,17 @@ def test_unreachable_points_on_an_actuator_limited_robot_stay_within_its_limits(
     tips = robot.fk(batch.kappa, batch.phi, batch.lengths)[:, :3, 3]
     np.testing.assert_allclose(batch.position_error, np.linalg.norm(tips - points, axis=1),
                                rtol=1e-9, atol=1e-13)
+
+
+def test_the_closest_answer_is_the_minimum_for_nearly_every_point():
+    """200 random points around a one-segment robot (almost none reachable): the
+    returned distance is the true minimum to 1e-6 x L for at least 99% of them, and
+    never below it."""
+    L = 0.1
+    robot = ccik.Robot([L])
+    points = np.random.default_rng(12).uniform(-0.15, 0.15, (200, 3))
+    batch = ccik.solve_batch(robot, points, task="position")
+    truth = np.array([_one_segment_distance(L, p) for p in points])
+    gap = (batch.position_error - truth) / L
+    assert gap.min() > -1e-12
+    assert (gap <= 1e-6).mean() >= 0.99

@@ -73,6 +73,7 @@ from ccik._kernels.polish import (
     POLISH_ACTIVE,
     POLISH_DAMPING2,
     judge_step,
+    newton_step,
     reset_polish,
     start_polish,
 )
@@ -195,6 +196,10 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             descent_direction(J, V, m, dy)
             hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds, held, c_act, q_act, disp)
         while True:  # once, or again without variables blocked by a limit
+            if polishing and not free:  # Newton steps (the frames are overwritten)
+                newton_step(pol, xn, n, tasked, task, w_rot, w_pos, RD, pD, frames, M3, V,
+                            jac, dy)
+                break
             if wide:
                 wide_step(vvl, damped, J, m, n, V, d, damping, rcond, ws6, wsv, dy, dl)
             elif vvl:

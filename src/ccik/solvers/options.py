@@ -91,7 +91,7 @@ class LMOptions:
     """Restart bending angles are uniform in ``[-range, range]`` [rad]."""
     polish: int = 50
     """With ``best_iterate``, the last this many of the ``max_iter`` steps of a run that
-    has not succeeded refine its closest iterate by monotone Levenberg-Marquardt steps
+    has not succeeded refine its closest iterate by monotone damped Newton steps
     (no restarts) to a local least-squares minimum: the closest answer to an
     unreachable target (ccik's; 0: none; only when ``max_iter >= 2 polish``, so that
     the main phase keeps at least half the steps; see ``ccik._kernels.polish``)."""
