@@ -6,11 +6,11 @@ their ranges, seed 0). Robots: bending limited to pi/2; extensible (0.05-0.15 m)
 that bending limit; tendons (radius 10 mm, displacement +-12 mm) with that bending
 limit. A success is verified by FK (position within 1e-8 x total length, rotation
 within 1e-8 rad). The cost per iteration is compared, on the same targets, with the
-same robot without limits (inextensible, unlimited; best of 5, one thread, timed in
+same robot without limits (inextensible, unlimited; best of 30, one thread, timed in
 turns): for the extensible robot the ratio includes its 3n unknowns per step, and a
 second row compares it with a robot of the same 3n unknowns whose limits never bind.
 
-    python benchmarks/limits.py [--targets 2000]
+    python benchmarks/limits.py [--targets 2000] [--repeats 30]
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def robots(n: int) -> dict[str, tuple[ccik.Robot, ccik.Robot]]:
 
 
 def per_iteration(robots: tuple[ccik.Robot, ...], targets: np.ndarray,
-                  repeats: int = 5) -> tuple[list[float], ccik.BatchResult]:
+                  repeats: int) -> tuple[list[float], ccik.BatchResult]:
     """Best time per iteration [us] of each robot on the targets, timed in turns (one
     thread), and the first robot's batch."""
     batches = [ccik.solve_batch(r, targets, threads=1) for r in robots]
@@ -59,6 +59,8 @@ def per_iteration(robots: tuple[ccik.Robot, ...], targets: np.ndarray,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--targets", type=int, default=2000)
+    parser.add_argument("--repeats", type=int, default=30,
+                        help="timings per robot, the best counts (the machine is noisy)")
     args = parser.parse_args()
     print("| robot | n | targets | verified success <= 500 [%] | answers within limits | "
           "median its | us/it limited | us/it unlimited | ratio |")
@@ -70,7 +72,7 @@ def main() -> None:
             theta, phi, ell = configurations_within(rng, args.targets, robot, (0.0, np.pi / 2),
                                                     (-np.pi, np.pi))
             targets = robot.fk(theta / ell, phi, ell)
-            (us, us_plain), batch = per_iteration((robot, plain), targets)
+            (us, us_plain), batch = per_iteration((robot, plain), targets, args.repeats)
             T = robot.fk(batch.kappa, batch.phi, batch.lengths)
             pos = np.linalg.norm(T[:, :3, 3] - targets[:, :3, 3], axis=1)
             rot = np.array([np.linalg.norm(ccik.se3.log(a @ np.linalg.inv(b))[:3])

@@ -172,16 +172,18 @@ def test_targets_on_the_edge_of_the_actuator_limits_are_solved():
 
 def test_the_movement_bound_that_skips_actuator_checks_holds():
     """While the iterate is far from its actuator bounds the kernel skips evaluating the
-    displacements, trusting a bound on how far they can have moved; check that bound
-    against the displacements' true change (NumPy's actuator lengths) on random moves."""
-    from ccik._kernels.limits import _movement_bound, init_slack
+    displacements, trusting a bound per displacement on how far it can have moved; check
+    those bounds against the displacements' true change (NumPy's actuator lengths) on
+    random moves."""
+    from ccik._kernels.limits import ACT_FIRST, ACT_LAST, movement_reach
 
     robot = ccik.Robot([1.0, 1.0, 1.0], length_limits=[0.5, 1.5],
                        actuators=ccik.Tendons([0.1, 0.08, 0.05], offsets=[0.0, 0.7, 1.9],
                                               limits=(-0.3, 0.3)))
-    _, matrix, _ = robot.kernel_limits
-    slack = np.empty(3)
-    init_slack(matrix, 3, slack)
+    seg, _, bounds, _ = robot.kernel_limits
+    first = bounds[:, ACT_FIRST].astype(int)
+    last = bounds[:, ACT_LAST].astype(int)
+    reach = np.empty(4)
     rng = np.random.default_rng(8)
     for scale in (1e-6, 1e-3, 0.1, 1.0):
         for _ in range(200):
@@ -190,5 +192,38 @@ def test_the_movement_bound_that_skips_actuator_checks_holds():
             x = a + scale * rng.normal(size=9)
             x[6:] = np.clip(x[6:], 0.5, 1.5)
             moved = np.abs(robot.actuator_lengths(x[:3], x[3:6], x[6:])
-                           - robot.actuator_lengths(a[:3], a[3:6], a[6:])).max()
-            assert moved <= _movement_bound(x, a, 3, slack) * (1 + 1e-12) + 1e-15
+                           - robot.actuator_lengths(a[:3], a[3:6], a[6:])).reshape(-1)
+            movement_reach(x, a, 3, seg, reach)
+            bound = reach[last + 1] - reach[first]
+            assert np.all(moved <= bound * (1 + 1e-12) + 1e-15)
+    assert (first == 0).all()
+    assert (last == np.repeat([0, 1, 2], 3)).all()
+
+
+def test_projection_onto_actuator_limits_tracks_displacements():
+    """The alternating projections update the displacements through the Gram matrix
+    instead of re-evaluating them: check the tracked values against NumPy's M @ z, and
+    that a converged projection lands inside every tightened limit."""
+    from ccik._kernels.limits import ACT_HI_T, ACT_LO_T, SEG_BENDING, _project, actuators_within
+
+    robot = ccik.Robot([1.0, 1.0, 1.0], max_bending=1.2, length_limits=[0.5, 1.5],
+                       actuators=ccik.Tendons([0.1, 0.08, 0.05], offsets=[0.0, 0.7, 1.9],
+                                              limits=(-0.15, 0.15)))
+    seg, matrix, bounds, gram = robot.kernel_limits
+    L = robot.lengths
+    disp = np.empty(matrix.shape[0])
+    rng = np.random.default_rng(3)
+    converged = outside = 0
+    for _ in range(300):
+        z = rng.uniform(-0.05, 0.05, 9) + 0.3 * rng.normal(size=9)  # as a step leaves
+        outside += not actuators_within(z, matrix, bounds, 0, 1, disp)
+        if _project(z, 3, L, seg, matrix, bounds, gram, disp):
+            converged += 1
+            d = matrix @ z
+            np.testing.assert_allclose(disp, d, rtol=0, atol=1e-12)
+            assert np.all(d >= bounds[:, ACT_LO_T] - 1e-12)
+            assert np.all(d <= bounds[:, ACT_HI_T] + 1e-12)
+            assert np.all(np.hypot(z[3:6], z[6:]) <= seg[:, SEG_BENDING] * (1 + 1e-12))
+            assert np.all((z[:3] >= 0.5 - 1 - 1e-12) & (z[:3] <= 1.5 - 1 + 1e-12))
+    assert outside >= 250
+    assert converged >= 150

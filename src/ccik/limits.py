@@ -129,7 +129,8 @@ def kernel_arrays(nominal: FloatArray, unit: float, limits: SegmentLimits,
     seg[:, k.SEG_LMAX] = limits.length_limits[:, 1] / unit * shrink
     seg[:, k.SEG_FREE] = limits.extensible
     if routing is None or routing.limits is None:
-        return k.LimitArrays(seg, np.zeros((0, 3 * n)), np.zeros((0, k.N_ACT)))
+        return k.LimitArrays(seg, np.zeros((0, 3 * n)), np.zeros((0, k.N_ACT)),
+                             np.zeros((0, 0)))
     matrix = routing.matrix.copy()
     matrix[:, n:] /= unit
     count = routing.count
@@ -143,4 +144,9 @@ def kernel_arrays(nominal: FloatArray, unit: float, limits: SegmentLimits,
     last = np.where(touches.any(axis=1), n - 1 - touches[:, ::-1].argmax(axis=1), -1)
     bounds = np.stack([lo, hi, np.where(tight, lo + slack, lo),
                        np.where(tight, hi - slack, hi), first, last], axis=1)
-    return k.LimitArrays(seg, np.ascontiguousarray(matrix), bounds)
+    blocks = matrix.reshape(-1, 3, n)  # per row: length, w_x, w_y coefficients
+    seg[:, k.SEG_ACT_W] = np.hypot(blocks[:, 1], blocks[:, 2]).max(axis=0)
+    seg[:, k.SEG_ACT_L] = np.abs(blocks[:, 0]).max(axis=0)
+    movable = np.concatenate([limits.extensible, np.ones(2 * n, dtype=bool)])
+    gram = (matrix * movable) @ matrix.T  # inextensible lengths stay
+    return k.LimitArrays(seg, np.ascontiguousarray(matrix), bounds, gram)

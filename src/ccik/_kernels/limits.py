@@ -20,10 +20,12 @@ only free coordinates: the lengths of inextensible segments stay) and onto the
 segment sets, aimed at the slabs tightened to ``[LO_T, HI_T]``; and a displacement
 on a bound whose step points outward is held there to first order
 (:func:`hold_actuators`: its gradient is projected out of the Jacobian, an active set
-on the slabs). If the projections have not
-converged, or rounding leaves the point outside, the iterate is pulled back along the
-straight line in z towards the previous, feasible iterate (bisection), which is
-feasible on the whole segment by convexity. Every iterate therefore stays within the
+on the slabs). The projections track the displacements through ``gram`` (K operations
+per slab); a point they leave inside the tightened limits is inside the limits, the
+rounding of turning z back into a configuration being far below the margin. If they
+have not converged, or rounding leaves the point outside, the iterate is pulled back
+along the straight line in z towards the previous, feasible iterate (bisection), which
+is feasible on the whole segment by convexity. Every iterate therefore stays within the
 limits, converged or not.
 """
 
@@ -37,7 +39,9 @@ SEG_CURVATURE = 1
 SEG_LMIN = 2
 SEG_LMAX = 3
 SEG_FREE = 4
-N_SEG = 5
+SEG_ACT_W = 5  # the largest coefficient of the segment's bending vector in any actuator row
+SEG_ACT_L = 6  # and of its length change
+N_SEG = 7
 
 ACT_LO = 0
 ACT_HI = 1
@@ -49,20 +53,16 @@ N_ACT = 6
 
 ACTIVE = 1.0 - 1e-9  # a kappa within this factor of its cap is on the bound
 ACTIVE_SLAB = 1e-9  # a displacement within this fraction of its range of a bound is on it
-# Layout of the slack record (3,) of enforce_limits: how far every displacement is known
-# to stay inside its on-bound band (<= 0: unknown or on a bound), and the largest
-# coefficients of a bending vector and of a length change in any displacement.
-SLACK_LEFT = 0
-SLACK_W = 1
-SLACK_L = 2
 
 MAX_SWEEPS = 100
 BISECTIONS = 60
 
-LimitArrays = namedtuple("LimitArrays", "segments matrix bounds")
-"""``segments`` (n, N_SEG), ``matrix`` (K, 3n) and ``bounds`` (K, N_ACT) in kernel
-units (rows of ``bounds``: the limits, the tightened limits, the first and last segment
-the displacement depends on); K = 0 for no actuator limits."""
+LimitArrays = namedtuple("LimitArrays", "segments matrix bounds gram")
+"""``segments`` (n, N_SEG), ``matrix`` (K, 3n), ``bounds`` (K, N_ACT) and ``gram``
+(K, K) in kernel units (rows of ``bounds``: the limits, the tightened limits, the first
+and last segment the displacement depends on; ``gram = M P M^T``, P keeping the
+coordinates that may move: the bending vectors and free lengths); K = 0 for no
+actuator limits."""
 
 
 @njit(cache=True)
@@ -143,14 +143,15 @@ def reset_actuator_set(active):
 
 
 @njit(cache=True)
-def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp):
+def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp, cache):
     """Active set of the actuator limits: for every displacement on one of its bounds
     whose linearised change ``c . dy`` points outward, project its gradient ``c`` out
     of the Jacobian (``J <- J (I - q q^T)``, ``q`` the gradient orthonormalised against
     the frozen variables and the constraints already held), so the recomputed step
     moves along that bound; returns whether one was newly held. ``disp`` holds the
-    displacements of ``x`` (as :func:`enforce_limits` leaves them); ``active`` (K,)
-    and ``q`` (K, 3n) persist over one iteration (reset by :func:`reset_actuator_set`)."""
+    displacements of ``x`` (as :func:`enforce_limits` leaves them), ``cache`` its
+    frames' cache; ``active`` (K,) and ``q`` (K, 3n) persist over one iteration (reset
+    by :func:`reset_actuator_set`)."""
     changed = False
     for k in range(matrix.shape[0]):
         if active[k]:
@@ -158,7 +159,7 @@ def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp):
         side = _side(disp, bounds, k)
         if side == 0:
             continue
-        _constraint_gradient(matrix, k, x, n, m, c)
+        _constraint_gradient(matrix, k, x, n, m, cache, c)
         rate = 0.0
         for j in range(m):
             rate += c[j] * dy[j]
@@ -197,14 +198,15 @@ def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp):
 
 
 @njit(cache=True)
-def _constraint_gradient(matrix, k, x, n, m, c):
+def _constraint_gradient(matrix, k, x, n, m, cache, c):
     """Gradient of displacement k with respect to the step's unknowns: ``(kappa, phi)``
-    (m = 2n), or ``(theta, phi, l)`` with free lengths (m = 3n)."""
+    (m = 2n), or ``(theta, phi, l)`` with free lengths (m = 3n); ``cache`` holds the
+    sines and cosines of the planes of ``x`` (:func:`ccik._kernels.chain.chain_frames`)."""
     for i in range(n):
         ell = x[2 * n + i]
         theta = x[i] * ell
-        cp = math.cos(x[n + i])
-        sp = math.sin(x[n + i])
+        sp = cache[i, 3]
+        cp = cache[i, 4]
         gx = matrix[k, n + i]
         gy = matrix[k, 2 * n + i]
         scale = 1.0 if m > 2 * n else ell  # d theta / d kappa at fixed length
@@ -227,7 +229,13 @@ def _zero_column(J, j):
 @njit(cache=True, inline="always")
 def to_z(x, n, L, z):
     """``z = [l - L, w_x, w_y]`` of the configuration ``x``."""
-    for i in range(n):
+    to_z_segments(x, n, L, z, 0, n)
+
+
+@njit(cache=True, inline="always")
+def to_z_segments(x, n, L, z, start, stop):
+    """:func:`to_z` for the segments ``start..stop-1`` only."""
+    for i in range(start, stop):
         ell = x[2 * n + i]
         theta = x[i] * ell
         z[i] = ell - L[i]
@@ -240,7 +248,7 @@ def from_z(z, n, L, x):
     """The configuration of ``z`` into ``x`` (a straight segment keeps its phi)."""
     for i in range(n):
         ell = L[i] + z[i]
-        theta = math.hypot(z[n + i], z[2 * n + i])
+        theta = math.sqrt(z[n + i] * z[n + i] + z[2 * n + i] * z[2 * n + i])
         x[2 * n + i] = ell
         x[i] = theta / ell
         if theta > 0.0:
@@ -252,11 +260,14 @@ def _displacement(matrix, bounds, k, z):
     """``matrix[k] @ z`` over the segments the row depends on (a tendon of segment i
     runs through segments 1..i, a chamber through its own)."""
     n = z.shape[0] // 3
-    acc = 0.0
+    acc_l = 0.0
+    acc_x = 0.0
+    acc_y = 0.0
     for s in range(int(bounds[k, ACT_FIRST]), int(bounds[k, ACT_LAST]) + 1):
-        acc += (matrix[k, s] * z[s] + matrix[k, n + s] * z[n + s]
-                + matrix[k, 2 * n + s] * z[2 * n + s])
-    return acc
+        acc_l += matrix[k, s] * z[s]
+        acc_x += matrix[k, n + s] * z[n + s]
+        acc_y += matrix[k, 2 * n + s] * z[2 * n + s]
+    return acc_l + acc_x + acc_y
 
 
 @njit(cache=True, inline="always")
@@ -285,9 +296,9 @@ def _project_segment_sets(z, n, L, seg):
                 z[i] = seg[i, SEG_LMAX] - L[i]
                 moved = True
         cap = min(seg[i, SEG_BENDING], seg[i, SEG_CURVATURE] * (L[i] + z[i]))
-        theta = math.hypot(z[n + i], z[2 * n + i])
-        if theta > cap:
-            f = cap / theta
+        theta2 = z[n + i] * z[n + i] + z[2 * n + i] * z[2 * n + i]
+        if theta2 > cap * cap:
+            f = cap / math.sqrt(theta2)
             z[n + i] *= f
             z[2 * n + i] *= f
             moved = True
@@ -295,32 +306,36 @@ def _project_segment_sets(z, n, L, seg):
 
 
 @njit(cache=True)
-def _project(z, n, L, seg, matrix, bounds):
+def _project(z, n, L, seg, matrix, bounds, gram, disp):
     """Alternating projections of ``z`` onto the tightened limits; True if it ends
-    inside all of them."""
+    inside all of them. ``disp`` holds the displacements of ``z`` on entry and is kept
+    up to date: projecting onto slab k moves z along row k, which changes displacement
+    h by ``gram[h, k]`` per unit (K operations, not K x 3n)."""
+    K = matrix.shape[0]
     for _ in range(MAX_SWEEPS):
         moved = False
-        for k in range(matrix.shape[0]):
-            d = _displacement(matrix, bounds, k, z)
+        for k in range(K):
+            d = disp[k]
             if d < bounds[k, ACT_LO_T]:
                 target = bounds[k, ACT_LO_T]
             elif d > bounds[k, ACT_HI_T]:
                 target = bounds[k, ACT_HI_T]
             else:
                 continue
-            g2 = 0.0
-            for j in range(z.shape[0]):
-                if j >= n or seg[j, SEG_FREE] != 0.0:
-                    g2 += matrix[k, j] * matrix[k, j]
-            if g2 == 0.0:
+            if gram[k, k] == 0.0:
                 continue
-            coef = (target - d) / g2
-            for j in range(z.shape[0]):
-                if j >= n or seg[j, SEG_FREE] != 0.0:
-                    z[j] += coef * matrix[k, j]
+            coef = (target - d) / gram[k, k]
+            for s in range(int(bounds[k, ACT_FIRST]), int(bounds[k, ACT_LAST]) + 1):
+                if seg[s, SEG_FREE] != 0.0:
+                    z[s] += coef * matrix[k, s]
+                z[n + s] += coef * matrix[k, n + s]
+                z[2 * n + s] += coef * matrix[k, 2 * n + s]
+            for h in range(K):
+                disp[h] += coef * gram[h, k]
             moved = True
         if _project_segment_sets(z, n, L, seg):
             moved = True
+            actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp)
         if not moved:
             return True
     return False
@@ -333,32 +348,65 @@ def _within(x, n, L, seg, matrix, bounds, z, disp):
     return actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp)
 
 
-@njit(cache=True)
-def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt, disp, slack):
+@njit(cache=True, inline="always")
+def enforce_limits(x, anchor, n, L, seg, matrix, bounds, z, disp, slack, reach, limits,
+                   scratch):
     """Move ``x`` (3n,) within every limit; ``anchor`` is a configuration within them
-    (the previous iterate). ``z``, ``za``, ``zt``, ``xt`` (3n,) are scratch. Returns
-    whether an actuator displacement is on a bound; if so ``disp`` (K,) holds the
-    displacements of the final ``x`` (read by :func:`hold_actuators`).
+    (the previous iterate). ``seg``, ``matrix``, ``bounds`` are the fields of
+    ``limits``, ``z`` (3n,), ``reach`` (n + 1,) and ``scratch`` (three (3n,)) scratch.
+    Returns whether an actuator displacement is on a bound (``disp`` (K,) then holds
+    the displacements of the final ``x`` on or near a bound, read by
+    :func:`hold_actuators`). Inlined into the solver's loop: its common path takes no
+    tuple apart.
 
-    ``slack`` (:func:`init_slack`) saves the displacements' evaluation (2n sines and
-    cosines, K rows) while the iterate is far from every actuator bound: a displacement
-    moves by at most ``SLACK_W sum |dw_s| + SLACK_L sum |dl_s|``, and
-    ``|dw_s| <= |d theta_s| + |theta_s| |d phi_s|``, so while that bound stays below the
-    distance left, ``x`` is inside without evaluating them. Set ``slack[SLACK_LEFT]``
-    to -1 when ``anchor`` is not the configuration last passed here."""
-    seg, matrix, bounds = limits
+    ``slack`` (K,) saves evaluating displacements far from their bounds: it holds how
+    far each is known to stay inside its on-bound band (<= 0: unknown or on its bound;
+    :func:`enforce_limits_afresh` when ``anchor`` is not the configuration last passed
+    here).
+    Displacement k moves by at most the sum over its segments s of
+    ``SEG_ACT_W |dw_s| + SEG_ACT_L |dl_s|``, with
+    ``|dw_s| <= |d theta_s| + |theta_s| |d phi_s|`` (:func:`movement_reach`); while that
+    stays below its slack it is not evaluated."""
     clamp_segments(x, n, seg)
-    if matrix.shape[0] == 0:
+    K = matrix.shape[0]
+    if K == 0:
         return False
-    if slack[SLACK_LEFT] > 0.0:
-        moved = _movement_bound(x, anchor, n, slack)
-        if moved < slack[SLACK_LEFT]:
-            slack[SLACK_LEFT] -= moved
-            return False
-    to_z(x, n, L, z)
-    if actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp):
+    movement_reach(x, anchor, n, seg, reach)
+    known = 0  # z holds the segments below this one
+    on_bound = False
+    for k in range(K):
+        last = int(bounds[k, ACT_LAST])
+        moved = reach[last + 1] - reach[int(bounds[k, ACT_FIRST])]
+        if moved < slack[k]:
+            slack[k] -= moved
+            continue
+        if last >= known:
+            to_z_segments(x, n, L, z, known, last + 1)
+            known = last + 1
+        d = _displacement(matrix, bounds, k, z)
+        disp[k] = d
+        if d < bounds[k, ACT_LO] or d > bounds[k, ACT_HI]:
+            to_z_segments(x, n, L, z, known, n)
+            return restore_limits(x, anchor, n, L, limits, z, disp, slack, scratch)
+        slack[k] = _band_distance(d, bounds, k)
+        on_bound = on_bound or slack[k] <= 0.0
+    return on_bound
+
+
+@njit(cache=True)
+def restore_limits(x, anchor, n, L, limits, z, disp, slack, scratch):
+    """:func:`enforce_limits` for an ``x`` outside an actuator limit (``z`` its z):
+    project, else pull back towards ``anchor``."""
+    seg, matrix, bounds, gram = limits
+    za, zt, xt = scratch
+    actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp)
+    if _project(z, n, L, seg, matrix, bounds, gram, disp):
+        # Inside the tightened limits: x, z's configuration, is inside the limits, as
+        # the rounding of from_z (and of to_z after it: relative ~1e-16) is far below
+        # their margin (relative 1e-12); disp stays within 1e-16 of x's displacements.
+        from_z(z, n, L, x)
+        clamp_segments(x, n, seg)
         return _settle(disp, bounds, slack)
-    _project(z, n, L, seg, matrix, bounds)
     from_z(z, n, L, x)
     if _within(x, n, L, seg, matrix, bounds, zt, disp):
         return _settle(disp, bounds, slack)
@@ -389,29 +437,28 @@ def enforce_limits(x, anchor, n, L, limits, z, za, zt, xt, disp, slack):
 
 
 @njit(cache=True)
-def init_slack(matrix, n, slack):
-    """The slack record of a solve: distance unknown, and the largest coefficients."""
-    gw = 0.0
-    gl = 0.0
-    for k in range(matrix.shape[0]):
-        for s in range(n):
-            gw = max(gw, math.hypot(matrix[k, n + s], matrix[k, 2 * n + s]))
-            gl = max(gl, abs(matrix[k, s]))
-    slack[SLACK_LEFT] = -1.0
-    slack[SLACK_W] = gw
-    slack[SLACK_L] = gl
+def enforce_limits_afresh(x, anchor, n, L, seg, matrix, bounds, z, disp, slack, reach,
+                          limits, scratch):
+    """:func:`enforce_limits` with every displacement evaluated: for a start, a restart
+    or a return to an earlier iterate, where ``anchor`` is not the last iterate."""
+    for k in range(slack.shape[0]):
+        slack[k] = -1.0
+    return enforce_limits(x, anchor, n, L, seg, matrix, bounds, z, disp, slack, reach,
+                          limits, scratch)
 
 
 @njit(cache=True, inline="always")
-def _movement_bound(x, anchor, n, slack):
-    """An upper bound on how far any displacement moved from ``anchor`` to ``x``."""
-    acc = 0.0
+def movement_reach(x, anchor, n, seg, reach):
+    """``reach[s]`` = a bound on how far segments 0..s-1 move any displacement from
+    ``anchor`` to ``x`` (prefix sums, so a row over segments a..b moves by at most
+    ``reach[b + 1] - reach[a]``)."""
+    reach[0] = 0.0
     for s in range(n):
         ta = anchor[s] * anchor[2 * n + s]
         tx = x[s] * x[2 * n + s]
-        acc += (slack[SLACK_W] * (abs(tx - ta) + abs(ta) * abs(x[n + s] - anchor[n + s]))
-                + slack[SLACK_L] * abs(x[2 * n + s] - anchor[2 * n + s]))
-    return acc
+        reach[s + 1] = reach[s] + (
+            seg[s, SEG_ACT_W] * (abs(tx - ta) + abs(ta) * abs(x[n + s] - anchor[n + s]))
+            + seg[s, SEG_ACT_L] * abs(x[2 * n + s] - anchor[2 * n + s]))
 
 
 @njit(cache=True, inline="always")
@@ -426,16 +473,21 @@ def _side(disp, bounds, k):
 
 
 @njit(cache=True, inline="always")
+def _band_distance(d, bounds, k):
+    """How far displacement ``d`` of row k is inside its on-bound band (<= 0: on it)."""
+    tol = ACTIVE_SLAB * (bounds[k, ACT_HI] - bounds[k, ACT_LO])
+    return min(d - (bounds[k, ACT_LO_T] + tol), (bounds[k, ACT_HI_T] - tol) - d)
+
+
+@njit(cache=True, inline="always")
 def _settle(disp, bounds, slack):
-    """Record in ``slack`` how far the displacements ``disp`` are from their on-bound
-    bands; returns whether one is on a bound."""
-    left = math.inf
+    """Record in ``slack`` how far each displacement of ``disp`` is from its on-bound
+    band; returns whether one is on a bound."""
+    on_bound = False
     for k in range(disp.shape[0]):
-        tol = ACTIVE_SLAB * (bounds[k, ACT_HI] - bounds[k, ACT_LO])
-        left = min(left, disp[k] - (bounds[k, ACT_LO_T] + tol),
-                   (bounds[k, ACT_HI_T] - tol) - disp[k])
-    slack[SLACK_LEFT] = left
-    return left <= 0.0
+        slack[k] = _band_distance(disp[k], bounds, k)
+        on_bound = on_bound or slack[k] <= 0.0
+    return on_bound
 
 
 @njit(cache=True)

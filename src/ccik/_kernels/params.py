@@ -10,7 +10,7 @@ and passed to every target's solve. ``params`` holds every numeric option at the
 
 from collections import namedtuple
 
-Settings = namedtuple("Settings", "method params thresholds segments matrix bounds")
+Settings = namedtuple("Settings", "method params thresholds segments matrix bounds gram")
 """``method`` (a ``METHOD_*`` id), ``params`` (N_PARAMS,), ``thresholds`` (T, 4),
 and the fields of a :class:`ccik._kernels.limits.LimitArrays` (flat: numba's
 parallel driver cannot take nested tuples of arrays)."""

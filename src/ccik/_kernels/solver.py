@@ -47,13 +47,12 @@ from ccik._kernels.chain import chain_frames, chain_jacobian
 from ccik._kernels.convergence import distance_to_success, record_hits, succeeds, tip_measures
 from ccik._kernels.limits import (
     SEG_FREE,
-    SLACK_LEFT,
     bending_coordinates,
     descent_direction,
     enforce_limits,
+    enforce_limits_afresh,
     freeze_blocked,
     hold_actuators,
-    init_slack,
     reset_actuator_set,
     straight_anchor,
 )
@@ -106,8 +105,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     the pose alone), -1 if never; ``history`` (max_iter + 1, 3n + 1) rows
     ``[x, e_V]`` per iteration (NaN after the last), or shape (0, *) for none.
     """
-    method, params, thresholds, seg, act_matrix, act_bounds = settings
-    limits = (seg, act_matrix, act_bounds)
+    method, params, thresholds, seg, act_matrix, act_bounds, act_gram = settings
+    limits = (seg, act_matrix, act_bounds, act_gram)
     n = L.shape[0]
     u = params[PARAM_LENGTH_UNIT]
     max_iter = int(params[PARAM_MAX_ITER])
@@ -130,7 +129,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     polish_from = max_iter - polish_steps
     polishes = (keep_best and restarts_on_stall(method, params) and polish_steps > 0
                 and polish_from >= polish_steps)
-    z, za, zt, xt, anchor, disp, slack, c_act, q_act, held = lim
+    z, za, zt, xt, anchor, disp, slack, reach, c_act, q_act, held = lim
+    lim_scratch = (za, zt, xt)
     on_bound = False  # an actuator displacement of xn is on one of its bounds
     m = dy.shape[0]  # unknowns per step: 2n, or 3n with free lengths
     wide = m >= 6
@@ -139,8 +139,9 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     reset_polish(pol)
     if limited:  # a start outside the limits is moved inside
         straight_anchor(xn, n, Ln, anchor)
-        init_slack(act_matrix, n, slack)
-        on_bound = enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp, slack)
+        on_bound = enforce_limits_afresh(xn, anchor, n, Ln, seg, act_matrix,
+                                                 act_bounds, z, disp, slack, reach, limits,
+                                                 lim_scratch)
     status = STATUS_MAX_ITERATIONS
     it = 0
     while True:
@@ -168,17 +169,18 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             jumped = True
         if jumped:  # xn is an earlier iterate: its actuator displacements afresh
             if limited:
-                slack[SLACK_LEFT] = -1.0
-                on_bound = enforce_limits(xn, xn, n, Ln, limits, z, za, zt, xt, disp, slack)
+                on_bound = enforce_limits_afresh(xn, xn, n, Ln, seg, act_matrix,
+                                                         act_bounds, z, disp, slack, reach,
+                                                         limits, lim_scratch)
             it += 1
             continue
         if not polishing and restarts_on_stall(method, params) and stalled(stall, err, params):
             restart(stall, xn, n, Ln, params, seg)
             if limited:
                 straight_anchor(xn, n, Ln, anchor)
-                slack[SLACK_LEFT] = -1.0  # the restart is not a step from the last iterate
-                on_bound = enforce_limits(xn, anchor, n, Ln, limits, z, za, zt, xt, disp,
-                                          slack)
+                on_bound = enforce_limits_afresh(xn, anchor, n, Ln, seg, act_matrix,
+                                                         act_bounds, z, disp, slack, reach,
+                                                         limits, lim_scratch)
             it += 1
             continue
         chain_jacobian(xn, n, Rs, ps, cache, J.shape[1], J, local, glob)
@@ -194,7 +196,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
         if on_bound:  # hold the bounds the steepest descent J^T V pushes against
             reset_actuator_set(held)
             descent_direction(J, V, m, dy)
-            hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds, held, c_act, q_act, disp)
+            hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds, held, c_act, q_act, disp,
+                           cache)
         while True:  # once, or again without variables blocked by a limit
             if polishing and not free:  # Newton steps (the frames are overwritten)
                 newton_step(pol, xn, n, tasked, task, w_rot, w_pos, RD, pD, frames, M3, V,
@@ -211,7 +214,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
                 break
             blocked = freeze_blocked(J, xn, dy, n, m, seg)
             if on_bound and hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds, held,
-                                           c_act, q_act, disp):
+                                           c_act, q_act, disp, cache):
                 blocked = True
             if not blocked:
                 break
@@ -219,7 +222,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
             status = STATUS_NON_FINITE
             break
         if limited:
-            on_bound = enforce_limits(x_new, xn, n, Ln, limits, z, za, zt, xt, disp, slack)
+            on_bound = enforce_limits(x_new, xn, n, Ln, seg, act_matrix, act_bounds,
+                                              z, disp, slack, reach, limits, lim_scratch)
         for j in range(3 * n):
             xn[j] = x_new[j]
         it += 1

@@ -40,10 +40,11 @@ iterate to success and its record ``best`` = [distance, e_V, position, rotation,
 lengths], the step ``dy`` (2n, or 3n with free lengths), ``dl`` (n,), ``d = L - l``,
 lm's stall record, the iterate kept by its polish and the polish record
 (:mod:`ccik._kernels.polish`)."""
-LimitScratch = namedtuple("LimitScratch", "z za zt xt anchor disp slack c q active")
+LimitScratch = namedtuple("LimitScratch", "z za zt xt anchor disp slack reach c q active")
 """Scratch (3n,) each of :func:`ccik._kernels.limits.enforce_limits`, the displacements
-``disp`` (K,) of K actuator limits it leaves, its ``slack`` record (3,), and the scratch of
-:func:`ccik._kernels.limits.hold_actuators`: ``c`` (3n,), ``q`` (K, 3n), ``active`` (K,)."""
+``disp`` (K,) of K actuator limits it leaves, their ``slack`` (K,), its ``reach``
+(n + 1,), and the scratch of :func:`ccik._kernels.limits.hold_actuators`: ``c`` (3n,),
+``q`` (K, 3n), ``active`` (K,)."""
 Workspace = namedtuple("Workspace", "frames pose jac step state lim")
 
 
@@ -80,7 +81,8 @@ def solver_workspace(method, n, free_lengths, n_actuators):
                   np.empty(3 * n), np.empty(m), np.empty(n), np.empty(n), np.empty(5),
                   np.empty(3), np.empty(N_POLISH))
     lim = LimitScratch(np.empty(3 * n), np.empty(3 * n), np.empty(3 * n), np.empty(3 * n),
-                       np.empty(3 * n), np.empty(n_actuators), np.empty(3), np.empty(3 * n),
+                       np.empty(3 * n), np.empty(n_actuators), np.empty(n_actuators),
+                       np.empty(n + 1), np.empty(3 * n),
                        np.empty((n_actuators, 3 * n)),
                        np.zeros(n_actuators, dtype=np.bool_))
     return Workspace(frames, pose, jac, StepScratch(ws6, wsv, tall, aug), state, lim)
