@@ -77,7 +77,7 @@ def test_bad_method_options(part: type, options: dict[str, object], pattern: str
 @pytest.mark.parametrize(("arguments", "error", "pattern"), [
     ({"kappa0": [0.0, 0.0]}, ccik.ShapeError, r"kappa0 must have shape \(\.\.\., 3\)"),
     ({"phi0": [0.0, np.inf, 0.0]}, ccik.NonFiniteError, "phi0 must be finite"),
-    ({"kappa0": np.zeros((2, 3))}, ccik.ShapeError, r"kappa0 must have shape \(3,\) or \(1, 3\)"),
+    ({"kappa0": np.zeros((2, 3))}, ccik.ShapeError, r"kappa0 must have shape \(3,\); got"),
     ({"history": "yes"}, ccik.InputTypeError, "history"),
     ({"options": {"beta": 0.3}}, ccik.InputTypeError,
      "options must be a ccik.SolveOptions or None; got dict"),

@@ -10,6 +10,10 @@ Public API (shapes are documented on each function):
   Virtual-Variable-Length (``"vvl"``) methods, with :class:`SolveOptions` (parts
   :class:`DLSOptions`, :class:`VVLOptions`, :class:`LMOptions`); results are
   :class:`IKResult` / :class:`BatchResult`.
+- :class:`Solver`: a robot, method and options checked once, for control loops
+  (``step``), paths (``track`` -> :class:`TrackResult`), several solutions
+  (``solve_all``) and redundancy resolution (:class:`LeastBending`, :class:`NearestTo`);
+  :func:`solve_all` for one target.
 - :func:`pose_error`: the paper's ``e_V = |log(T_D T_e^-1)|``.
 - :mod:`ccik.se3`: SE(3) with twists ``[omega; v]``.
 - Exceptions derive from :class:`CcikError`.
@@ -35,10 +39,14 @@ from ccik.pose_error import pose_error
 from ccik.robot import Robot
 from ccik.solvers.methods import METHODS, Method, get_method, method_names
 from ccik.solvers.options import DLSOptions, LMOptions, SolveOptions, VVLOptions
+from ccik.solvers.redundancy import LeastBending, NearestTo
 from ccik.solvers.result import BatchHistory, BatchResult, IKHistory, IKResult
+from ccik.solvers.solutions import solve_all
 from ccik.solvers.solve import solve, solve_batch
+from ccik.solvers.solver import Solver, Step
 from ccik.solvers.status import Status
 from ccik.solvers.targets import pointing_target
+from ccik.solvers.tracking import TrackResult
 
 __version__ = "0.1.0"
 
@@ -57,16 +65,21 @@ __all__ = [
     "InvalidOptionError",
     "InvalidTransformError",
     "LMOptions",
+    "LeastBending",
     "Method",
+    "NearestTo",
     "NonFiniteError",
     "ProtocolMismatchError",
     "Robot",
     "RobotFileError",
     "ShapeError",
     "SolveOptions",
+    "Solver",
     "Status",
+    "Step",
     "StudyError",
     "Tendons",
+    "TrackResult",
     "UnknownMethodError",
     "VVLOptions",
     "get_method",
@@ -75,5 +88,6 @@ __all__ = [
     "pose_error",
     "se3",
     "solve",
+    "solve_all",
     "solve_batch",
 ]

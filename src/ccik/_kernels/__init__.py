@@ -19,8 +19,11 @@ from ccik._kernels import (
     householder,
     jacobi_svd,
     kinematics_batch,
+    limits,
     methods,
     params,
+    pointers,
+    polish,
     restarts,
     rigid_check,
     se3,
@@ -28,14 +31,17 @@ from ccik._kernels import (
     segment,
     series,
     solve_batch,
+    solve_flat,
     solver,
     steps,
+    tasks,
     workspace,
 )
 from ccik._kernels.cache_guard import drop_stale
 
 KERNEL_MODULES = [canonical, chain, convergence, counter_rng, householder, jacobi_svd,
-                  kinematics_batch, methods, params, restarts, rigid_check, se3, se3_batch,
-                  segment, series, solve_batch, solver, steps, workspace]
+                  kinematics_batch, limits, methods, params, pointers, polish, restarts,
+                  rigid_check, se3, se3_batch, segment, series, solve_batch, solve_flat,
+                  solver, steps, tasks, workspace]
 
 drop_stale(Path(__file__).parent, KERNEL_MODULES)

@@ -44,7 +44,9 @@ def cache_directories(modules: list[ModuleType]) -> set[Path]:
 def drop_stale(package_dir: Path, modules: list[ModuleType]) -> list[Path]:
     """Delete cached files of ccik's kernels made from other sources; returns them."""
     digest = source_digest(package_dir)
-    stems = {m.__name__.rsplit(".", 1)[-1] for m in modules}
+    # Every kernel file's caches, not only the given modules': a caller anywhere
+    # embeds the callees it was compiled with.
+    stems = {path.stem for path in package_dir.glob("*.py")}
     removed: list[Path] = []
     for directory in cache_directories(modules):
         marker = directory / MARKER

@@ -139,7 +139,7 @@ def descent_direction(J, V, m, out):
 @njit(cache=True)
 def reset_actuator_set(active):
     for k in range(active.shape[0]):
-        active[k] = False
+        active[k] = 0.0
 
 
 @njit(cache=True)
@@ -150,11 +150,11 @@ def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp, cache):
     the frozen variables and the constraints already held), so the recomputed step
     moves along that bound; returns whether one was newly held. ``disp`` holds the
     displacements of ``x`` (as :func:`enforce_limits` leaves them), ``cache`` its
-    frames' cache; ``active`` (K,) and ``q`` (K, 3n) persist over one iteration (reset
+    frames' cache; ``active`` (K,) (1.0: held) and ``q`` (K, 3n) persist over one iteration (reset
     by :func:`reset_actuator_set`)."""
     changed = False
     for k in range(matrix.shape[0]):
-        if active[k]:
+        if active[k] != 0.0:
             continue
         side = _side(disp, bounds, k)
         if side == 0:
@@ -172,7 +172,7 @@ def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp, cache):
             if col == 0.0:
                 c[j] = 0.0
         for h in range(matrix.shape[0]):  # Gram-Schmidt against the held ones
-            if active[h]:
+            if active[h] != 0.0:
                 dot = 0.0
                 for j in range(m):
                     dot += q[h, j] * c[j]
@@ -182,7 +182,7 @@ def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp, cache):
         for j in range(m):
             norm += c[j] * c[j]
         norm = math.sqrt(norm)
-        active[k] = True
+        active[k] = 1.0
         if norm <= 1e-12:
             continue
         for j in range(m):

@@ -9,9 +9,12 @@ size, its position and the thread count.
 
 from collections import namedtuple
 
+import numpy as np
 from numba import njit, prange
 
+from ccik._kernels.params import PARAM_FREE_LENGTHS
 from ccik._kernels.solver import solve_one
+from ccik._kernels.workspace import workspace_size
 
 Problem = namedtuple("Problem", "lengths targets starts")
 """``lengths`` (n,), ``targets`` (N, 4, 4), ``starts`` (N, 3n), in the robot's units."""
@@ -25,9 +28,12 @@ Outputs = namedtuple("Outputs",
 @njit(cache=True)
 def _solve_target(t, problem, settings, out):
     h = out.history[t] if out.history.shape[1] > 0 else out.history[0]
+    free = settings.params[PARAM_FREE_LENGTHS] != 0.0
+    scratch = np.empty(workspace_size(settings.method, problem.lengths.shape[0], free,
+                                      settings.matrix.shape[0]))
     st, it, err, lerr, pos, rot = solve_one(
         settings, problem.lengths, problem.targets[t], problem.starts[t], out.x[t],
-        out.first_hit[t], out.pose_first_hit[t], h)
+        out.first_hit[t], out.pose_first_hit[t], h, scratch)
     out.status[t] = st
     out.iterations[t] = it
     out.measures[t, 0] = err

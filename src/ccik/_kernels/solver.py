@@ -86,7 +86,7 @@ from ccik._kernels.steps import (
     wide_step,
 )
 from ccik._kernels.tasks import task_jacobian, task_measures, task_settings
-from ccik._kernels.workspace import solver_workspace
+from ccik._kernels.workspace import carve_workspace
 
 STATUS_CONVERGED = 0
 STATUS_MAX_ITERATIONS = 1
@@ -94,7 +94,7 @@ STATUS_NON_FINITE = 2
 
 
 @njit(cache=True)
-def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
+def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, scratch):
     """Solve one target; returns ``(status, iterations, e_V, length error, position
     error, rotation error)`` of the returned configuration.
 
@@ -104,6 +104,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     ``pose_first_hit`` (T,) the first iteration meeting tolerance k fully (resp. by
     the pose alone), -1 if never; ``history`` (max_iter + 1, 3n + 1) rows
     ``[x, e_V]`` per iteration (NaN after the last), or shape (0, *) for none.
+    ``scratch`` holds the solve's workspace (:func:`ccik._kernels.workspace.carve_workspace`;
+    at least :func:`~ccik._kernels.workspace.workspace_size` long).
     """
     method, params, thresholds, seg, act_matrix, act_bounds, act_gram = settings
     limits = (seg, act_matrix, act_bounds, act_gram)
@@ -116,8 +118,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history):
     free = params[PARAM_FREE_LENGTHS] != 0.0
     task, w_rot, w_pos, tasked = task_settings(params)
     vvl = varies_lengths(method)
-    frames, pose, jac, step, st, lim = solver_workspace(method, n, free,
-                                                       act_matrix.shape[0])  # see workspace
+    workspace, _ = carve_workspace(method, n, free, act_matrix.shape[0], scratch)
+    frames, pose, jac, step, st, lim = workspace
     Rs, ps, cache, Rseg, pseg = frames
     RD, pD, M3, V = pose
     J, local, glob = jac

@@ -1,8 +1,10 @@
-"""The scratch arrays of one IK solve, allocated once per target by :func:`solver_workspace`.
+"""The scratch arrays of one IK solve: views of one buffer, carved by :func:`carve_workspace`.
 
 Every array a solve touches lives here, grouped by what uses it, so the loop in
-:mod:`ccik._kernels.solver` allocates nothing. Shapes depend on n and on whether the
-method varies the lengths (VVL); parts a method does not use are allocated at size 1.
+:mod:`ccik._kernels.solver` allocates nothing; the batch drivers allocate one buffer
+per target (one allocation, not fifty) and :class:`ccik.Solver` keeps one. Shapes
+depend on n and on whether the method varies the lengths (VVL); parts a method does not
+use are allocated at size 1.
 
 The loop unpacks these named tuples once per target and passes plain arrays to its
 per-iteration helpers: taking an array out of a tuple costs a reference-count
@@ -12,12 +14,12 @@ time per iteration when the helpers took the tuples).
 
 from collections import namedtuple
 
-import numpy as np
 from numba import njit
 
-from ccik._kernels.chain import frames_workspace
 from ccik._kernels.methods import varies_lengths
+from ccik._kernels.pointers import address, view
 from ccik._kernels.polish import N_POLISH
+from ccik._kernels.segment import N_CACHE
 
 Frames = namedtuple("Frames", "Rs ps cache Rseg pseg")
 """Frames of the chain (:func:`ccik._kernels.chain.chain_frames`)."""
@@ -49,40 +51,145 @@ Workspace = namedtuple("Workspace", "frames pose jac step state lim")
 
 
 @njit(cache=True, inline="always")
-def solver_workspace(method, n, free_lengths, n_actuators):
-    """Every scratch array of one solve of ``method`` for n segments; with
-    ``free_lengths`` the step has 3n unknowns (extensible segments); ``n_actuators``
-    actuator limits."""
+def _vec(buf, at, k):
+    return view(buf, at, (k,)), at + k
+
+
+@njit(cache=True, inline="always")
+def _mat(buf, at, r, c):
+    return view(buf, at, (r, c)), at + r * c
+
+
+@njit(cache=True, inline="always")
+def _cube(buf, at, a, r, c):
+    return view(buf, at, (a, r, c)), at + a * r * c
+
+
+@njit(cache=True, inline="always")
+def carve_workspace(method, n, free_lengths, n_actuators, buf):
+    """Every scratch array of one solve of ``method`` for n segments, as views of
+    ``buf`` (at least :func:`workspace_size` long, alive while they are used:
+    :mod:`ccik._kernels.pointers`); with ``free_lengths`` the step has 3n unknowns
+    (extensible segments); ``n_actuators`` actuator limits. Returns ``(workspace,
+    used)``, ``used`` the length taken."""
     vvl = varies_lengths(method)
     m = 3 * n if (free_lengths and not vvl) else 2 * n
-    f = frames_workspace(n)
-    frames = Frames(f[0], f[1], f[2], f[3], f[4])
-    pose = Pose(np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(6))
-    jac = Jac(np.empty((6, 3 * n if vvl else m)), np.empty((3, 6)), np.empty(6))
+    K = n_actuators
+    at = 0
+    buf = address(buf)  # the views below take the base address
+    Rs, at = _cube(buf, at, n + 1, 3, 3)
+    ps, at = _mat(buf, at, n + 1, 3)
+    cache, at = _mat(buf, at, n, N_CACHE)
+    Rseg, at = _mat(buf, at, 3, 3)
+    pseg, at = _vec(buf, at, 3)
+    frames = Frames(Rs, ps, cache, Rseg, pseg)
+    RD, at = _mat(buf, at, 3, 3)
+    pD, at = _vec(buf, at, 3)
+    M3, at = _mat(buf, at, 3, 3)
+    V, at = _vec(buf, at, 6)
+    pose = Pose(RD, pD, M3, V)
+    J, at = _mat(buf, at, 6, 3 * n if vvl else m)
+    local, at = _mat(buf, at, 3, 6)
+    glob, at = _vec(buf, at, 6)
+    jac = Jac(J, local, glob)
     wide = m >= 6
     mw = m if wide else 6
     nv = n if vvl else 1
-    ws6 = (np.empty((6, mw)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)),
-           np.empty(6), np.empty(6), np.empty(6), np.empty((6, 1)), np.empty((6, 6)))
-    wsv = (np.empty((6, 6 + nv)), np.empty((6, 6 + nv)), np.empty((6, 6)), np.empty((6, 6)),
-           np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty(6), np.empty(6),
-           np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(nv),
-           np.empty(nv))
+    H, at = _mat(buf, at, 6, mw)
+    R6, at = _mat(buf, at, 6, 6)
+    Rinv6, at = _mat(buf, at, 6, 6)
+    Rh6, at = _mat(buf, at, 6, 6)
+    tau6, at = _vec(buf, at, 6)
+    w6, at = _vec(buf, at, 6)
+    z6, at = _vec(buf, at, 6)
+    C6, at = _mat(buf, at, 6, 1)
+    W6, at = _mat(buf, at, 6, 6)
+    ws6 = (H, R6, Rinv6, Rh6, tau6, w6, z6, C6, W6)
+    v0, at = _mat(buf, at, 6, 6 + nv)
+    v1, at = _mat(buf, at, 6, 6 + nv)
+    v2, at = _mat(buf, at, 6, 6)
+    v3, at = _mat(buf, at, 6, 6)
+    v4, at = _mat(buf, at, 6, 6)
+    v5, at = _mat(buf, at, 6, 6)
+    v6, at = _mat(buf, at, 6, 6)
+    v7, at = _vec(buf, at, 6)
+    v8, at = _vec(buf, at, 6)
+    v9, at = _vec(buf, at, 6)
+    v10, at = _vec(buf, at, 6)
+    v11, at = _vec(buf, at, 6)
+    v12, at = _vec(buf, at, 6)
+    v13, at = _vec(buf, at, 6)
+    v14, at = _vec(buf, at, nv)
+    v15, at = _vec(buf, at, nv)
+    wsv = (v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, v15)
     mt = 6 if wide else m
-    tall = Tall(np.empty((mt, mt)), np.empty((mt, 6)), np.empty(6), np.empty((mt, 6)),
-                np.empty(mt), np.empty((mt, mt)))
+    tQ, at = _mat(buf, at, mt, mt)
+    tW, at = _mat(buf, at, mt, 6)
+    tn, at = _vec(buf, at, 6)
+    tU, at = _mat(buf, at, mt, 6)
+    ts, at = _vec(buf, at, mt)
+    tV, at = _mat(buf, at, mt, mt)
+    tall = Tall(tQ, tW, tn, tU, ts, tV)
     pa = 6 + n if (vvl and not wide) else 1
     ma = 3 * n if (vvl and not wide) else 1
     ra = min(pa, ma)
-    aug = Augmented(np.empty((pa, ma)), np.empty((ra, ra)), np.empty((ra, max(pa, ma))),
-                    np.empty(ra), np.empty((ra, pa)), np.empty(ra), np.empty((ra, ma)),
-                    np.empty(pa), np.empty(ma))
-    state = State(np.empty(n), np.empty(3 * n), np.empty(3 * n), np.empty(3 * n),
-                  np.empty(3 * n), np.empty(m), np.empty(n), np.empty(n), np.empty(5),
-                  np.empty(3), np.empty(N_POLISH))
-    lim = LimitScratch(np.empty(3 * n), np.empty(3 * n), np.empty(3 * n), np.empty(3 * n),
-                       np.empty(3 * n), np.empty(n_actuators), np.empty(n_actuators),
-                       np.empty(n + 1), np.empty(3 * n),
-                       np.empty((n_actuators, 3 * n)),
-                       np.zeros(n_actuators, dtype=np.bool_))
-    return Workspace(frames, pose, jac, StepScratch(ws6, wsv, tall, aug), state, lim)
+    aJ, at = _mat(buf, at, pa, ma)
+    aQ, at = _mat(buf, at, ra, ra)
+    aW, at = _mat(buf, at, ra, max(pa, ma))
+    an, at = _vec(buf, at, ra)
+    aU, at = _mat(buf, at, ra, pa)
+    a_s, at = _vec(buf, at, ra)
+    aV, at = _mat(buf, at, ra, ma)
+    arhs, at = _vec(buf, at, pa)
+    adx, at = _vec(buf, at, ma)
+    aug = Augmented(aJ, aQ, aW, an, aU, a_s, aV, arhs, adx)
+    sL, at = _vec(buf, at, n)
+    sx, at = _vec(buf, at, 3 * n)
+    sxn, at = _vec(buf, at, 3 * n)
+    sxb, at = _vec(buf, at, 3 * n)
+    sxk, at = _vec(buf, at, 3 * n)
+    sdy, at = _vec(buf, at, m)
+    sdl, at = _vec(buf, at, n)
+    sd, at = _vec(buf, at, n)
+    sbest, at = _vec(buf, at, 5)
+    sstall, at = _vec(buf, at, 3)
+    spol, at = _vec(buf, at, N_POLISH)
+    state = State(sL, sx, sxn, sxb, sxk, sdy, sdl, sd, sbest, sstall, spol)
+    lz, at = _vec(buf, at, 3 * n)
+    lza, at = _vec(buf, at, 3 * n)
+    lzt, at = _vec(buf, at, 3 * n)
+    lxt, at = _vec(buf, at, 3 * n)
+    lanchor, at = _vec(buf, at, 3 * n)
+    ldisp, at = _vec(buf, at, K)
+    lslack, at = _vec(buf, at, K)
+    lreach, at = _vec(buf, at, n + 1)
+    lc, at = _vec(buf, at, 3 * n)
+    lq, at = _mat(buf, at, K, 3 * n)
+    lactive, at = _vec(buf, at, K)
+    lim = LimitScratch(lz, lza, lzt, lxt, lanchor, ldisp, lslack, lreach, lc, lq, lactive)
+    return Workspace(frames, pose, jac, StepScratch(ws6, wsv, tall, aug), state, lim), at
+
+
+@njit(cache=True, inline="always")
+def workspace_size(method, n, free_lengths, n_actuators):
+    """The length of the buffer :func:`carve_workspace` takes (its sizes, summed)."""
+    vvl = varies_lengths(method)
+    m = 3 * n if (free_lengths and not vvl) else 2 * n
+    K = n_actuators
+    wide = m >= 6
+    mw = m if wide else 6
+    nv = n if vvl else 1
+    mt = 6 if wide else m
+    pa = 6 + n if (vvl and not wide) else 1
+    ma = 3 * n if (vvl and not wide) else 1
+    ra = min(pa, ma)
+    frames = 9 * (n + 1) + 3 * (n + 1) + n * N_CACHE + 9 + 3
+    pose = 9 + 3 + 9 + 6
+    jac = 6 * (3 * n if vvl else m) + 18 + 6
+    ws6 = 6 * mw + 3 * 36 + 3 * 6 + 6 + 36
+    wsv = 2 * 6 * (6 + nv) + 5 * 36 + 7 * 6 + 2 * nv
+    tall = mt * mt + mt * 6 + 6 + mt * 6 + mt + mt * mt
+    aug = pa * ma + ra * ra + ra * max(pa, ma) + ra + ra * pa + ra + ra * ma + pa + ma
+    state = n + 4 * 3 * n + m + 2 * n + 5 + 3 + N_POLISH
+    lim = 5 * 3 * n + 2 * K + (n + 1) + 3 * n + K * 3 * n + K
+    return frames + pose + jac + ws6 + wsv + tall + aug + state + lim

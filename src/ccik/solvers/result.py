@@ -7,7 +7,7 @@ import operator
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import SupportsIndex
+from typing import Any, SupportsIndex
 
 import numpy as np
 from numpy.typing import NDArray
@@ -92,6 +92,14 @@ class IKResult:
     """Actuator lengths (n, count) of the solution [length] when the robot has tendons
     or bellows (:meth:`ccik.Robot.actuator_lengths`), else None."""
 
+    @classmethod
+    def trusted(cls, **fields: Any) -> IKResult:
+        """An IKResult of every field, built without the frozen ``__init__``'s per-field
+        ``object.__setattr__`` (a solver's hot path; the fields are already checked)."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields)
+        return obj
+
 
 @dataclass(frozen=True)
 class BatchHistory:
@@ -162,6 +170,31 @@ class BatchResult:
         """Fraction of targets solved."""
         return float(np.mean(self.success)) if len(self) else math.nan
 
+    @classmethod
+    def from_results(cls, results: list[IKResult], tols: tuple[float, ...]) -> BatchResult:
+        """The batch of one-target ``results`` (at least one; no history), in order;
+        ``tols`` the recorded tolerances of their ``first_hit`` mappings."""
+        first = results[0]
+
+        def column(name: str, dtype: type = np.float64) -> np.ndarray:
+            return frozen(np.array([getattr(r, name) for r in results], dtype=dtype))
+
+        def hits(name: str) -> np.ndarray:
+            return frozen(np.array([[-1 if getattr(r, name)[t] is None else getattr(r, name)[t]
+                                     for t in tols] for r in results], dtype=np.int64))
+
+        return cls(
+            method=first.method, criterion=first.criterion, tol=first.tol, tols=tols,
+            position_tol=first.position_tol, rotation_tol=first.rotation_tol,
+            kappa=column("kappa"), phi=column("phi"), lengths=column("lengths"),
+            success=column("success", np.bool_), status=column("status", np.int64),
+            iterations=column("iterations", np.int64), error=column("error"),
+            length_error=column("length_error"), position_error=column("position_error"),
+            rotation_error=column("rotation_error"), max_bending=column("max_bending"),
+            coiled=column("coiled", np.bool_), first_hit=hits("first_hit"),
+            pose_first_hit=hits("pose_first_hit"),
+            actuators=None if first.actuators is None else column("actuators"))
+
     def __getitem__(self, index: SupportsIndex) -> IKResult:
         """The :class:`IKResult` of target ``index``."""
         i = operator.index(index)
@@ -201,7 +234,8 @@ class BatchResult:
         )
 
 
-def hits_mapping(tols: tuple[float, ...], row: IntArray) -> Mapping[float, int | None]:
+def hits_mapping(tols: tuple[float, ...],
+                 row: IntArray | list[int]) -> Mapping[float, int | None]:
     """Read-only ``{tol: first iteration or None}`` from a row of first hits (-1 = never)."""
     hits = {t: (int(h) if h >= 0 else None) for t, h in zip(tols, row, strict=True)}
     return MappingProxyType(hits)

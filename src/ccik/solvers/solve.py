@@ -7,12 +7,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ccik._jit import announce_compilation
+from ccik._kernels.params import Settings
 from ccik._kernels.solve_batch import Outputs, Problem, solve_parallel, solve_serial
 from ccik._validation import int_option, segment_array
 from ccik.errors import InputTypeError, ShapeError
 from ccik.robot import Robot
-from ccik.solvers.methods import get_method
-from ccik.solvers.options import DEFAULT_OPTIONS, SolveOptions, Task
+from ccik.solvers.methods import Method
+from ccik.solvers.options import SolveOptions, Task
 from ccik.solvers.result import COIL_ANGLE, BatchHistory, BatchResult, IKResult, frozen
 from ccik.solvers.status import Status
 from ccik.solvers.targets import as_targets
@@ -53,12 +54,10 @@ def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD,
     configuration found (in the task's measure, within the robot's limits) with
     ``success=False`` and the remaining errors.
     """
-    opts = _options(options, task)
-    TD = as_targets(target, "target", opts.task, 2)
-    if TD.shape != (4, 4):
-        raise ShapeError(f"target must have shape (4, 4){_POINT_SHAPES[opts.task][0]}; got "
-                         f"shape {TD.shape} (use solve_batch for several targets)")
-    return _solve(robot, TD[None], method, opts, kappa0, phi0, history, threads=None)[0]
+    from ccik.solvers.solver import Solver
+
+    return Solver(robot, method, options, task=task).solve(target, kappa0, phi0,
+                                                           history=history)
 
 
 def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD,
@@ -73,27 +72,13 @@ def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD,
     target's result is bitwise identical to :func:`solve` on it alone, whatever N, its
     position and the thread count. History costs O(N * max_iter) memory.
     """
-    opts = _options(options, task)
-    TD = as_targets(targets, "targets", opts.task, 3)
-    if TD.ndim != 3:
-        raise ShapeError(f"targets must have shape (N, 4, 4){_POINT_SHAPES[opts.task][1]}; "
-                         f"got shape {TD.shape}")
-    if threads is not None:
-        threads = int_option(threads, "threads", low=1)
-    return _solve(robot, TD, method, opts, kappa0, phi0, history, threads)
+    from ccik.solvers.solver import Solver
+
+    return Solver(robot, method, options, task=task).solve_batch(
+        targets, kappa0, phi0, history=history, threads=threads)
 
 
 _POINT_SHAPES = {"pose": ("", ""), "pointing": ("", ""), "position": (" or (3,)", " or (N, 3)")}
-
-
-def _options(options: SolveOptions | None, task: Task | None) -> SolveOptions:
-    opts = DEFAULT_OPTIONS if options is None else options
-    if not isinstance(opts, SolveOptions):
-        raise InputTypeError(f"options must be a ccik.SolveOptions or None; got "
-                             f"{type(options).__name__}")
-    return opts if task is None else opts.replace(task=task)
-
-
 
 
 def start_configurations(robot: Robot, n_targets: int, uses_virtual_lengths: bool,
@@ -116,20 +101,24 @@ def start_configurations(robot: Robot, n_targets: int, uses_virtual_lengths: boo
     return x0
 
 
-def _solve(robot: Robot, targets: np.ndarray, method_name: str,
-           options: SolveOptions | None, kappa0: ArrayLike | None, phi0: ArrayLike | None,
-           history: bool, threads: int | None) -> BatchResult:
-    """Check the arguments, run the kernel on every target, return the batch result."""
-    if not isinstance(robot, Robot):
-        raise InputTypeError(f"robot must be a ccik.Robot; got {type(robot).__name__}")
-    method = get_method(method_name)
-    opts = _options(options, None)
+def batch_with_settings(robot: Robot, targets: ArrayLike, method: Method,
+                        opts: SolveOptions, settings: Settings, kappa0: ArrayLike | None,
+                        phi0: ArrayLike | None, history: bool,
+                        threads: int | None) -> BatchResult:
+    """Check the targets and the run's arguments, run the kernel on every target with
+    ``settings`` (``opts.kernel_settings(robot, method)``), return the batch result."""
+    TD = as_targets(targets, "targets", opts.task, 3)
+    if TD.ndim != 3:
+        raise ShapeError(f"targets must have shape (N, 4, 4){_POINT_SHAPES[opts.task][1]}; "
+                         f"got shape {TD.shape}")
+    if threads is not None:
+        threads = int_option(threads, "threads", low=1)
     if not isinstance(history, bool | np.bool_):
         raise InputTypeError(f"history must be True or False; got {history!r}")
     n = robot.n_segments
-    N = targets.shape[0]
+    N = TD.shape[0]
     T = len(opts.recorded_tols)
-    problem = Problem(robot.lengths, np.ascontiguousarray(targets),
+    problem = Problem(robot.lengths, np.ascontiguousarray(TD),
                       start_configurations(robot, N, method.uses_virtual_lengths, opts,
                                            kappa0, phi0))
     out = Outputs(np.empty((N, 3 * n)), np.empty((N, T), dtype=np.int64),
@@ -137,7 +126,6 @@ def _solve(robot: Robot, targets: np.ndarray, method_name: str,
                   np.empty((N, opts.max_iter + 1, 3 * n + 1)) if history
                   else np.empty((1, 0, 3 * n + 1)),
                   np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64), np.empty((N, 4)))
-    settings = opts.kernel_settings(robot, method)
     if N == 1:
         announce_compilation(solve_serial, "the IK solver")
         solve_serial(problem, settings, out)

@@ -1,0 +1,93 @@
+"""One target through two flat buffers: the low-latency entry of :class:`ccik.Solver`.
+
+Passing a namedtuple of arrays to a compiled function costs about half a microsecond
+per array at every call (unboxing). A solver therefore packs its settings and one
+target's inputs and outputs into one float64 buffer and one int64 buffer, laid out by
+:func:`flat_offsets`, so a call unboxes two arrays; :func:`solve_flat` takes views of
+them and runs :func:`ccik._kernels.solver.solve_one`, the same code as every batch.
+
+Int buffer: ``[method, n, T, K, warm, status, iterations, first_hit (T),
+pose_first_hit (T)]``. Float buffer: ``[params, thresholds (T, 4), segments
+(n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), lengths (n), target
+(4, 4), start (3n), x (3n), measures (4), rigid tolerance, deviation (4), the
+solve's workspace]`` (:func:`ccik._kernels.workspace.workspace_size`). With
+``warm`` set the start is the previous answer ``x`` (a path's warm start without a copy
+in Python). A target that is not a finite rigid transform within the tolerance
+(:func:`ccik._kernels.rigid_check.rigid_deviation`) is not solved: status
+:data:`NOT_RIGID`, and the caller explains it.
+"""
+
+from numba import njit
+
+from ccik._kernels.convergence import N_BOUNDS
+from ccik._kernels.limits import N_ACT, N_SEG
+from ccik._kernels.params import N_PARAMS, Settings
+from ccik._kernels.rigid_check import rigid_deviation
+from ccik._kernels.solver import solve_one
+
+I_METHOD = 0
+I_N = 1
+I_T = 2
+I_K = 3
+I_WARM = 4
+I_STATUS = 5
+I_ITERATIONS = 6
+I_HITS = 7  # first_hit (T), then pose_first_hit (T)
+
+NOT_RIGID = -1
+
+
+@njit(cache=True)
+def flat_offsets(n, T, K):
+    """Offsets of the float buffer's parts: ``(thresholds, segments, matrix, bounds,
+    gram, lengths, target, start, x, measures, check, workspace)``; params start at 0;
+    ``check`` holds the rigid tolerance and the target's deviation (4); the workspace
+    runs to the end of the buffer."""
+    thresholds = N_PARAMS
+    segments = thresholds + T * N_BOUNDS
+    matrix = segments + n * N_SEG
+    bounds = matrix + K * 3 * n
+    gram = bounds + K * N_ACT
+    lengths = gram + K * K
+    target = lengths + n
+    start = target + 16
+    x = start + 3 * n
+    measures = x + 3 * n
+    check = measures + 4
+    return (thresholds, segments, matrix, bounds, gram, lengths, target, start, x,
+            measures, check, check + 5)
+
+
+@njit(cache=True)
+def solve_flat(fbuf, ibuf):
+    """Solve the target in ``fbuf`` (layout in the module doc); writes the answer, its
+    measures, status, iterations and first hits into the buffers."""
+    n = ibuf[I_N]
+    T = ibuf[I_T]
+    K = ibuf[I_K]
+    th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, _ = flat_offsets(n, T, K)
+    deviation = fbuf[ck + 1:ck + 5].reshape((1, 4))
+    rigid_deviation(fbuf[tg:st].reshape((1, 4, 4)), deviation)
+    if deviation[0, 0] != 0.0 or max(deviation[0, 1], deviation[0, 2],
+                                     deviation[0, 3]) > fbuf[ck]:
+        ibuf[I_STATUS] = NOT_RIGID
+        return
+    settings = Settings(ibuf[I_METHOD], fbuf[:th], fbuf[th:sg].reshape((T, N_BOUNDS)),
+                fbuf[sg:mx].reshape((n, N_SEG)), fbuf[mx:bd].reshape((K, 3 * n)),
+                fbuf[bd:gr].reshape((K, N_ACT)), fbuf[gr:ln].reshape((K, K)))
+    x = fbuf[xo:ms]
+    x0 = fbuf[st:xo]
+    if ibuf[I_WARM] != 0:
+        for j in range(3 * n):
+            x0[j] = x[j]
+    hits = ibuf[I_HITS:I_HITS + 2 * T]
+    history = fbuf[:0].reshape((0, 3 * n + 1))
+    status, it, err, lerr, pos, rot = solve_one(
+        settings, fbuf[ln:tg], fbuf[tg:st].reshape((4, 4)), x0, x, hits[:T], hits[T:],
+        history, fbuf[ck + 5:])
+    ibuf[I_STATUS] = status
+    ibuf[I_ITERATIONS] = it
+    fbuf[ms] = err
+    fbuf[ms + 1] = lerr
+    fbuf[ms + 2] = pos
+    fbuf[ms + 3] = rot

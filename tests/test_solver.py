@@ -1,0 +1,216 @@
+"""ccik.Solver: the reusable solver, warm steps, path tracking, redundancy resolution and
+several solutions, checked against the batch kernel path, forward kinematics and the
+paths' own joint-space motion."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ccik
+from ccik._kernels.workspace import carve_workspace, workspace_size
+from ccik.solvers.options import Task
+from ccik.solvers.redundancy import objective
+from ccik.solvers.solver import Step
+from ccik.solvers.tracking import bending_vectors
+
+
+def _random_targets(robot: ccik.Robot, count: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    n = robot.n_segments
+    theta = rng.uniform(0.0, np.pi / 2, (count, n))
+    return robot.fk(theta / robot.lengths, rng.uniform(-np.pi, np.pi, (count, n)))
+
+
+def _fk_errors(robot: ccik.Robot, result: ccik.IKResult | Step,
+               target: np.ndarray) -> tuple[float, float]:
+    T = robot.fk(np.asarray(result.kappa), np.asarray(result.phi), np.asarray(result.lengths))
+    pos = float(np.linalg.norm(T[:3, 3] - target[:3, 3]))
+    rot = float(np.linalg.norm(ccik.se3.log(T @ np.linalg.inv(target))[:3]))
+    return pos, rot
+
+
+@pytest.mark.parametrize("method", ["lm", "dls", "vvl", "jacobian"])
+def test_solver_solve_is_bitwise_the_batch_kernel(method: str) -> None:
+    robot = ccik.Robot([0.3, 0.25, 0.2, 0.15])
+    targets = _random_targets(robot, 12, 1)
+    solver = ccik.Solver(robot, method)
+    batch = ccik.solve_batch(robot, targets, method)
+    for i, target in enumerate(targets):
+        one = solver.solve(target)
+        assert np.array_equal(one.kappa, batch.kappa[i])
+        assert np.array_equal(one.phi, batch.phi[i])
+        assert np.array_equal(one.lengths, batch.lengths[i])
+        assert one.iterations == batch.iterations[i]
+        assert one.status == batch.status[i]
+        assert one.first_hit == batch[i].first_hit
+        assert one.error == batch.error[i]
+
+
+def test_solver_on_a_limited_tendon_robot_and_a_position_task() -> None:
+    robot = ccik.Robot([0.1, 0.1, 0.1], max_bending=np.pi / 2,
+                       actuators=ccik.Tendons(0.01, limits=(-0.012, 0.012)))
+    targets = _random_targets(robot, 10, 2)[:, :3, 3]
+    solver = ccik.Solver(robot, task="position")
+    batch = solver.solve_batch(targets)
+    for i, point in enumerate(targets):
+        one = solver.solve(point)
+        assert np.array_equal(one.kappa, batch.kappa[i])
+        assert one.actuators is not None
+        assert batch.actuators is not None
+        assert np.array_equal(one.actuators, batch.actuators[i])
+        assert robot.within_limits(one.kappa, one.phi, one.lengths)
+
+
+def test_step_warm_starts_from_the_previous_answer() -> None:
+    robot = ccik.Robot([0.3, 0.25, 0.2])
+    a, b = _random_targets(robot, 2, 3)
+    solver = ccik.Solver(robot)
+    first = solver.solve(a)
+    step = solver.step(b)
+    reference = ccik.solve(robot, b, kappa0=first.kappa, phi0=first.phi)
+    assert np.array_equal(step.kappa, reference.kappa)
+    assert step.iterations == reference.iterations
+    assert step.success == reference.success
+    assert not step.kappa.flags.writeable
+    solver.reset()
+    assert np.array_equal(solver.step(b).kappa, ccik.solve(robot, b).kappa)
+
+
+def test_a_bad_target_is_explained() -> None:
+    solver = ccik.Solver(ccik.Robot([1.0, 1.0]))
+    bad = np.eye(4)
+    bad[0, 0] = 2.0
+    with pytest.raises(ccik.InvalidTransformError, match="rigid"):
+        solver.step(bad)
+    bad[0, 0] = np.nan
+    with pytest.raises(ccik.CcikError):
+        solver.solve(bad)
+    with pytest.raises(ccik.ShapeError):
+        solver.solve(np.eye(3))
+    with pytest.raises(ccik.InputTypeError):
+        ccik.Solver("robot")  # type: ignore[arg-type]
+
+
+def test_workspace_size_is_what_the_carving_takes() -> None:
+    for method in range(4):
+        for n in range(1, 8):
+            for free in (False, True):
+                for K in (0, 7):
+                    size = workspace_size(method, n, free, K)
+                    _, used = carve_workspace(method, n, free, K, np.zeros(size))
+                    assert used == size
+
+
+def _smooth_path(robot: ccik.Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray,
+                                                                     np.ndarray]:
+    """FK of a straight line in (kappa, phi): reachable and continuous by construction."""
+    rng = np.random.default_rng(seed)
+    n = robot.n_segments
+    k0 = rng.uniform(0.5, 1.2, n) / robot.lengths
+    p0 = rng.uniform(-np.pi, np.pi, n)
+    t = np.linspace(0.0, 1.0, count)[:, None]
+    K = k0 + t * rng.uniform(-0.5, 0.5, n) / robot.lengths
+    P = p0 + t * rng.uniform(-0.6, 0.6, n)
+    return robot.fk(K, P), K, P
+
+
+@pytest.mark.parametrize(("n", "task"), [(3, "pose"), (4, "pose"), (3, "position")])
+def test_tracking_a_smooth_path_stays_on_its_branch(n: int, task: Task) -> None:
+    robot = ccik.Robot(np.full(n, 0.2))
+    path, K, P = _smooth_path(robot, 300, n)
+    solver = ccik.Solver(robot, task=task)
+    targets = path if task == "pose" else path[:, :3, 3]
+    tracked = solver.track(targets, K[0], P[0])
+    assert tracked.success_rate == 1.0
+    w = bending_vectors(K, P, robot.lengths)
+    joint_step = np.linalg.norm(np.diff(w, axis=0), axis=2).max()
+    assert tracked.max_step_change <= 10 * joint_step
+    for i in (0, 150, 299):
+        pos, _ = _fk_errors(robot, tracked.batch[i], path[i])
+        assert pos < 1e-6
+
+
+def test_tracking_recovers_after_a_jump_in_the_path() -> None:
+    """A discontinuous path: the warm start may fail at the jump; the fallback still
+    solves it, and the steps after it are warm again."""
+    robot = ccik.Robot([0.3, 0.25, 0.2])
+    a, _, _ = _smooth_path(robot, 50, 11)
+    b, _, _ = _smooth_path(robot, 50, 12)
+    tracked = ccik.Solver(robot).track(np.concatenate([a, b]))
+    assert tracked.success_rate == 1.0
+    assert tracked.warm[60:].all()
+
+
+def test_least_bending_reduces_bending_and_keeps_the_task() -> None:
+    robot = ccik.Robot(np.full(5, 0.2))
+    targets = _random_targets(robot, 20, 5)
+    plain = ccik.solve_batch(robot, targets)
+    resolved = ccik.Solver(robot, secondary=ccik.LeastBending()).solve_batch(targets)
+    h_plain = (plain.kappa * plain.lengths) ** 2
+    h_resolved = (resolved.kappa * resolved.lengths) ** 2
+    assert resolved.success.all()
+    assert np.all(h_resolved.sum(axis=1) <= h_plain.sum(axis=1) + 1e-12)
+    assert h_resolved.sum() < 0.9 * h_plain.sum()
+    for i, target in enumerate(targets):
+        pos, rot = _fk_errors(robot, resolved[i], target)
+        assert resolved.position_tol is not None
+        assert resolved.rotation_tol is not None
+        assert pos <= resolved.position_tol
+        assert rot <= resolved.rotation_tol
+
+
+def test_nearest_to_moves_towards_the_reference() -> None:
+    """Position targets of a 3-segment robot (6 unknowns, 3 equations): the generating
+    configuration is a solution at distance 0 from itself as reference, so the resolved
+    answer must get closer to it than the plain one."""
+    robot = ccik.Robot([0.2, 0.2, 0.2])
+    rng = np.random.default_rng(6)
+    closer = 0
+    for _ in range(10):
+        k = rng.uniform(0.5, 1.5, 3) / 0.2
+        p = rng.uniform(-np.pi, np.pi, 3)
+        point = robot.fk(k, p)[:3, 3]
+        plain = ccik.solve(robot, point, task="position")
+        solver = ccik.Solver(robot, task="position", secondary=ccik.NearestTo(k, p))
+        resolved = solver.solve(point)
+        ref = ccik.NearestTo(k, p).reference(robot.lengths)
+        h0 = objective(plain.kappa, plain.phi, plain.lengths, ref)
+        h1 = objective(resolved.kappa, resolved.phi, resolved.lengths, ref)
+        assert resolved.success
+        assert h1 <= h0 + 1e-12
+        closer += h1 < 0.5 * h0
+    assert closer >= 7
+
+
+def test_solve_all_finds_distinct_verified_solutions_in_order() -> None:
+    robot = ccik.Robot([0.3, 0.25, 0.2])
+    rng = np.random.default_rng(7)
+    theta = rng.uniform(0.2, np.pi / 2, (5, 3))
+    phi = rng.uniform(-np.pi, np.pi, (5, 3))
+    targets = robot.fk(theta / robot.lengths, phi)
+    generators = bending_vectors(theta / robot.lengths, phi, robot.lengths)
+    found_generator = 0
+    for target, generator in zip(targets, generators, strict=True):
+        solutions = ccik.solve_all(robot, target, seeds=48)
+        assert len(solutions) >= 1
+        w = np.array([bending_vectors(s.kappa, s.phi, s.lengths) for s in solutions])
+        for i, solution in enumerate(solutions):
+            pos, rot = _fk_errors(robot, solution, target)
+            assert pos < 1e-6
+            assert rot < 1e-6
+            for j in range(i):
+                assert np.abs(w[i] - w[j]).max() > 1e-6
+        assert np.all(np.diff((w ** 2).sum(axis=(1, 2))) >= 0)  # least bending first
+        found_generator += bool((np.abs(w - generator).max(axis=(1, 2)) < 1e-6).any())
+    assert found_generator >= 4
+
+
+def test_secondary_objectives_are_checked() -> None:
+    robot = ccik.Robot([1.0, 1.0, 1.0])
+    with pytest.raises(ccik.ShapeError):
+        ccik.Solver(robot, secondary=ccik.NearestTo([1.0, 2.0], [0.0, 0.0]))
+    with pytest.raises(ccik.InputTypeError):
+        ccik.Solver(robot, secondary="least")  # type: ignore[arg-type]
+    with pytest.raises(ccik.ShapeError):
+        ccik.NearestTo([1.0, 2.0], [0.0])
