@@ -10,6 +10,8 @@ every batch, so the answers are bitwise those of :func:`ccik.solve_batch`).
 
 from __future__ import annotations
 
+import operator
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -235,6 +237,7 @@ class Solver:
             method=self._method.name, criterion=opts.criterion, tol=opts.tol,
             position_tol=ptol, rotation_tol=rtol, history=None)
         self._tols = opts.recorded_tols
+        self._hit_maps: dict[tuple[int, ...], Mapping[float, int | None]] = {}
         self._point = opts.task == "position"
 
     def _set_start(self, kappa0: ArrayLike | None, phi0: ArrayLike | None) -> None:
@@ -315,13 +318,24 @@ class Solver:
             raise ShapeError("target must be a finite rigid transform")  # pragma: no cover
         return code
 
+    def _hit_mapping(self, row: list[int]) -> Mapping[float, int | None]:
+        """The read-only first-hit mapping of ``row``, shared between results (it is
+        immutable; a control loop meets few distinct rows)."""
+        key = tuple(row)
+        found = self._hit_maps.get(key)
+        if found is None:
+            if len(self._hit_maps) > 4096:
+                self._hit_maps.clear()
+            found = self._hit_maps[key] = hits_mapping(self._tols, row)
+        return found
+
     def _result(self, code: int) -> IKResult:
         n = self._n
-        x3 = self._x.reshape(3, n).copy()
-        x3.flags.writeable = False
-        kappa, phi, lengths = x3
-        xs = x3.tolist()
-        max_bending = max(abs(k * ell) for k, ell in zip(xs[0], xs[2], strict=True))
+        x = self._x.copy()
+        x.flags.writeable = False
+        kappa, phi, lengths = x[:n], x[n:2 * n], x[2 * n:]
+        xs = x.tolist()
+        max_bending = max(map(abs, map(operator.mul, xs[:n], xs[2 * n:])))
         m = self._measures.tolist()
         hits = self._hits.tolist()
         T = self._T
@@ -333,10 +347,10 @@ class Solver:
         return IKResult.trusted(
             kappa=kappa, phi=phi, lengths=lengths,
             success=code == Status.CONVERGED, status=_STATUS[code],
-            iterations=int(self._ibuf[_flat.I_ITERATIONS]), error=m[0],
+            iterations=self._ibuf.item(_flat.I_ITERATIONS), error=m[0],
             length_error=m[1], position_error=m[2], rotation_error=m[3],
-            first_hit=hits_mapping(self._tols, hits[:T]),
-            pose_first_hit=hits_mapping(self._tols, hits[T:2 * T]),
+            first_hit=self._hit_mapping(hits[:T]),
+            pose_first_hit=self._hit_mapping(hits[T:2 * T]),
             max_bending=max_bending, coiled=max_bending > COIL_ANGLE,
             actuators=actuators, **self._constant)
 
