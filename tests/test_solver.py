@@ -4,6 +4,8 @@ paths' own joint-space motion."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -129,6 +131,24 @@ def test_tracking_a_smooth_path_stays_on_its_branch(n: int, task: Task) -> None:
     for i in (0, 150, 299):
         pos, _ = _fk_errors(robot, tracked.batch[i], path[i])
         assert pos < 1e-6
+
+
+def test_tracking_is_a_chain_of_warm_solves_without_restarts() -> None:
+    """Each tracked answer is the solve of its target from the previous answer with lm's
+    restarts off (patience = max_iter), as the plain function computes it."""
+    robot = ccik.Robot([0.3, 0.25, 0.2, 0.2])
+    path, K, P = _smooth_path(robot, 40, 21)
+    tracked = ccik.Solver(robot).track(path, K[0], P[0])
+    assert tracked.warm.all()
+    options = ccik.SolveOptions()
+    options = options.replace(lm=dataclasses.replace(options.lm, patience=options.max_iter))
+    kappa, phi = K[0], P[0]
+    for k in range(len(path)):
+        one = ccik.solve(robot, path[k], options=options, kappa0=kappa, phi0=phi)
+        assert np.array_equal(tracked.batch.kappa[k], one.kappa)
+        assert np.array_equal(tracked.batch.phi[k], one.phi)
+        assert tracked.batch.iterations[k] == one.iterations
+        kappa, phi = one.kappa, one.phi
 
 
 def test_tracking_recovers_after_a_jump_in_the_path() -> None:

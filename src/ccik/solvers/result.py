@@ -170,31 +170,6 @@ class BatchResult:
         """Fraction of targets solved."""
         return float(np.mean(self.success)) if len(self) else math.nan
 
-    @classmethod
-    def from_results(cls, results: list[IKResult], tols: tuple[float, ...]) -> BatchResult:
-        """The batch of one-target ``results`` (at least one; no history), in order;
-        ``tols`` the recorded tolerances of their ``first_hit`` mappings."""
-        first = results[0]
-
-        def column(name: str, dtype: type = np.float64) -> np.ndarray:
-            return frozen(np.array([getattr(r, name) for r in results], dtype=dtype))
-
-        def hits(name: str) -> np.ndarray:
-            return frozen(np.array([[-1 if getattr(r, name)[t] is None else getattr(r, name)[t]
-                                     for t in tols] for r in results], dtype=np.int64))
-
-        return cls(
-            method=first.method, criterion=first.criterion, tol=first.tol, tols=tols,
-            position_tol=first.position_tol, rotation_tol=first.rotation_tol,
-            kappa=column("kappa"), phi=column("phi"), lengths=column("lengths"),
-            success=column("success", np.bool_), status=column("status", np.int64),
-            iterations=column("iterations", np.int64), error=column("error"),
-            length_error=column("length_error"), position_error=column("position_error"),
-            rotation_error=column("rotation_error"), max_bending=column("max_bending"),
-            coiled=column("coiled", np.bool_), first_hit=hits("first_hit"),
-            pose_first_hit=hits("pose_first_hit"),
-            actuators=None if first.actuators is None else column("actuators"))
-
     def __getitem__(self, index: SupportsIndex) -> IKResult:
         """The :class:`IKResult` of target ``index``."""
         i = operator.index(index)

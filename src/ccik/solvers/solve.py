@@ -139,11 +139,12 @@ def batch_with_settings(robot: Robot, targets: ArrayLike, method: Method,
             solve_parallel(problem, settings, out, min(N, use * ITEMS_PER_THREAD))
         finally:
             numba.set_num_threads(previous)
-    return _batch_result(robot, method.name, opts, out, history)
+    return batch_result(robot, method.name, opts, out, history)
 
 
-def _batch_result(robot: Robot, method: str, opts: SolveOptions, out: Outputs,
-                  history: bool) -> BatchResult:
+def batch_result(robot: Robot, method: str, opts: SolveOptions, out: Outputs,
+                 history: bool) -> BatchResult:
+    """The frozen :class:`BatchResult` of the kernel's outputs ``out``."""
     n = robot.n_segments
     x = out.x
     kappa, phi, lengths = x[:, :n], x[:, n:2 * n], x[:, 2 * n:]

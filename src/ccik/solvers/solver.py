@@ -299,6 +299,12 @@ class Solver:
         self._x[2 * n:] = result.lengths
         self._has_answer = True
 
+    def _remember_configuration(self, x: np.ndarray) -> None:
+        """Make the configuration ``x`` (3n,) the answer the next :meth:`step` starts
+        from."""
+        self._x[:] = x
+        self._has_answer = True
+
     def _kernel(self, warm: bool) -> IKResult:
         code = self._call(warm)
         self._has_answer = True

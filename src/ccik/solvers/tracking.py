@@ -21,9 +21,11 @@ from numpy.typing import ArrayLike, NDArray
 from ccik.errors import ShapeError
 from ccik.solvers.options import LMOptions, SolveOptions
 from ccik.solvers.result import BatchResult, IKResult
+from ccik.solvers.status import Status
 from ccik.solvers.targets import as_targets
 
 if TYPE_CHECKING:
+    from ccik._kernels.solve_batch import Outputs
     from ccik.solvers.solver import Solver
 
 FALLBACK_SEEDS = 16
@@ -70,6 +72,9 @@ def track(solver: Solver, targets: ArrayLike, kappa0: ArrayLike | None,
           phi0: ArrayLike | None) -> TrackResult:
     """Solve ``targets`` (N, 4, 4) (or (N, 3) points for the position task) in order;
     the first from ``kappa0``, ``phi0`` (default straight)."""
+    from ccik._kernels import solve_flat as flat
+    from ccik._kernels.solve_batch import Outputs
+    from ccik.solvers.solve import batch_result
     from ccik.solvers.solver import Solver
 
     TD = as_targets(targets, "targets", solver.task, 3)
@@ -77,38 +82,68 @@ def track(solver: Solver, targets: ArrayLike, kappa0: ArrayLike | None,
         raise ShapeError(f"targets must be a non-empty path of shape (N, 4, 4); got shape "
                          f"{TD.shape}")
     opts = solver.options
-    no_restarts = opts.replace(lm=_no_restarts(opts))
-    warm = Solver(solver.robot, solver.method, no_restarts, secondary=solver.secondary)
+    warm = Solver(solver.robot, solver.method, opts.replace(lm=_no_restarts(opts)),
+                  secondary=solver.secondary)
     robot = solver.robot
-    lengths = robot.lengths
-    rng = np.random.default_rng(0)
     n = robot.n_segments
-    result = warm.solve(TD[0], kappa0, phi0)
-    start = warm._start  # the start as validated
-    previous = bending_vectors(start[:n], start[n:2 * n], lengths)
-    results: list[IKResult] = []
-    warm_ok: list[bool] = []
-    changes: list[float] = []
-    for k in range(TD.shape[0]):
-        if k > 0:
-            result = warm._step_result(TD[k])
-        ok = result.success
-        if not ok:
-            result = _nearest_solution(solver, TD[k], results[-1] if results else None,
-                                       result, previous, rng)
+    N = TD.shape[0]
+    T = len(opts.recorded_tols)
+    out = Outputs(np.empty((N, 3 * n)), np.empty((N, T), dtype=np.int64),
+                  np.empty((N, T), dtype=np.int64), np.empty((1, 0, 3 * n + 1)),
+                  np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64), np.empty((N, 4)))
+    warm_ok = np.empty(N, dtype=bool)
+    rng = np.random.default_rng(0)
+    warm._set_start(kappa0, phi0)
+    start = warm._start.copy()  # the start as validated
+    for k in range(N):
+        warm._put_target(TD[k])
+        code = warm._call(k > 0)
+        warm._has_answer = True
+        warm_ok[k] = code == Status.CONVERGED
+        if warm_ok[k] and solver.secondary is None:
+            out.x[k] = warm._x
+            out.first_hit[k] = warm._hits[:T]
+            out.pose_first_hit[k] = warm._hits[T:2 * T]
+            out.status[k] = code
+            out.iterations[k] = warm._ibuf[flat.I_ITERATIONS]
+            out.measures[k] = warm._measures
+            continue
+        result = warm._result(code)
+        if warm_ok[k]:
+            from ccik.solvers.redundancy import resolve
+
+            result = resolve(warm, result)
+        else:
+            last = out.x[k - 1] if k > 0 else start
+            result = _nearest_solution(solver, TD[k], last, result, rng)
             warm._remember(result)
-        w = bending_vectors(result.kappa, result.phi, result.lengths)
-        changes.append(float(np.linalg.norm(w - previous, axis=1).max()))
-        previous = w
-        results.append(result)
-        warm_ok.append(ok)
-    solver._remember(results[-1])
-    frozen_warm = np.array(warm_ok)
-    frozen_warm.flags.writeable = False
-    step_change = np.array(changes)
+        _store(out, k, result, opts.recorded_tols)
+    solver._remember_configuration(out.x[-1])
+    x = out.x
+    w = bending_vectors(x[:, :n], x[:, n:2 * n], x[:, 2 * n:])
+    w0 = bending_vectors(start[:n], start[n:2 * n], start[2 * n:])
+    steps = np.diff(np.concatenate([w0[None], w]), axis=0)
+    step_change = np.linalg.norm(steps, axis=2).max(axis=1)
     step_change.flags.writeable = False
-    return TrackResult(BatchResult.from_results(results, opts.recorded_tols), frozen_warm,
+    warm_ok.flags.writeable = False
+    return TrackResult(batch_result(robot, solver.method, opts, out, False), warm_ok,
                        step_change)
+
+
+def _store(out: Outputs, k: int, result: IKResult, tols: tuple[float, ...]) -> None:
+    """Row k of ``out`` from ``result``."""
+    n = result.kappa.shape[0]
+    out.x[k, :n] = result.kappa
+    out.x[k, n:2 * n] = result.phi
+    out.x[k, 2 * n:] = result.lengths
+    out.first_hit[k] = [-1 if result.first_hit[t] is None else result.first_hit[t]
+                        for t in tols]
+    out.pose_first_hit[k] = [-1 if result.pose_first_hit[t] is None
+                             else result.pose_first_hit[t] for t in tols]
+    out.status[k] = int(result.status)
+    out.iterations[k] = result.iterations
+    out.measures[k] = (result.error, result.length_error, result.position_error,
+                       result.rotation_error)
 
 
 def _no_restarts(opts: SolveOptions) -> LMOptions:
@@ -116,25 +151,22 @@ def _no_restarts(opts: SolveOptions) -> LMOptions:
     return replace(opts.lm, patience=opts.max_iter)
 
 
-def _nearest_solution(solver: Solver, target: np.ndarray, last: IKResult | None,
-                      failed: IKResult, previous: np.ndarray,
-                      rng: np.random.Generator) -> IKResult:
-    """The successful answer nearest ``previous`` (bending vectors (n, 2)) among solves
-    from the last answer (with restarts) and random starts; ``failed`` if none."""
+def _nearest_solution(solver: Solver, target: np.ndarray, last: np.ndarray,
+                      failed: IKResult, rng: np.random.Generator) -> IKResult:
+    """The successful answer nearest the configuration ``last`` (3n,) (in bending
+    vectors) among solves from it (with restarts) and random starts; ``failed`` if none."""
     n = solver.robot.n_segments
     L = solver.robot.lengths
     start_k = np.empty((FALLBACK_SEEDS + 1, n))
     start_p = np.empty((FALLBACK_SEEDS + 1, n))
-    if last is not None:
-        start_k[0], start_p[0] = last.kappa, last.phi
-    else:
-        start_k[0], start_p[0] = 0.0, 0.0
+    start_k[0], start_p[0] = last[:n], last[n:2 * n]
     start_k[1:] = rng.uniform(0.0, np.pi / 2, (FALLBACK_SEEDS, n)) / L
     start_p[1:] = rng.uniform(-np.pi, np.pi, (FALLBACK_SEEDS, n))
     batch = solver.solve_batch(np.repeat(target[None], FALLBACK_SEEDS + 1, axis=0),
                                start_k, start_p, threads=1)
     if not batch.success.any():
         return failed
+    previous = bending_vectors(last[:n], last[n:2 * n], last[2 * n:])
     w = bending_vectors(batch.kappa, batch.phi, batch.lengths)
     distance = np.linalg.norm(w - previous, axis=2).sum(axis=1)
     distance[~batch.success] = np.inf
