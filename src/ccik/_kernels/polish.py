@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from ccik._kernels.chain import chain_frames, chain_jacobian
+from ccik._kernels.limits import descent_direction
 from ccik._kernels.params import PARAM_LM_FLOOR, PARAM_LM_SCALE
 from ccik._kernels.se3 import error_twist
 from ccik._kernels.tasks import task_jacobian, task_measures
@@ -83,11 +84,7 @@ def _gradient(x, n, m, tasked, task, w_rot, w_pos, RD, pD, frames, M3, V, jac, o
     chain_jacobian(x, n, Rs, ps, cache, m, J, local, glob)
     if tasked:
         task_jacobian(task, w_rot, w_pos, Rs[n], ps[n], J, m)
-    for j in range(m):
-        acc = 0.0
-        for r in range(6):
-            acc += J[r, j] * V[r]
-        out[j] = acc
+    descent_direction(J, V, m, out)
 
 
 @njit(cache=True)

@@ -16,7 +16,6 @@ from ccik.solvers.methods import Method
 from ccik.solvers.options import SolveOptions, Task
 from ccik.solvers.result import COIL_ANGLE, BatchHistory, BatchResult, IKResult, frozen
 from ccik.solvers.status import Status
-from ccik.solvers.targets import as_targets
 
 DEFAULT_METHOD = "auto"
 
@@ -101,13 +100,13 @@ def start_configurations(robot: Robot, n_targets: int, uses_virtual_lengths: boo
     return x0
 
 
-def batch_with_settings(robot: Robot, targets: ArrayLike, method: Method,
+def batch_with_settings(robot: Robot, TD: np.ndarray, method: Method,
                         opts: SolveOptions, settings: Settings, kappa0: ArrayLike | None,
                         phi0: ArrayLike | None, history: bool,
                         threads: int | None) -> BatchResult:
-    """Check the targets and the run's arguments, run the kernel on every target with
-    ``settings`` (``opts.kernel_settings(robot, method)``), return the batch result."""
-    TD = as_targets(targets, "targets", opts.task, 3)
+    """Check the run's arguments, run the kernel on every target of ``TD`` (targets as
+    transforms, :func:`ccik.solvers.targets.as_targets`) with ``settings``
+    (``opts.kernel_settings(robot, method)``), return the batch result."""
     if TD.ndim != 3:
         raise ShapeError(f"targets must have shape (N, 4, 4){_POINT_SHAPES[opts.task][1]}; "
                          f"got shape {TD.shape}")

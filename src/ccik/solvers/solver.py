@@ -150,7 +150,7 @@ class Solver:
         x.flags.writeable = False
         n = self._n
         m = self._measures.tolist()
-        return Step(x[:n], x[n:2 * n], x[2 * n:], code == 0,
+        return Step(x[:n], x[n:2 * n], x[2 * n:], code == Status.CONVERGED,
                     self._ibuf.item(_flat.I_ITERATIONS), m[2], m[3])
 
     def _step_result(self, target: ArrayLike) -> IKResult:

@@ -74,6 +74,7 @@ def track(solver: Solver, targets: ArrayLike, kappa0: ArrayLike | None,
     the first from ``kappa0``, ``phi0`` (default straight)."""
     from ccik._kernels import solve_flat as flat
     from ccik._kernels.solve_batch import Outputs
+    from ccik.solvers.redundancy import resolve
     from ccik.solvers.solve import batch_result
     from ccik.solvers.solver import Solver
 
@@ -110,8 +111,6 @@ def track(solver: Solver, targets: ArrayLike, kappa0: ArrayLike | None,
             continue
         result = warm._result(code)
         if warm_ok[k]:
-            from ccik.solvers.redundancy import resolve
-
             result = resolve(warm, result)
         else:
             last = out.x[k - 1] if k > 0 else start
