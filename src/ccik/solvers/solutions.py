@@ -8,6 +8,12 @@ merges those whose bending vectors ``w_i = kappa_i l_i (cos phi_i, sin phi_i)`` 
 lengths) agree to :data:`SAME_SOLUTION` (so the two descriptions of an arc, and any plane
 of a straight segment, are one solution) and orders them by the sum of squared bending
 angles, least first.
+
+Where the task leaves the robot redundant (more unknowns than the task's equations: a
+position for n >= 2, a pose for n >= 4) the solutions form a continuum, and every seed
+finds its own point of it: the result is then a sample of that set (up to ``seeds``
+answers), not a list of isolated solutions. Use a secondary objective
+(:mod:`ccik.solvers.redundancy`) to pick one.
 """
 
 from __future__ import annotations
