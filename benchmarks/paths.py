@@ -1,8 +1,9 @@
 """ccik.Solver on paths: per-call latency, tracking continuity, least bending.
 
 Latency is wall time per call on one thread, Python overhead included, as a control
-loop sees it (p50 / p99 / max over the calls, after one warm-up call), side by side
-with the plain function on the same calls:
+loop sees it (p50 / p99 / max over the 1,000 calls of a pass, after one warm-up call;
+the median over 5 passes, with the passes' range, as the machine's load varies),
+side by side with the plain function on the same calls:
 
 - a warm-started tracking step (``Solver.step``) of a 3-segment robot (lengths 0.3,
   0.25, 0.2 m) along the documented path: FK of a straight line in joint space from
@@ -38,20 +39,27 @@ from ccik.bench.measure import study_targets
 from ccik.solvers.options import Task
 from ccik.solvers.tracking import bending_vectors
 
-
-def percentiles(times: list[float]) -> str:
-    p50, p99, top = np.percentile(np.array(times) * 1e6, [50, 99, 100])
-    return f"{p50:.1f} | {p99:.1f} | {top:.1f}"
+PASSES = 5
 
 
-def timed(calls: list[Callable[[], object]]) -> list[float]:
-    """Wall time of each call, after one warm-up call of the first."""
+def percentiles(times: np.ndarray) -> np.ndarray:
+    """``[p50, p99, max]`` [us] of wall times [s]."""
+    return np.percentile(times * 1e6, [50, 99, 100])
+
+
+def timed(calls: list[Callable[[], object]], before: Callable[[], object] | None = None
+          ) -> np.ndarray:
+    """Wall time of each call (``PASSES`` passes over them, ``before`` ahead of each pass,
+    after one warm-up call of the first): shape (PASSES, calls)."""
     calls[0]()
-    out = []
-    for call in calls:
-        start = time.perf_counter()
-        call()
-        out.append(time.perf_counter() - start)
+    out = np.empty((PASSES, len(calls)))
+    for p in range(PASSES):
+        if before is not None:
+            before()
+        for k, call in enumerate(calls):
+            start = time.perf_counter()
+            call()
+            out[p, k] = time.perf_counter() - start
     return out
 
 
@@ -63,20 +71,27 @@ def documented_path(robot: ccik.Robot) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 
 def latency() -> None:
-    print("| call | p50 [us] | p99 [us] | max [us] | baseline p50 / p99 / max [us] | "
-          "p50 ratio |")
+    print(f"Per call, median over {PASSES} passes of 1,000 calls (the passes' range in "
+          f"brackets):\n")
+    print("| call | p50 [us] | p99 [us] | max [us] | baseline p50 / p99 [us] | p50 ratio |")
     print("| --- | --- | --- | --- | --- | --- |")
     robot = ccik.Robot([0.3, 0.25, 0.2])
     path, K, P = documented_path(robot)
     solver = ccik.Solver(robot)
-    solver.solve(path[0], K[0], P[0])
-    steps = timed([partial(solver.step, T) for T in path])
+
+    def rewind() -> None:
+        solver.solve(path[0], K[0], P[0])
+
+    steps = timed([partial(solver.step, T) for T in path], rewind)
     previous = [ccik.solve(robot, path[0], kappa0=K[0], phi0=P[0])]
 
     def plain_step(T: np.ndarray) -> None:
         previous[0] = ccik.solve(robot, T, kappa0=previous[0].kappa, phi0=previous[0].phi)
 
-    plain = timed([partial(plain_step, T) for T in path])
+    def plain_rewind() -> None:
+        previous[0] = ccik.solve(robot, path[0], kappa0=K[0], phi0=P[0])
+
+    plain = timed([partial(plain_step, T) for T in path], plain_rewind)
     _row("Solver.step, 3 segments, documented path", steps, plain)
     four = ccik.Robot(np.full(4, 0.1))
     rng = np.random.default_rng(0)
@@ -88,18 +103,25 @@ def latency() -> None:
     _row("Solver.solve, 4 segments, cold typical targets", solves, plain_cold)
     kernel = min(_batch_time(four, targets) for _ in range(5))
     print(f"\n(the kernel alone, solve_batch on one thread: {kernel * 1e6:.1f} us per "
-          f"4-segment target)")
-    start = time.perf_counter()
-    tracked = solver.track(path, K[0], P[0])
-    total = time.perf_counter() - start
-    print(f"Solver.track of the documented path: {total / len(path) * 1e6:.1f} us per step "
-          f"(mean of {len(path)}), {tracked.success_rate:.1%} solved")
+          f"4-segment target, best of 5)")
+    totals = []
+    for _ in range(PASSES):
+        start = time.perf_counter()
+        tracked = solver.track(path, K[0], P[0])
+        totals.append(time.perf_counter() - start)
+    print(f"Solver.track of the documented path: {np.median(totals) / len(path) * 1e6:.1f} us "
+          f"per step (mean of {len(path)}, median of {PASSES} passes), "
+          f"{tracked.success_rate:.1%} solved")
 
 
-def _row(name: str, times: list[float], baseline: list[float]) -> None:
-    ratio = np.percentile(baseline, 50) / np.percentile(times, 50)
-    print(f"| {name} | {percentiles(times)} | {percentiles(baseline).replace(' | ', ' / ')} "
-          f"| {ratio:.1f}x faster |")
+def _row(name: str, times: np.ndarray, baseline: np.ndarray) -> None:
+    per_pass = np.array([percentiles(t) for t in times])  # (PASSES, 3)
+    base = np.median([percentiles(t) for t in baseline], axis=0)
+    mid = np.median(per_pass, axis=0)
+    cells = " | ".join(f"{m:.1f} [{lo:.1f}-{hi:.1f}]" for m, lo, hi in
+                       zip(mid, per_pass.min(axis=0), per_pass.max(axis=0), strict=True))
+    print(f"| {name} | {cells} | {base[0]:.1f} / {base[1]:.1f} | "
+          f"{base[0] / mid[0]:.1f}x faster |")
 
 
 def _batch_time(robot: ccik.Robot, targets: np.ndarray) -> float:

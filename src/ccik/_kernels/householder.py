@@ -5,7 +5,9 @@ stored as 6 Householder reflectors, R: 6 x 6 upper triangular). Then
 ``A = R^T Q^T`` and, when A has full row rank,
 
     A^+ V = Q R^-T V                       (minimum-norm solution)
-    A^T (A A^T + lambda^2 I)^-1 V = Q R z,  (R^T R + lambda^2 I) z = V
+
+and :func:`qr_of_damped_transpose` gives the QR of a stacked ``[A^T; lambda I]``, for the
+damped step when its normal equations cannot be trusted (:mod:`ccik._kernels.damped`).
 
 ``inverse_upper`` also gives the rigorous bound
 ``sigma_min(A) = sigma_min(R) >= 1 / |R^-1|_F`` used to certify that NumPy's
@@ -22,18 +24,59 @@ from numba import njit
 def qr_of_transpose(A, m, H, R, tau):
     """Householder QR of ``A[:, :m]^T``; reflector k is stored in ``H[k, k:m]``.
 
-    ``H`` (6, m) is overwritten (row j of H is column j of A^T), ``R`` (6, 6)
+    ``H`` (6, >= m) is overwritten (row j of H is column j of A^T), ``R`` (6, 6)
     receives the triangular factor, ``tau`` (6,) the reflector scales
     (``H_k = I - tau_k v_k v_k^T``; ``tau_k = 0`` for a zero column).
     """
     for j in range(6):
         for i in range(m):
             H[j, i] = A[j, i]
+    _factor(H, m, m, R, tau)
+
+
+@njit(cache=True)
+def qr_of_damped_transpose(A, m, damping, H, R, tau):
+    """The triangular factor ``R`` (6, 6) of the QR of ``[A[:, :m]^T; damping I]``, so
+    ``R^T R = A A^T + damping^2 I`` without forming ``A A^T``. ``H`` (6, >= m + 6) is
+    overwritten; the damping block's fill-in is banded, so reflector k spans rows
+    ``k .. m + k`` only."""
+    for j in range(6):
+        for i in range(m):
+            H[j, i] = A[j, i]
+        for i in range(6):
+            H[j, m + i] = damping if i == j else 0.0
+    _factor(H, m, m + 6, R, tau)
+
+
+@njit(cache=True)
+def apply_qt_damped(H, tau, dense, b):
+    """``b = Q^T b`` in place for the Q of :func:`qr_of_damped_transpose` with ``m =
+    dense`` (``b`` of length dense + 6)."""
+    for k in range(6):
+        t = tau[k]
+        if t == 0.0:
+            continue
+        end = dense + k + 1
+        acc = 0.0
+        for i in range(k, end):
+            acc += H[k, i] * b[i]
+        f = t * acc
+        for i in range(k, end):
+            b[i] -= f * H[k, i]
+
+
+@njit(cache=True)
+def _factor(H, dense, rows, R, tau):
+    """Householder QR of the (rows x 6) matrix stored transposed in ``H``: its first
+    ``dense`` rows are full, row ``dense + i`` of the rest is zero left of column i, so
+    reflector k spans rows ``k .. min(rows, dense + k + 1) - 1``."""
+    for j in range(6):
         for i in range(6):
             R[j, i] = 0.0
     for k in range(6):
+        end = min(rows, dense + k + 1)
         norm2 = 0.0
-        for i in range(k, m):
+        for i in range(k, end):
             norm2 += H[k, i] * H[k, i]
         if norm2 == 0.0:
             tau[k] = 0.0
@@ -50,10 +93,10 @@ def qr_of_transpose(A, m, H, R, tau):
         R[k, k] = alpha
         for j in range(k + 1, 6):
             acc = 0.0
-            for i in range(k, m):
+            for i in range(k, end):
                 acc += H[k, i] * H[j, i]
             f = t * acc
-            for i in range(k, m):
+            for i in range(k, end):
                 H[j, i] -= f * H[k, i]
             R[k, j] = H[j, k]
 
@@ -97,35 +140,6 @@ def inverse_upper(R, Rinv):
         for j in range(i, 6):
             total += Rinv[i, j] * Rinv[i, j]
     return math.sqrt(total)
-
-
-@njit(cache=True)
-def tikhonov_factor(R, damping, Rh, row):
-    """Upper-triangular ``Rh`` (6, 6) with ``Rh^T Rh = R^T R + damping^2 I``.
-
-    Givens rotations fold ``damping * I`` into ``R`` one row at a time, so
-    ``R^T R`` is never formed. ``row`` (6,) is scratch.
-    """
-    for i in range(6):
-        for j in range(6):
-            Rh[i, j] = R[i, j] if j >= i else 0.0
-    for k in range(6):
-        for j in range(6):
-            row[j] = 0.0
-        row[k] = damping
-        for j in range(k, 6):
-            b = row[j]
-            if b == 0.0:
-                continue
-            a = Rh[j, j]
-            r = math.hypot(a, b)
-            c = a / r
-            s = b / r
-            for q in range(j, 6):
-                u = Rh[j, q]
-                w = row[q]
-                Rh[j, q] = c * u + s * w
-                row[q] = c * w - s * u
 
 
 @njit(cache=True)

@@ -23,6 +23,17 @@ def _float_pointer(typingctx, address):
     return sig, codegen
 
 
+@intrinsic
+def _int_pointer(typingctx, address):
+    """The address (an integer) as an int64 pointer."""
+    sig = types.CPointer(types.int64)(types.uintp)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int64)))
+
+    return sig, codegen
+
+
 @njit(cache=True, inline="always")
 def address(buf):
     """The address of ``buf``'s first element (taken once: each ``buf.ctypes`` costs a
@@ -35,3 +46,9 @@ def view(base, at, shape):
     """``buf[at:at + prod(shape)].reshape(shape)`` for ``base = address(buf)``, without
     a reference to ``buf``."""
     return carray(_float_pointer(base + 8 * at), shape)
+
+
+@njit(cache=True, inline="always")
+def int_view(base, at, shape):
+    """:func:`view` of an int64 buffer."""
+    return carray(_int_pointer(base + 8 * at), shape)

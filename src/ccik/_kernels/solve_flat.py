@@ -6,13 +6,16 @@ target's inputs and outputs into one float64 buffer and one int64 buffer, laid o
 :func:`flat_offsets`, so a call unboxes two arrays; :func:`solve_flat` takes views of
 them and runs :func:`ccik._kernels.solver.solve_one`, the same code as every batch.
 
-Int buffer: ``[method, n, T, K, warm, status, iterations, first_hit (T),
+Int buffer: ``[method, n, T, K, start, status, iterations, first_hit (T),
 pose_first_hit (T)]``. Float buffer: ``[params, thresholds (T, 4), segments
 (n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), lengths (n), target
-(4, 4), start (3n), x (3n), measures (4), rigid tolerance, deviation (4), the
-solve's workspace]`` (:func:`ccik._kernels.workspace.workspace_size`). With
-``warm`` set the start is the previous answer ``x`` (a path's warm start without a copy
-in Python). A target that is not a finite rigid transform within the tolerance
+(4, 4), start (3n), x (3n), measures (5), rigid tolerance, deviation (4), the
+solve's workspace]`` (:func:`ccik._kernels.workspace.workspace_size`); the measures are
+``[e_V, length error, position error, rotation error, largest |kappa_i l_i|]``. The
+start mode says where the solve starts: :data:`START_GIVEN` the start in the buffer,
+:data:`START_STRAIGHT` straight (zero curvatures and planes, the start's lengths),
+:data:`START_WARM` the previous answer ``x`` (a path's warm start without a copy in
+Python). A target that is not a finite rigid transform within the tolerance
 (:func:`ccik._kernels.rigid_check.rigid_deviation`) is not solved: status
 :data:`NOT_RIGID`, and the caller explains it.
 """
@@ -22,6 +25,7 @@ from numba import njit
 from ccik._kernels.convergence import N_BOUNDS
 from ccik._kernels.limits import N_ACT, N_SEG
 from ccik._kernels.params import N_PARAMS, Settings
+from ccik._kernels.pointers import address, int_view, view
 from ccik._kernels.rigid_check import rigid_deviation
 from ccik._kernels.solver import solve_one
 
@@ -29,12 +33,16 @@ I_METHOD = 0
 I_N = 1
 I_T = 2
 I_K = 3
-I_WARM = 4
+I_START = 4
 I_STATUS = 5
 I_ITERATIONS = 6
 I_HITS = 7  # first_hit (T), then pose_first_hit (T)
 
 NOT_RIGID = -1
+
+START_GIVEN = 0
+START_STRAIGHT = 1
+START_WARM = 2
 
 
 @njit(cache=True)
@@ -53,7 +61,7 @@ def flat_offsets(n, T, K):
     start = target + 16
     x = start + 3 * n
     measures = x + 3 * n
-    check = measures + 4
+    check = measures + 5
     return (thresholds, segments, matrix, bounds, gram, lengths, target, start, x,
             measures, check, check + 5)
 
@@ -65,29 +73,39 @@ def solve_flat(fbuf, ibuf):
     n = ibuf[I_N]
     T = ibuf[I_T]
     K = ibuf[I_K]
-    th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, _ = flat_offsets(n, T, K)
-    deviation = fbuf[ck + 1:ck + 5].reshape((1, 4))
-    rigid_deviation(fbuf[tg:st].reshape((1, 4, 4)), deviation)
+    th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, ws = flat_offsets(n, T, K)
+    f = address(fbuf)  # views without references (pointers): ~20 ns saved per part
+    target = view(f, tg, (4, 4))
+    deviation = view(f, ck + 1, (1, 4))
+    rigid_deviation(view(f, tg, (1, 4, 4)), deviation)
     if deviation[0, 0] != 0.0 or max(deviation[0, 1], deviation[0, 2],
                                      deviation[0, 3]) > fbuf[ck]:
         ibuf[I_STATUS] = NOT_RIGID
         return
-    settings = Settings(ibuf[I_METHOD], fbuf[:th], fbuf[th:sg].reshape((T, N_BOUNDS)),
-                fbuf[sg:mx].reshape((n, N_SEG)), fbuf[mx:bd].reshape((K, 3 * n)),
-                fbuf[bd:gr].reshape((K, N_ACT)), fbuf[gr:ln].reshape((K, K)))
-    x = fbuf[xo:ms]
-    x0 = fbuf[st:xo]
-    if ibuf[I_WARM] != 0:
+    settings = Settings(ibuf[I_METHOD], view(f, 0, (th,)), view(f, th, (T, N_BOUNDS)),
+                        view(f, sg, (n, N_SEG)), view(f, mx, (K, 3 * n)),
+                        view(f, bd, (K, N_ACT)), view(f, gr, (K, K)))
+    x = view(f, xo, (3 * n,))
+    x0 = view(f, st, (3 * n,))
+    mode = ibuf[I_START]
+    if mode == START_WARM:
         for j in range(3 * n):
             x0[j] = x[j]
-    hits = ibuf[I_HITS:I_HITS + 2 * T]
-    history = fbuf[:0].reshape((0, 3 * n + 1))
+    elif mode == START_STRAIGHT:
+        for j in range(2 * n):
+            x0[j] = 0.0
+    i = address(ibuf)
+    history = view(f, 0, (0, 3 * n + 1))
     status, it, err, lerr, pos, rot = solve_one(
-        settings, fbuf[ln:tg], fbuf[tg:st].reshape((4, 4)), x0, x, hits[:T], hits[T:],
-        history, fbuf[ck + 5:])
+        settings, view(f, ln, (n,)), target, x0, x, int_view(i, I_HITS, (T,)),
+        int_view(i, I_HITS + T, (T,)), history, view(f, ws, (fbuf.shape[0] - ws,)))
     ibuf[I_STATUS] = status
     ibuf[I_ITERATIONS] = it
     fbuf[ms] = err
     fbuf[ms + 1] = lerr
     fbuf[ms + 2] = pos
     fbuf[ms + 3] = rot
+    bending = 0.0
+    for j in range(n):
+        bending = max(bending, abs(x[j] * x[2 * n + j]))
+    fbuf[ms + 4] = bending

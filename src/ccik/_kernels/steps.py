@@ -37,8 +37,9 @@ Otherwise the rank is decided by a Jacobi SVD of a 6 x 6 matrix:
   comes from a Householder QR of ``[I; C^T]``, never from forming
   ``I + C C^T`` (whose identity is lost when C is huge).
 
-DLS with lambda > 0 needs no rank decision: ``R^T R + lambda^2 I`` is
-factorised by Givens rotations without forming ``R^T R``.
+DLS with lambda > 0 needs no rank decision: its step comes from the normal equations
+``(A A^T + lambda^2 I) z = V`` where a bound certifies them, else from a QR of
+``[A^T; lambda I]`` (:mod:`ccik._kernels.damped`).
 
 Tall Jacobians (n <= 2): a thin SVD of A (or of J_a for VVL) directly.
 
@@ -53,13 +54,13 @@ import math
 
 from numba import njit
 
+from ccik._kernels.damped import damped_step
 from ccik._kernels.householder import (
     apply_q,
     inverse_upper,
     qr_of_transpose,
     solve_upper,
     solve_upper_transpose,
-    tikhonov_factor,
 )
 from ccik._kernels.jacobi_svd import (
     factor_rows,
@@ -131,25 +132,17 @@ def wide_step(method_is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, ws
     """Step of a method for a wide Jacobian (m = 2n >= 6); see the module doc.
 
     ``J`` (6, 2n or 3n) holds ``[A B]``. ``ws6`` is a tuple of scratch
-    ``(H (6, m), R, Rinv, Rh (6, 6), tau, w, z (6,), C6 (6, 1), W6 (6, 6))``;
+    ``(H (6, m), R, Rinv, Rh (6, 6), tau, w, z (6,), C6 (6, 1), W6 (6, 6), D (6, 12),
+    b (12,))``;
     ``wsv`` (VVL only) is scratch for :func:`reduced_vvl_step`. Writes ``dy``
     (m,) and, for VVL, ``dl`` (n,).
     Returns True if the certified QR solution was used.
     """
-    H, R, Rinv, Rh, tau, w, z, C6, W6 = ws6
-    qr_of_transpose(J, m, H, R, tau)
+    H, R, Rinv, Rh, tau, w, z, C6, W6, D, b = ws6
     if use_damping:
-        tikhonov_factor(R, damping, Rh, w)
-        solve_upper_transpose(Rh, V, w)
-        solve_upper(Rh, w, z)
-        for i in range(6):
-            acc = 0.0
-            for j in range(i, 6):
-                acc += R[i, j] * z[j]
-            w[i] = acc
-        apply_q(H, tau, m, w, dy)
+        damped_step(J, m, V, damping, H, R, tau, D, Rh, w, b, z, dy)
         return True
-
+    qr_of_transpose(J, m, H, R, tau)
     inv_f = inverse_upper(R, Rinv)
     cond = math.inf
     a2 = 0.0

@@ -104,7 +104,9 @@ def carve_workspace(method, n, free_lengths, n_actuators, buf):
     z6, at = _vec(buf, at, 6)
     C6, at = _mat(buf, at, 6, 1)
     W6, at = _mat(buf, at, 6, 6)
-    ws6 = (H, R6, Rinv6, Rh6, tau6, w6, z6, C6, W6)
+    D6, at = _mat(buf, at, 6, 12)
+    b12, at = _vec(buf, at, 12)
+    ws6 = (H, R6, Rinv6, Rh6, tau6, w6, z6, C6, W6, D6, b12)
     v0, at = _mat(buf, at, 6, 6 + nv)
     v1, at = _mat(buf, at, 6, 6 + nv)
     v2, at = _mat(buf, at, 6, 6)
@@ -186,7 +188,7 @@ def workspace_size(method, n, free_lengths, n_actuators):
     frames = 9 * (n + 1) + 3 * (n + 1) + n * N_CACHE + 9 + 3
     pose = 9 + 3 + 9 + 6
     jac = 6 * (3 * n if vvl else m) + 18 + 6
-    ws6 = 6 * mw + 3 * 36 + 3 * 6 + 6 + 36
+    ws6 = 6 * mw + 3 * 36 + 3 * 6 + 6 + 36 + 72 + 12
     wsv = 2 * 6 * (6 + nv) + 5 * 36 + 7 * 6 + 2 * nv
     tall = mt * mt + mt * 6 + 6 + mt * 6 + mt + mt * mt
     aug = pa * ma + ra * ra + ra * max(pa, ma) + ra + ra * pa + ra + ra * ma + pa + ma

@@ -93,11 +93,12 @@ class IKResult:
     or bellows (:meth:`ccik.Robot.actuator_lengths`), else None."""
 
     @classmethod
-    def trusted(cls, **fields: Any) -> IKResult:
-        """An IKResult of every field, built without the frozen ``__init__``'s per-field
-        ``object.__setattr__`` (a solver's hot path; the fields are already checked)."""
+    def trusted(cls, fields: dict[str, Any]) -> IKResult:
+        """An IKResult of every field (``fields`` becomes its ``__dict__``), built without
+        the frozen ``__init__``'s per-field ``object.__setattr__`` (a solver's hot path;
+        the fields are already checked)."""
         obj = object.__new__(cls)
-        obj.__dict__.update(fields)
+        object.__setattr__(obj, "__dict__", fields)
         return obj
 
 

@@ -10,9 +10,8 @@ every batch, so the answers are bitwise those of :func:`ccik.solve_batch`).
 
 from __future__ import annotations
 
-import operator
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -125,13 +124,16 @@ class Solver:
               phi0: ArrayLike | None = None, *, history: bool = False) -> IKResult:
         """Solve one target from ``kappa0``, ``phi0`` (n,) [1/length, rad] (default
         straight); as :func:`ccik.solve`, whose arguments and result it shares."""
-        if not isinstance(history, bool | np.bool_):
-            raise InputTypeError(f"history must be True or False; got {history!r}")
-        if history:
-            return self.solve_batch(self._one_target(target)[None], kappa0, phi0,
-                                    history=True)[0]
+        if history is not False:
+            if not isinstance(history, bool | np.bool_):
+                raise InputTypeError(f"history must be True or False; got {history!r}")
+            if history:
+                return self.solve_batch(self._one_target(target)[None], kappa0, phi0,
+                                        history=True)[0]
+        if kappa0 is None and phi0 is None:
+            return self._run(target, _flat.START_STRAIGHT)
         self._set_start(kappa0, phi0)
-        return self._run(target, warm=False)
+        return self._run(target, _flat.START_GIVEN)
 
     def step(self, target: ArrayLike) -> Step:
         """Solve one target warm-started from this solver's previous answer (straight
@@ -140,7 +142,7 @@ class Solver:
         the full :class:`ccik.IKResult`). lm restarts only if the warm start stalls;
         :meth:`track` solves a path known in advance without branch jumps."""
         self._put_target(target)
-        code = self._call(self._has_answer)
+        code = self._call(_flat.START_WARM if self._has_answer else _flat.START_GIVEN)
         self._has_answer = True
         if self._secondary is not None and code == Status.CONVERGED:
             from ccik.solvers.redundancy import resolve
@@ -155,7 +157,7 @@ class Solver:
 
     def _step_result(self, target: ArrayLike) -> IKResult:
         """:meth:`step` with the full result (paths: :mod:`ccik.solvers.tracking`)."""
-        return self._run(target, warm=self._has_answer)
+        return self._run(target, _flat.START_WARM if self._has_answer else _flat.START_GIVEN)
 
     def reset(self) -> None:
         """Forget the previous answer: the next :meth:`step` starts straight."""
@@ -224,7 +226,7 @@ class Solver:
         self._target = f[tg:st].reshape(4, 4)
         self._start = f[st:xo]
         self._x = f[xo:ms]
-        self._measures = f[ms:ms + 4]
+        self._measures = f[ms:ms + 5]
         self._hits = i[_flat.I_HITS:]
         self._n, self._T = n, T
         self._start_lengths = (opts.vvl.length_ratio if self._method.uses_virtual_lengths
@@ -232,10 +234,7 @@ class Solver:
         self._set_start(None, None)
         self._has_answer = False
         self._compiled = False
-        ptol, rtol = opts.success_tolerances(robot)
-        self._constant: dict[str, Any] = dict(
-            method=self._method.name, criterion=opts.criterion, tol=opts.tol,
-            position_tol=ptol, rotation_tol=rtol, history=None)
+        self._position_tol, self._rotation_tol = opts.success_tolerances(robot)
         self._tols = opts.recorded_tols
         self._hit_maps: dict[tuple[int, ...], Mapping[float, int | None]] = {}
         self._point = opts.task == "position"
@@ -274,9 +273,9 @@ class Solver:
                              f"(use solve_batch for several targets)")
         return TD
 
-    def _run(self, target: ArrayLike, warm: bool) -> IKResult:
+    def _run(self, target: ArrayLike, start: int) -> IKResult:
         self._put_target(target)
-        result = self._kernel(warm)
+        result = self._kernel(start)
         if self._secondary is not None and result.success:
             from ccik.solvers.redundancy import resolve
 
@@ -289,7 +288,7 @@ class Solver:
         self._start[:n] = kappa
         self._start[n:2 * n] = phi
         self._start[2 * n:] = self._start_lengths
-        return self._kernel(False)
+        return self._kernel(_flat.START_GIVEN)
 
     def _remember(self, result: IKResult) -> None:
         """Make ``result`` the answer the next :meth:`step` starts from."""
@@ -305,15 +304,17 @@ class Solver:
         self._x[:] = x
         self._has_answer = True
 
-    def _kernel(self, warm: bool) -> IKResult:
-        code = self._call(warm)
+    def _kernel(self, start: int) -> IKResult:
+        code = self._call(start)
         self._has_answer = True
         return self._result(code)
 
-    def _call(self, warm: bool) -> int:
-        """Run the kernel on the buffers; returns the status code."""
+    def _call(self, start: int) -> int:
+        """Run the kernel on the buffers from the start mode ``start``
+        (:data:`ccik._kernels.solve_flat.START_GIVEN` and the others); returns the
+        status code."""
         ibuf = self._ibuf
-        ibuf[_flat.I_WARM] = warm
+        ibuf[_flat.I_START] = start
         if not self._compiled:
             announce_compilation(_flat.solve_flat, "the IK solver")
             self._compiled = True
@@ -340,9 +341,7 @@ class Solver:
         x = self._x.copy()
         x.flags.writeable = False
         kappa, phi, lengths = x[:n], x[n:2 * n], x[2 * n:]
-        xs = x.tolist()
-        max_bending = max(map(abs, map(operator.mul, xs[:n], xs[2 * n:])))
-        m = self._measures.tolist()
+        error, length_error, position_error, rotation_error, bending = self._measures.tolist()
         hits = self._hits.tolist()
         T = self._T
         routing = self._robot.routing
@@ -350,15 +349,18 @@ class Solver:
         if routing is not None:
             actuators = routing.lengths(kappa, phi, lengths)
             actuators.flags.writeable = False
-        return IKResult.trusted(
-            kappa=kappa, phi=phi, lengths=lengths,
-            success=code == Status.CONVERGED, status=_STATUS[code],
-            iterations=self._ibuf.item(_flat.I_ITERATIONS), error=m[0],
-            length_error=m[1], position_error=m[2], rotation_error=m[3],
-            first_hit=self._hit_mapping(hits[:T]),
-            pose_first_hit=self._hit_mapping(hits[T:2 * T]),
-            max_bending=max_bending, coiled=max_bending > COIL_ANGLE,
-            actuators=actuators, **self._constant)
+        return IKResult.trusted({
+            "method": self._method.name, "kappa": kappa, "phi": phi, "lengths": lengths,
+            "success": code == Status.CONVERGED, "status": _STATUS[code],
+            "iterations": self._ibuf.item(_flat.I_ITERATIONS), "error": error,
+            "length_error": length_error, "position_error": position_error,
+            "rotation_error": rotation_error, "criterion": self._options.criterion,
+            "tol": self._options.tol, "position_tol": self._position_tol,
+            "rotation_tol": self._rotation_tol,
+            "first_hit": self._hit_mapping(hits[:T]),
+            "pose_first_hit": self._hit_mapping(hits[T:2 * T]),
+            "max_bending": bending, "coiled": bending > COIL_ANGLE, "history": None,
+            "actuators": actuators})
 
 
 _IDENTITY = np.eye(4)

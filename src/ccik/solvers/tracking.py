@@ -98,7 +98,7 @@ def track(solver: Solver, targets: ArrayLike, kappa0: ArrayLike | None,
     start = warm._start.copy()  # the start as validated
     for k in range(N):
         warm._put_target(TD[k])
-        code = warm._call(k > 0)
+        code = warm._call(flat.START_WARM if k > 0 else flat.START_GIVEN)
         warm._has_answer = True
         warm_ok[k] = code == Status.CONVERGED
         if warm_ok[k] and solver.secondary is None:
@@ -107,7 +107,7 @@ def track(solver: Solver, targets: ArrayLike, kappa0: ArrayLike | None,
             out.pose_first_hit[k] = warm._hits[T:2 * T]
             out.status[k] = code
             out.iterations[k] = warm._ibuf[flat.I_ITERATIONS]
-            out.measures[k] = warm._measures
+            out.measures[k] = warm._measures[:4]
             continue
         result = warm._result(code)
         if warm_ok[k]:
