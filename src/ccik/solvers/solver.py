@@ -149,7 +149,7 @@ class Solver:
 
             resolve(self, self._result(code))
         x = self._x.copy()
-        x.flags.writeable = False
+        x.setflags(write=False)
         n = self._n
         m = self._measures.tolist()
         return Step(x[:n], x[n:2 * n], x[2 * n:], code == Status.CONVERGED,
@@ -236,7 +236,8 @@ class Solver:
         self._compiled = False
         self._position_tol, self._rotation_tol = opts.success_tolerances(robot)
         self._tols = opts.recorded_tols
-        self._hit_maps: dict[tuple[int, ...], Mapping[float, int | None]] = {}
+        self._hit_maps: dict[tuple[int, ...], tuple[Mapping[float, int | None],
+                                                     Mapping[float, int | None]]] = {}
         self._point = opts.task == "position"
 
     def _set_start(self, kappa0: ArrayLike | None, phi0: ArrayLike | None) -> None:
@@ -325,25 +326,27 @@ class Solver:
             raise ShapeError("target must be a finite rigid transform")  # pragma: no cover
         return code
 
-    def _hit_mapping(self, row: list[int]) -> Mapping[float, int | None]:
-        """The read-only first-hit mapping of ``row``, shared between results (it is
-        immutable; a control loop meets few distinct rows)."""
-        key = tuple(row)
+    def _hit_mappings(self) -> tuple[Mapping[float, int | None], Mapping[float, int | None]]:
+        """The read-only first-hit mappings ``(first_hit, pose_first_hit)`` of the buffer,
+        shared between results (they are immutable; a control loop meets few distinct
+        rows)."""
+        key = tuple(self._hits.tolist())
         found = self._hit_maps.get(key)
         if found is None:
             if len(self._hit_maps) > 4096:
                 self._hit_maps.clear()
-            found = self._hit_maps[key] = hits_mapping(self._tols, row)
+            T = self._T
+            found = self._hit_maps[key] = (hits_mapping(self._tols, list(key[:T])),
+                                           hits_mapping(self._tols, list(key[T:])))
         return found
 
     def _result(self, code: int) -> IKResult:
         n = self._n
         x = self._x.copy()
-        x.flags.writeable = False
+        x.setflags(write=False)
         kappa, phi, lengths = x[:n], x[n:2 * n], x[2 * n:]
         error, length_error, position_error, rotation_error, bending = self._measures.tolist()
-        hits = self._hits.tolist()
-        T = self._T
+        first_hit, pose_first_hit = self._hit_mappings()
         routing = self._robot.routing
         actuators = None
         if routing is not None:
@@ -357,8 +360,7 @@ class Solver:
             "rotation_error": rotation_error, "criterion": self._options.criterion,
             "tol": self._options.tol, "position_tol": self._position_tol,
             "rotation_tol": self._rotation_tol,
-            "first_hit": self._hit_mapping(hits[:T]),
-            "pose_first_hit": self._hit_mapping(hits[T:2 * T]),
+            "first_hit": first_hit, "pose_first_hit": pose_first_hit,
             "max_bending": bending, "coiled": bending > COIL_ANGLE, "history": None,
             "actuators": actuators})
 
