@@ -146,14 +146,19 @@ def test_wilson_interval_published_values() -> None:
 
 def test_refuses_a_directory_of_another_protocol(tmp_path: Path) -> None:
     run_local(SMALL, tmp_path / "d", chunk=30)
-    before = {p: p.stat().st_mtime_ns for p in (tmp_path / "d").rglob("*")}
+
+    def data_files() -> dict[Path, int]:  # the lock file is not data
+        return {p: p.stat().st_mtime_ns for p in (tmp_path / "d").rglob("*")
+                if p.name != ".lock"}
+
+    before = data_files()
     with pytest.raises(ccik.ProtocolMismatchError,
                        match=r"\(options\.beta: stored 0\.5, requested 0\.3\)"):
         run_local(SMALL.replace(options=SMALL.options.replace(beta=0.3)), tmp_path / "d",
                   chunk=30)
     with pytest.raises(ccik.ProtocolMismatchError, match="chunk-size 30"):
         run_local(SMALL, tmp_path / "d", chunk=10)
-    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "d").rglob("*")} == before
+    assert data_files() == before
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("mine")
     with pytest.raises(ccik.ProtocolMismatchError, match="not empty"):

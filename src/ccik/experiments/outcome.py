@@ -12,7 +12,8 @@ import ccik
 
 @dataclass(frozen=True)
 class Outcome:
-    """Success of one method or variant on a set of targets (ccik's criterion)."""
+    """Success of one method or variant on a set of targets (ccik's criterion); NaN
+    throughout for no targets."""
 
     within_short: float
     """Solved within the short limit [%]."""
@@ -28,6 +29,8 @@ def outcome(batch: ccik.BatchResult, tol_index: int, limits: tuple[int, int]) ->
     """:class:`Outcome` of ``batch`` at the recorded tolerance ``tol_index`` within the
     (short, long) iteration ``limits``."""
     hits = batch.first_hit[:, tol_index]
+    if hits.size == 0:  # no targets (a partial study lacks them): nothing measured
+        return Outcome(math.nan, math.nan, math.nan, math.nan)
     ok_short = (hits >= 0) & (hits <= limits[0])
     ok_long = (hits >= 0) & (hits <= limits[1])
     med = float(np.median(hits[ok_long])) if ok_long.any() else math.nan

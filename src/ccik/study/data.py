@@ -66,6 +66,12 @@ class StudyData:
         return self.store.read(columns=COLUMNS)
 
     @cached_property
+    def missing(self) -> tuple[str, ...]:
+        """Names of the planned chunks that are absent or fail their checks (empty for a
+        complete study): what a report built from :attr:`table` lacks."""
+        return tuple(k.name for k in self.store.missing())
+
+    @cached_property
     def _runs(self) -> dict[tuple[int, str], Runs]:
         out = {}
         t = self.table

@@ -59,8 +59,14 @@ def run_study(protocol: Protocol, out: Path, executor: LocalExecutor | DaskExecu
                         MofNCompleteColumn(), TextColumn("trials"), _RateColumn(),
                         TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
                         console=console, disable=not show_progress)
-    with executor:  # connect first: a failure leaves the directory untouched
-        store.open()
+    def waiting() -> None:
+        console.print(f"ccik study: another run is writing {out}; waiting for it to finish "
+                      f"(its chunks are then reused)", markup=False, highlight=False)
+
+    with executor, store.locked(waiting):  # connect first: a failure leaves no protocol
+        note = store.open()
+        if note is not None:
+            console.print(f"ccik study: note: {note}", markup=False, highlight=False)
         store.clean_temporaries()
         keys = plan(protocol, chunk_trials)
         pending = [k for k in keys if not store.is_complete(k)]

@@ -2,20 +2,28 @@
 
 Layout::
 
-    DIR/protocol.json            the protocol, the chunk size, ccik's version
+    DIR/protocol.json            the protocol, the chunk size, the schema, ccik's version
     DIR/chunks/<chunk>.parquet   rows (trial, method) of one chunk
+    DIR/chunks/<chunk>.sha256    the SHA-256 of that file, written after it
+    DIR/.lock                    held by the run writing the directory
 
 Writes are atomic (a temporary file in the same directory, fsync, rename),
-so a killed run leaves only whole chunk files; a rerun skips the valid ones,
-recomputes missing or unreadable ones and never duplicates a row.
+so a killed run leaves only whole files. A chunk counts only if its file's SHA-256
+matches its ``.sha256`` and its footer names its chunk, protocol and row count: a
+rerun recomputes missing, truncated, corrupted (a flipped byte) or unreadable chunks,
+skips the valid ones and never duplicates a row; a report names the chunks it lacks.
+A second run on the same directory waits for the first (``.lock``), then finds its
+chunks done.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import uuid
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +37,11 @@ from ccik.study.schema import SCHEMA_VERSION
 
 PROTOCOL_FILE = "protocol.json"
 CHUNK_DIR = "chunks"
+LOCK_FILE = ".lock"
+CHECKSUM_SUFFIX = ".sha256"
 _TMP_PREFIX = ".tmp-"
+_RECORD_KEYS = {"protocol": dict, "chunk_trials": int, "schema_version": int,
+                "ccik_version": str}
 
 
 class ResultsStore:
@@ -50,62 +62,117 @@ class ResultsStore:
         return {"protocol": self.protocol.to_json(), "chunk_trials": self.chunk_trials,
                 "schema_version": SCHEMA_VERSION, "ccik_version": __version__}
 
-    def open(self) -> None:
+    def open(self) -> str | None:
         """Create the directory, or check that it holds this protocol's data.
 
         Raises :class:`ProtocolMismatchError` (nothing is touched) when the
-        directory holds results of another protocol or chunk size.
+        directory holds results of another protocol, chunk size or results schema, and
+        :class:`StudyError` when its ``protocol.json`` is not a ccik record. Returns a note
+        when the stored chunks were written by another ccik version (they are reused),
+        else None.
         """
         path = self.root / PROTOCOL_FILE
         if path.exists():
-            try:
-                stored = json.loads(path.read_text())
-            except (OSError, json.JSONDecodeError) as exc:
-                raise StudyError(f"{path} is unreadable ({exc}); move it away or choose "
-                                 "another --out") from exc
+            stored = load_record(path)
             mine = self._record()
-            if stored.get("protocol") != mine["protocol"]:
-                diff = _differences(stored.get("protocol", {}), mine["protocol"])
+            if stored["schema_version"] != mine["schema_version"]:
+                raise ProtocolMismatchError(
+                    f"{self.root} holds results of schema {stored['schema_version']} (ccik "
+                    f"{stored['ccik_version']}); this ccik writes schema "
+                    f"{mine['schema_version']}. Pass another --out directory, or use the ccik "
+                    f"that wrote it.")
+            if stored["protocol"] != mine["protocol"]:
+                diff = _differences(stored["protocol"], mine["protocol"])
                 raise ProtocolMismatchError(
                     f"{self.root} holds results of a different protocol ({diff}). Nothing was "
                     f"changed. To continue that study, rerun with its options; to start "
                     f"this one, pass another --out directory.")
-            if stored.get("chunk_trials") != self.chunk_trials:
+            if stored["chunk_trials"] != self.chunk_trials:
                 raise ProtocolMismatchError(
-                    f"{self.root} was written with --chunk-size {stored.get('chunk_trials')}; "
+                    f"{self.root} was written with --chunk-size {stored['chunk_trials']}; "
                     f"rerun with that chunk size, or pass another --out directory.")
-            return
-        if self.root.exists() and any(self.root.iterdir()):
-            raise ProtocolMismatchError(
-                f"{self.root} is not empty and holds no {PROTOCOL_FILE}; refusing to write "
-                "into it. Pass an empty or new --out directory.")
-        self.chunk_dir.mkdir(parents=True, exist_ok=True)
+            self.chunk_dir.mkdir(exist_ok=True)
+            if stored["ccik_version"] != mine["ccik_version"]:
+                return (f"{self.root} was started by ccik {stored['ccik_version']}; this is "
+                        f"ccik {mine['ccik_version']}: its finished chunks are reused as they "
+                        f"are, the missing ones solved by this version")
+            return None
+        leftovers = {CHUNK_DIR, LOCK_FILE}
+        for entry in self.root.iterdir():
+            if entry.name.startswith(_TMP_PREFIX):
+                continue
+            if entry.name not in leftovers or (entry.name == CHUNK_DIR and (
+                    not entry.is_dir() or any(entry.iterdir()))):
+                raise ProtocolMismatchError(
+                    f"{self.root} is not empty and holds no {PROTOCOL_FILE}; refusing to "
+                    "write into it. Pass an empty or new --out directory.")
         self._atomic_write_bytes(path, json.dumps(self._record(), indent=2).encode())
+        self.chunk_dir.mkdir(exist_ok=True)
+        return None
+
+    @contextlib.contextmanager
+    def locked(self, waiting: Callable[[], None] | None = None) -> Iterator[None]:
+        """Hold the directory's lock (creating the directory): a second run waits here
+        (``waiting`` is called first) until the first has finished."""
+        from filelock import FileLock, Timeout
+
+        prepare_directory(self.root)
+        lock = FileLock(str(self.root / LOCK_FILE))
+        try:
+            lock.acquire(timeout=0)
+        except Timeout:
+            if waiting is not None:
+                waiting()
+            lock.acquire()
+        try:
+            yield
+        finally:
+            lock.release()
 
     def chunk_path(self, key: ChunkKey) -> Path:
         return self.chunk_dir / f"{key.name}.parquet"
 
-    def is_complete(self, key: ChunkKey) -> bool:
-        """Whether the chunk's file exists, is readable and holds exactly its rows."""
-        path = self.chunk_path(key)
-        if not path.exists():
-            return False
+    def checksum_path(self, key: ChunkKey) -> Path:
+        return self.chunk_dir / f"{key.name}{CHECKSUM_SUFFIX}"
+
+    def _verified(self, key: ChunkKey) -> bytes | None:
+        """The chunk file's bytes if its SHA-256 matches its checksum file and its footer
+        names this chunk, protocol and row count; else None."""
         try:
-            meta = pq.read_metadata(path)
-        except (OSError, pa.ArrowInvalid):
-            return False
+            data = self.chunk_path(key).read_bytes()
+            expected = self.checksum_path(key).read_text().strip()
+        except (OSError, UnicodeDecodeError):
+            return None
+        if hashlib.sha256(data).hexdigest() != expected:
+            return None
+        try:
+            meta = pq.read_metadata(pa.BufferReader(data))
+        except (OSError, pa.ArrowException, ValueError):
+            return None
         kv = meta.metadata or {}
         expected_rows = key.trials * len(self.protocol.methods)
-        return (meta.num_rows == expected_rows
-                and kv.get(b"ccik.chunk") == key.name.encode()
-                and kv.get(b"ccik.protocol") == _protocol_tag(self.protocol))
+        if (meta.num_rows != expected_rows or kv.get(b"ccik.chunk") != key.name.encode()
+                or kv.get(b"ccik.protocol") != _protocol_tag(self.protocol)):
+            return None
+        return data
+
+    def is_complete(self, key: ChunkKey) -> bool:
+        """Whether the chunk's file holds exactly its rows, unaltered since written."""
+        return self._verified(key) is not None
+
+    def missing(self) -> list[ChunkKey]:
+        """The chunks of the plan that are absent or fail their checks."""
+        from ccik.study.chunks import plan
+
+        return [k for k in plan(self.protocol, self.chunk_trials) if not self.is_complete(k)]
 
     def clean_temporaries(self) -> None:
         """Remove temporary files left by an interrupted run."""
-        if self.chunk_dir.exists():
-            for tmp in self.chunk_dir.glob(f"{_TMP_PREFIX}*"):
-                with contextlib.suppress(OSError):
-                    tmp.unlink()
+        for folder in (self.root, self.chunk_dir):
+            if folder.is_dir():
+                for tmp in folder.glob(f"{_TMP_PREFIX}*"):
+                    with contextlib.suppress(OSError):
+                        tmp.unlink()
 
     def write_chunk(self, key: ChunkKey, table: pa.Table) -> None:
         """Write the chunk's rows atomically (replacing an incomplete file)."""
@@ -117,36 +184,91 @@ class ResultsStore:
         meta[b"ccik.chunk"] = key.name.encode()
         meta[b"ccik.protocol"] = _protocol_tag(self.protocol)
         table = table.replace_schema_metadata(meta)
-        final = self.chunk_path(key)
-        tmp = final.with_name(f"{_TMP_PREFIX}{final.stem}-{uuid.uuid4().hex}.parquet")
-        try:
-            with open(tmp, "wb") as fh:
-                pq.write_table(table, fh, compression="zstd")
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, final)
-            _fsync_dir(self.chunk_dir)
-        finally:
-            with contextlib.suppress(FileNotFoundError):
-                tmp.unlink()
+        sink = pa.BufferOutputStream()
+        pq.write_table(table, sink, compression="zstd")
+        data = sink.getvalue().to_pybytes()
+        with contextlib.suppress(FileNotFoundError):  # a stale checksum never vouches
+            self.checksum_path(key).unlink()
+        self._atomic_write_bytes(self.chunk_path(key), data)
+        self._atomic_write_bytes(self.checksum_path(key),
+                                 hashlib.sha256(data).hexdigest().encode())
+        _fsync_dir(self.chunk_dir)
 
     def read(self, columns: list[str] | None = None) -> pa.Table:
-        """All stored rows (complete chunks only), in chunk order."""
+        """All stored rows of the chunks that pass their checks (:meth:`missing` names the
+        others), in chunk order."""
         from ccik.study.chunks import plan
 
-        tables = [pq.read_table(self.chunk_path(k), columns=columns)
-                  for k in plan(self.protocol, self.chunk_trials) if self.is_complete(k)]
+        tables = []
+        for key in plan(self.protocol, self.chunk_trials):
+            data = self._verified(key)
+            if data is None:
+                continue
+            try:
+                tables.append(pq.read_table(pa.BufferReader(data), columns=columns))
+            except (OSError, pa.ArrowException, ValueError):
+                continue
         if not tables:
             raise StudyError(f"{self.root} holds no complete chunk yet")
         return pa.concat_tables(tables)
 
     def _atomic_write_bytes(self, path: Path, data: bytes) -> None:
         tmp = path.with_name(f"{_TMP_PREFIX}{path.name}-{uuid.uuid4().hex}")
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        try:
+            with open(tmp, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise StudyError(f"cannot write {path} ({exc.strerror or exc}); check that the "
+                             f"directory is writable and the disk not full") from exc
+        finally:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+
+def prepare_directory(root: Path) -> None:
+    """Create the results directory ``root`` (and its parents), or say in one line why it
+    cannot be one."""
+    if root.is_symlink() and not root.exists():
+        raise StudyError(f"--out {root} is a dangling symbolic link (to "
+                         f"{os.readlink(root)}); remove it or pass another directory")
+    if root.exists() and not root.is_dir():
+        raise StudyError(f"--out {root} exists and is not a directory; pass a directory")
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise StudyError(f"cannot create the results directory {root} ({exc.strerror or exc}); "
+                         f"pass a directory you can write to") from exc
+    if not os.access(root, os.W_OK | os.X_OK):
+        raise StudyError(f"the results directory {root} is not writable; pass a directory you "
+                         f"can write to, or make it writable")
+
+
+def load_record(path: Path) -> dict[str, Any]:
+    """``protocol.json``'s record, checked: a JSON object with the protocol (an object),
+    the chunk size, the schema version (integers) and ccik's version (a string)."""
+    try:
+        stored = json.loads(path.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise StudyError(f"{path} is unreadable ({exc}); move it away or choose another "
+                         f"--out") from exc
+    problems = []
+    if not isinstance(stored, dict):
+        problems.append(f"a JSON {type(stored).__name__}")
+    else:
+        for name, kind in _RECORD_KEYS.items():
+            if name not in stored:
+                problems.append(f"no {name!r}")
+            elif not isinstance(stored[name], kind) or isinstance(stored[name], bool):
+                problems.append(f"{name!r} is {stored[name]!r}")
+    if problems:
+        raise StudyError(f"{path} is not a ccik protocol record (expected an object with "
+                         f"{', '.join(_RECORD_KEYS)}; got {'; '.join(problems)}); move it "
+                         f"away or choose another --out")
+    record: dict[str, Any] = stored
+    return record
 
 
 def open_existing(root: Path) -> ResultsStore:
@@ -154,9 +276,18 @@ def open_existing(root: Path) -> ResultsStore:
     path = Path(root) / PROTOCOL_FILE
     if not path.exists():
         raise StudyError(f"{root} is not a ccik results directory (no {PROTOCOL_FILE})")
-    stored = json.loads(path.read_text())
-    return ResultsStore(Path(root), Protocol.from_json(stored["protocol"]),
-                        int(stored["chunk_trials"]))
+    stored = load_record(path)
+    if stored["schema_version"] != SCHEMA_VERSION:
+        raise ProtocolMismatchError(
+            f"{root} holds results of schema {stored['schema_version']} (ccik "
+            f"{stored['ccik_version']}); this ccik reads schema {SCHEMA_VERSION}: use the "
+            f"ccik that wrote it")
+    try:
+        protocol = Protocol.from_json(stored["protocol"])
+    except (TypeError, ValueError, KeyError) as exc:
+        raise StudyError(f"{path} holds a protocol this ccik cannot read ({exc}); move it "
+                         f"away or choose another directory") from exc
+    return ResultsStore(Path(root), protocol, stored["chunk_trials"])
 
 
 def _protocol_tag(protocol: Protocol) -> bytes:

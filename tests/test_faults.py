@@ -1,0 +1,218 @@
+"""Fault injection on a results directory: stored data cannot rot silently, and every fault a
+user can cause is a one-line ``ccik`` error (exit status 2, no traceback).
+
+Each corrupted directory is compared with a clean run of the same protocol: a rerun must
+recompute exactly the damaged chunks and end with bitwise the clean rows; a report of a
+damaged directory must say which chunks it lacks.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ccik
+from ccik.cli.main import main as ccik_main
+from ccik.report.writer import write_report
+from ccik.study.executors import LocalExecutor
+from ccik.study.protocol import Protocol
+from ccik.study.runner import run_study
+from ccik.study.storage import ResultsStore
+from tests.study_helpers import assert_same_rows, stored_rows
+
+SMALL = Protocol(segments=(2, 3), methods=("jacobian", "lm"), groups=2, trials=20,
+                 iteration_limits=(30, 100),
+                 options=ccik.SolveOptions.paper(max_iter=100, tol=1e-8, tols=(1e-4,)))
+CHUNK = 10  # 8 chunks
+
+
+def run(out: Path) -> int:
+    """Run SMALL into ``out``; returns the number of chunks it solved."""
+    result = run_study(SMALL, out, LocalExecutor(), CHUNK, show_progress=False)
+    return result.chunks - result.skipped
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("clean") / "study"
+    assert run(root) == 8
+    return root
+
+
+def copy_of(clean: Path, tmp_path: Path) -> Path:
+    root = tmp_path / "study"
+    shutil.copytree(clean, root)
+    return root
+
+
+def chunk_files(root: Path) -> list[Path]:
+    return sorted((root / "chunks").glob("*.parquet"))
+
+
+def test_every_single_byte_flip_is_detected_and_recomputed(clean: Path, tmp_path: Path) -> None:
+    reference = stored_rows(clean)
+    rng = np.random.default_rng(0)
+    for trial in range(12):
+        root = copy_of(clean, tmp_path / str(trial))
+        files = chunk_files(root)
+        target = files[rng.integers(len(files))]
+        data = bytearray(target.read_bytes())
+        at = int(rng.integers(len(data)))
+        data[at] ^= 1 << int(rng.integers(8))
+        target.write_bytes(bytes(data))
+        assert run(root) == 1, (target.name, at)
+        assert_same_rows(stored_rows(root), reference)
+
+
+def test_zeroed_truncated_or_swapped_chunks_are_recomputed(clean: Path, tmp_path: Path) -> None:
+    root = copy_of(clean, tmp_path)
+    files = chunk_files(root)
+    data = bytearray(files[0].read_bytes())
+    data[len(data) // 3: len(data) // 3 + 64] = bytes(64)  # zstd cannot decompress this
+    files[0].write_bytes(bytes(data))
+    files[1].write_bytes(files[1].read_bytes()[:-40])  # truncated footer
+    a, b = files[2].read_bytes(), files[3].read_bytes()  # swapped contents
+    files[2].write_bytes(b)
+    files[3].write_bytes(a)
+    (root / "chunks" / f"{files[4].stem}.sha256").write_text("0" * 64)  # a wrong checksum
+    (root / "chunks" / f"{files[5].stem}.sha256").unlink()  # killed before its checksum
+    assert run(root) == 6
+    assert_same_rows(stored_rows(root), stored_rows(clean))
+
+
+def test_report_of_a_partial_directory_names_what_is_missing(clean: Path, tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]
+                                                              ) -> None:
+    root = copy_of(clean, tmp_path)
+    files = chunk_files(root)
+    files[0].unlink()
+    data = bytearray(files[1].read_bytes())
+    data[200] ^= 0xFF
+    files[1].write_bytes(bytes(data))
+    text = write_report(root, figures=False).read_text()
+    assert f"**Partial results: 2 of 8 chunks are missing or failed their checksum** " \
+           f"({files[0].stem}, {files[1].stem})" in text
+    assert f"{6 * CHUNK * 2:,} IK solves stored" in text  # 6 chunks of 10 trials, 2 methods
+    assert ccik_main(["report", str(root), "--no-figures"]) == 0
+    assert "warning: partial results, 2 chunk(s)" in capsys.readouterr().err
+    complete = write_report(clean, figures=False).read_text()
+    assert "Partial" not in complete
+
+
+MALFORMED = [b"[]", b"null", b'"a string"', b'{"protocol": null}', b"\x00\xff\xfe binary",
+             b"{}", b'{"protocol": {}, "chunk_trials": "10", "schema_version": 3, '
+                    b'"ccik_version": "0"}']
+
+
+@pytest.mark.parametrize("content", MALFORMED)
+def test_malformed_protocol_json_is_a_one_line_error(content: bytes, clean: Path,
+                                                     tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]
+                                                     ) -> None:
+    root = copy_of(clean, tmp_path)
+    (root / "protocol.json").write_bytes(content)
+    for argv in (["study", "--out", str(root), "--segments", "2", "--no-report",
+                  "--no-progress"], ["report", str(root)]):
+        assert ccik_main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1, err
+        assert "is not a ccik protocol record" in err[0] or "is unreadable" in err[0], err
+
+
+def test_another_schema_is_refused_another_version_is_said(clean: Path, tmp_path: Path) -> None:
+    import json
+
+    root = copy_of(clean, tmp_path)
+    record = json.loads((root / "protocol.json").read_text())
+    (root / "protocol.json").write_text(json.dumps({**record, "schema_version": 999}))
+    with pytest.raises(ccik.ProtocolMismatchError, match="schema 999"):
+        run(root)
+    with pytest.raises(ccik.ProtocolMismatchError, match="schema 999"):
+        write_report(root, figures=False)
+    (root / "protocol.json").write_text(json.dumps({**record, "ccik_version": "0.0.1"}))
+    note = ResultsStore(root, SMALL, CHUNK).open()
+    assert note is not None
+    assert "started by ccik 0.0.1" in note
+    assert run(root) == 0  # reused, and said (the CLI prints the note)
+
+
+def test_leftovers_of_a_killed_run_are_cleaned_or_accepted(clean: Path, tmp_path: Path) -> None:
+    root = copy_of(clean, tmp_path)
+    (root / ".tmp-protocol.json-0123").write_text("{")
+    (root / "chunks" / ".tmp-n2-g0-t0-10.parquet-4567").write_bytes(b"partial")
+    assert run(root) == 0
+    assert not list(root.rglob(".tmp-*"))
+    # killed after creating chunks/ but before protocol.json (older versions' order)
+    fresh = tmp_path / "fresh"
+    (fresh / "chunks").mkdir(parents=True)
+    (fresh / ".tmp-protocol.json-89ab").write_text("{")
+    assert run(fresh) == 8
+    assert_same_rows(stored_rows(fresh), stored_rows(clean))
+
+
+def test_file_system_faults_are_one_line_errors(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    dangling = tmp_path / "dangling"
+    dangling.symlink_to(tmp_path / "nowhere")
+    cases = {a_file: "is not a directory", Path("/dev/null"): "is not a directory",
+             a_file / "sub": "cannot create the results directory",
+             dangling: "dangling symbolic link",
+             Path("/proc/ccik-cannot-be-here"): "cannot create the results directory"}
+    if os.geteuid() != 0:  # permissions do not bind root
+        locked = tmp_path / "read-only"
+        locked.mkdir()
+        locked.chmod(0o500)
+        cases[locked / "study"] = "cannot create the results directory"
+    for out, message in cases.items():
+        code = ccik_main(["study", "--out", str(out), "--segments", "2", "--trials", "10",
+                          "--no-report", "--no-progress"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2, (out, err)
+        assert len(err) == 1, (out, err)
+        assert message in err[0], (out, err)
+
+
+def _study(out: Path) -> list[str]:
+    return [sys.executable, "-m", "ccik.cli.main", "study", "--out", str(out), "--segments",
+            "4", "--methods", "lm", "--trials", "400", "--chunk-size", "50", "--no-report",
+            "--no-progress"]
+
+
+def _solved(output: str) -> int:
+    return int(output.split(" chunk(s) solved")[0].split()[-1])
+
+
+@pytest.mark.slow
+def test_a_second_run_waits_for_the_lock_then_reuses(tmp_path: Path) -> None:
+    from filelock import FileLock
+
+    root = tmp_path / "shared"
+    root.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    with FileLock(str(root / ".lock")):  # a run in progress
+        waiting = subprocess.Popen(_study(root), stdout=subprocess.PIPE,
+                                   stderr=subprocess.STDOUT, text=True, env=env)
+        time.sleep(4.0)
+        assert waiting.poll() is None  # still waiting
+        assert not list(root.rglob("*.parquet"))
+        assert not (root / "protocol.json").exists()
+    output = waiting.communicate(timeout=300)[0]
+    assert waiting.returncode == 0, output
+    assert "another run is writing" in output, output
+    assert _solved(output) == 8, output
+    # two at once: one solves everything, the other nothing, and the rows are one run's
+    both = [subprocess.Popen(_study(tmp_path / "both"), stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True, env=env) for _ in range(2)]
+    outputs = [p.communicate(timeout=300)[0] for p in both]
+    assert [p.returncode for p in both] == [0, 0], outputs
+    assert sorted(_solved(out) for out in outputs) == [0, 8], outputs
+    assert_same_rows(stored_rows(tmp_path / "both"), stored_rows(root))
