@@ -216,3 +216,72 @@ def test_a_second_run_waits_for_the_lock_then_reuses(tmp_path: Path) -> None:
     assert [p.returncode for p in both] == [0, 0], outputs
     assert sorted(_solved(out) for out in outputs) == [0, 8], outputs
     assert_same_rows(stored_rows(tmp_path / "both"), stored_rows(root))
+
+
+# -- errors a user can cause ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize("lengths", [["1", "2"], [True, True], np.array(["0.1", "0.2"]),
+                                     np.array([1.0, True], dtype=object)])
+def test_robot_lengths_must_be_numbers(lengths: object) -> None:
+    with pytest.raises(ccik.InputTypeError, match="must be an array of real numbers"):
+        ccik.Robot(lengths)  # type: ignore[arg-type]
+
+
+def test_flags_must_be_booleans() -> None:
+    robot = ccik.Robot([1.0, 1.0])
+    with pytest.raises(ccik.InputTypeError, match="wrt_lengths must be True or False"):
+        robot.jacobian([0.1, 0.1], [0.0, 0.0], wrt_lengths="yes")  # type: ignore[arg-type]
+
+
+def test_iterations_and_history_are_bounded() -> None:
+    with pytest.raises(ccik.InvalidOptionError, match="max_iter must be <= 1000000"):
+        ccik.SolveOptions(max_iter=10**9)
+    robot = ccik.Robot(np.ones(7))
+    targets = np.broadcast_to(np.eye(4), (100_000, 4, 4))
+    with pytest.raises(ccik.InvalidOptionError, match=r"needs [\d,.]+ GiB"):
+        ccik.solve_batch(robot, targets, options=ccik.SolveOptions(max_iter=10**6),
+                         history=True)
+
+
+def test_status_prints_its_name() -> None:
+    res = ccik.solve(ccik.Robot([1.0, 1.0]), np.eye(4))
+    assert str(res.status) == "CONVERGED"
+    assert f"{res.status}" == "CONVERGED"
+    assert res.physical
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--segments", "128"], "segments entry must be <= 127"),
+    (["--threads", "0"], "threads must be >= 1"),
+    (["--groups", "40000"], "groups must be <= 32767"),
+])
+def test_study_options_are_refused_before_anything_is_written(
+        argv: list[str], message: str, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "never"
+    assert ccik_main(["study", "--out", str(out), "--trials", "1", "--no-report",
+                      "--no-progress", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert message in err[0], err
+    assert not out.exists()
+
+
+def test_gif_into_a_missing_directory_is_refused_at_once(tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]
+                                                        ) -> None:
+    assert ccik_main(["demo", "--gif", str(tmp_path / "missing" / "run.gif")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("segments", [(1,), (2,), (3,)])
+def test_claims_that_the_data_cannot_test_say_so(segments: tuple[int, ...],
+                                                  tmp_path: Path) -> None:
+    protocol = Protocol(segments=segments, groups=1, trials=12, iteration_limits=(30, 100),
+                        options=ccik.SolveOptions.paper(max_iter=100, tol=1e-8, tols=(1e-4,)))
+    run_study(protocol, tmp_path / "s", LocalExecutor(), 12, show_progress=False)
+    text = write_report(tmp_path / "s", figures=False).read_text()
+    assert "not testable" in text
+    if segments != (3,):
+        assert "a trend needs two" in text

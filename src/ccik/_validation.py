@@ -23,15 +23,28 @@ RIGID_TOLERANCE = 1e-9
 
 
 def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
-    """``value`` as a float64 array (a copy), or :class:`InputTypeError`."""
+    """``value`` as a float64 array (a copy), or :class:`InputTypeError`; strings and
+    booleans are refused (NumPy would convert ``"1"`` and ``True`` to numbers)."""
     try:
-        arr = np.array(value, dtype=np.float64, copy=True)
+        src = np.asarray(value)
+        kind = src.dtype.kind
+        if kind == "O":
+            odd = [v for v in src.ravel().tolist()
+                   if isinstance(v, str | bytes | bool | np.bool_)]
+            kind = "U" if odd and isinstance(odd[0], str | bytes) else "b" if odd else kind
+        if kind in "USb":
+            what = "booleans" if kind == "b" else "strings"
+            raise InputTypeError(f"{name} must be an array of real numbers; got {what} "
+                                 f"({_preview(value)})")
+        if kind == "c":
+            raise InputTypeError(f"{name} must be real; got a complex array")
+        arr = np.array(src, dtype=np.float64, copy=True)
+    except InputTypeError:
+        raise
     except (TypeError, ValueError) as exc:
         raise InputTypeError(
             f"{name} must be an array of real numbers; got {type(value).__name__} "
             f"({_preview(value)})") from exc
-    if np.iscomplexobj(np.asarray(value)):
-        raise InputTypeError(f"{name} must be real; got a complex array")
     return arr
 
 
@@ -56,13 +69,13 @@ def segment_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
     return arr
 
 
-def positive_lengths(value: ArrayLike, name: str) -> NDArray[np.float64]:
-    """Check that finite lengths are all > 0."""
+def positive_lengths(value: ArrayLike, name: str, hint: str = "") -> NDArray[np.float64]:
+    """Check that finite lengths are all > 0 (``hint`` ends the message)."""
     arr = as_float_array(value, name)
     check_finite(arr, name)
     if np.any(arr <= 0.0):
         bad = arr[arr <= 0.0].ravel()[0]
-        raise InvalidLengthError(f"{name} must all be > 0; got {bad}")
+        raise InvalidLengthError(f"{name} must all be > 0; got {bad}{hint}")
     return arr
 
 
@@ -114,12 +127,15 @@ def real_option(value: Any, name: str, *, low: float | None = None,
     return v
 
 
-def int_option(value: Any, name: str, *, low: int) -> int:
-    """An integer option >= ``low``."""
+def int_option(value: Any, name: str, *, low: int, high: int | None = None,
+               why: str = "") -> int:
+    """An integer option >= ``low`` (and <= ``high``, for the reason ``why``)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise InputTypeError(f"{name} must be an integer; got {value!r}")
     if int(value) < low:
         raise InvalidOptionError(f"{name} must be >= {low}; got {value!r}")
+    if high is not None and int(value) > high:
+        raise InvalidOptionError(f"{name} must be <= {high}{why}; got {value!r}")
     return int(value)
 
 

@@ -9,7 +9,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from ccik._jit import announce_compilation
 from ccik._kernels import kinematics_batch
-from ccik._validation import as_float_array, int_option, positive_lengths, segment_array
+from ccik._validation import (
+    as_float_array,
+    bool_option,
+    int_option,
+    positive_lengths,
+    segment_array,
+)
 from ccik.actuators.routing import BoundRouting, Routing, as_routing, routing_from_dict
 from ccik.errors import InvalidOptionError, ShapeError
 from ccik.limits import SegmentLimits, kernel_arrays
@@ -240,7 +246,9 @@ class Robot:
         else:
             ell = segment_array(lengths, "lengths", n)
             if positive:
-                positive_lengths(ell, "lengths")
+                positive_lengths(ell, "lengths", " (a failed vvl run can end with virtual "
+                                 "lengths <= 0, which are not a robot's: see "
+                                 "IKResult.physical)")
         try:
             k, p, ell = np.broadcast_arrays(k, p, ell)
         except ValueError as exc:
@@ -280,7 +288,7 @@ class Robot:
         """
         x, lead = self._flat(kappa, phi, lengths)
         n = self.n_segments
-        cols = 3 * n if wrt_lengths else 2 * n
+        cols = 3 * n if bool_option(wrt_lengths, "wrt_lengths") else 2 * n
         out = np.empty((x.shape[0], 6, cols))
         announce_compilation(kinematics_batch.jacobian_batch, "the Jacobian")
         kinematics_batch.jacobian_batch(x, n, cols, out)

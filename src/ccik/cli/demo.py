@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -125,6 +126,8 @@ def demo(gif: Path | None = None, gif_method: str = "vvl",
         robot: a robot file (TOML): demonstrate that robot instead (with --gif: lm's run).
     """
     console = wide_console(110)
+    if gif is not None:
+        writable_output(gif, "--gif")
     if robot is not None:
         robot_demo(robot, gif, console)
         return
@@ -139,6 +142,20 @@ def demo(gif: Path | None = None, gif_method: str = "vvl",
         console.print(f"\nanimation of {gif_method} (beta {gif_beta:g}, {res.status.name}, "
                       f"{res.iterations} iterations) written to {gif}", markup=False,
                       highlight=False)
+
+
+def writable_output(path: Path, option: str) -> None:
+    """Refuse, before any work, an output file that could not be written."""
+    from ccik.errors import InvalidOptionError
+
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InvalidOptionError(f"{option} {path}: the directory {parent} does not exist; "
+                                 f"create it first or write elsewhere")
+    if path.is_dir():
+        raise InvalidOptionError(f"{option} {path} is a directory; give a file name")
+    if not os.access(parent, os.W_OK):
+        raise InvalidOptionError(f"{option} {path}: the directory {parent} is not writable")
 
 
 def main(argv: Sequence[str], prog: str) -> int:

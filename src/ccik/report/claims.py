@@ -154,6 +154,10 @@ def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
     changes = {(n, j): m.iteration_change(n, "vvl", "jacobian", j)
                for n in m.p.segments for j in range(len(m.tols))}
     vals = np.array([v for v in changes.values() if not math.isnan(v)])
+    if vals.size == 0:
+        return Claim("abstract", "40-80% fewer iterations on average at equal accuracy "
+                     "(1e-4 to 1e-8)", "no trial solved by both vvl and jacobian at any "
+                     "tolerance: iterations cannot be compared", "-", NA)
     in_range = int(np.sum((vals <= -40) & (vals >= -80)))
     reduced = int(np.sum(vals <= -20))
     increased = int(np.sum(vals > 0))
@@ -196,6 +200,10 @@ def claim_three_segments_dls(m: ClaimMeasures) -> Claim:
 def claim_monotone_in_n(m: ClaimMeasures) -> Claim:
     j, lim = m.loose, m.big
     ns = [n for n in m.p.segments if n >= 3]
+    if len(ns) < 2:
+        return Claim("results", "success rises monotonically with the number of segments for "
+                     "n >= 3", f"the study has {len(ns)} segment count(s) >= 3; a trend "
+                     "needs two", "-", NA)
     mono = []
     texts = []
     for method in [mm for mm in ("jacobian", "dls", "vvl") if mm in m.p.methods]:
@@ -260,6 +268,9 @@ def claim_boundary(m: ClaimMeasures, quantile: float = 0.8) -> Claim:
         tips = m.data.target_tips(n)
         r = np.linalg.norm(tips, axis=1)
         outer = r >= np.quantile(r, quantile)
+        if outer.all() or not outer.any():
+            texts.append(f"n = {n}: too few trials to split")
+            continue
         fail_j = ~m.ok(n, "jacobian", lim, j)
         fail_v = ~m.ok(n, "vvl", lim, j)
         rate_out = fail_j[outer].mean()
@@ -301,6 +312,10 @@ def claim_dls_no_help(m: ClaimMeasures) -> Claim:
 
 def claim_early_iterations(m: ClaimMeasures) -> Claim:
     ns = [n for n in (2, 3, 5) if n in m.p.segments]
+    if not ns:
+        return Claim("results (fig1)", "VVL persistently achieves higher success at low "
+                     "iteration limits (n = 2, 3, 5)", "none of n = 2, 3, 5 in the study", "-",
+                     NA)
     early = [lim for lim in m.limits if lim <= 60] or m.limits[:1]
     cells = [m.compare(n, "vvl", "jacobian", lim, j) for n in ns for lim in early
              for j in range(len(m.tols))]
@@ -318,6 +333,9 @@ def claim_early_iterations(m: ClaimMeasures) -> Claim:
 def claim_all_but_three(m: ClaimMeasures) -> Claim:
     j, lim = m.loose, m.big
     ns = [n for n in m.p.segments if n != 3]
+    if not ns:
+        return Claim("results", "except for 3 segments, VVL substantially improves success for "
+                     "every n", "the study has no n other than 3", "-", NA)
     subst = [n for n in ns if m.compare(n, "vvl", "jacobian", lim, j).better
              and m.compare(n, "vvl", "jacobian", lim, j).delta_pp >= 5]
     texts = [f"n = {n}: {m.compare(n, 'vvl', 'jacobian', lim, j).text()}" for n in ns]
@@ -366,6 +384,12 @@ def all_claims(data: StudyData, case: ValidationCase) -> list[Claim]:
     """Every claim that the study's methods allow testing (the validation case's from
     its runs ``case``)."""
     m = ClaimMeasures(data)
+    absent = [f"{n} x {method}" for n in data.protocol.segments
+              for method in data.protocol.methods if not data.has(n, method)]
+    if absent:  # a partial study: comparisons would mix different trials
+        return [Claim("study", "the paper's claims", f"no stored trials for {', '.join(absent)}"
+                      " (a partial study, see the top of the report)", "-", NA),
+                *claim_validation(case)]
     claims: list[Claim] = []
     if _has(data, "vvl", "jacobian"):
         claims += [claim_success_gain(m), claim_fewer_iterations(m), claim_boundary(m),

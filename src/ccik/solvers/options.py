@@ -37,6 +37,8 @@ TASKS = {"pose": _tasks.TASK_POSE, "position": _tasks.TASK_POSITION,
 ``e_V < tol`` with lengths in units of the robot's length unit."""
 
 MAX_SEED = 2**53
+MAX_ITER = 1_000_000
+"""Largest ``max_iter``: a solve cannot be interrupted inside the compiled kernel."""
 """Seeds are stored exactly in the kernel's float64 options array below this."""
 
 
@@ -126,7 +128,9 @@ class SolveOptions:
     """
 
     max_iter: int = 500
-    """Maximum number of steps (>= 0); the paper's largest iteration limit."""
+    """Maximum number of steps (0 to ``MAX_ITER`` = 1,000,000); the paper's largest
+    iteration limit. A solve runs in compiled code that Ctrl-C cannot interrupt, and a
+    million iterations take about a second."""
     tol: float = 1e-8
     """Relative success tolerance (the paper's smallest): with the tip criterion the
     default bounds are ``tol * robot.total_length`` on the position and ``tol`` rad on
@@ -179,7 +183,10 @@ class SolveOptions:
     """Options of ``"lm"`` (and ``"auto"``)."""
 
     def __post_init__(self) -> None:
-        _set(self, "max_iter", int_option(self.max_iter, "max_iter", low=0))
+        _set(self, "max_iter", int_option(
+            self.max_iter, "max_iter", low=0, high=MAX_ITER,
+            why=" (a compiled solve cannot be interrupted; 1e6 iterations take about a "
+                "second)"))
         _set(self, "tol", real_option(self.tol, "tol", low=0.0))
         tols: Any = self.tols
         if not isinstance(tols, tuple | list | np.ndarray):

@@ -92,6 +92,12 @@ class IKResult:
     """Actuator lengths (n, count) of the solution [length] when the robot has tendons
     or bellows (:meth:`ccik.Robot.actuator_lengths`), else None."""
 
+    @property
+    def physical(self) -> bool:
+        """Every returned length is > 0, so the configuration is a robot's (``robot.fk``
+        takes it). False only after a failed vvl run, whose virtual lengths are free."""
+        return bool((self.lengths > 0.0).all())
+
     @classmethod
     def trusted(cls, fields: dict[str, Any]) -> IKResult:
         """An IKResult of every field (``fields`` becomes its ``__dict__``), built without
@@ -165,6 +171,12 @@ class BatchResult:
 
     def __len__(self) -> int:
         return int(self.success.shape[0])
+
+    @property
+    def physical(self) -> np.ndarray:
+        """(N,) every returned length is > 0 (see :attr:`IKResult.physical`)."""
+        out: np.ndarray = np.asarray((self.lengths > 0.0).all(axis=1))
+        return out
 
     @property
     def success_rate(self) -> float:

@@ -10,7 +10,7 @@ from ccik._jit import announce_compilation
 from ccik._kernels.params import Settings
 from ccik._kernels.solve_batch import Outputs, Problem, solve_parallel, solve_serial
 from ccik._validation import int_option, segment_array
-from ccik.errors import InputTypeError, ShapeError
+from ccik.errors import InputTypeError, InvalidOptionError, ShapeError
 from ccik.robot import Robot
 from ccik.solvers.methods import Method
 from ccik.solvers.options import SolveOptions, Task
@@ -117,6 +117,8 @@ def batch_with_settings(robot: Robot, TD: np.ndarray, method: Method,
     n = robot.n_segments
     N = TD.shape[0]
     T = len(opts.recorded_tols)
+    if history:
+        _check_history_memory(N, opts.max_iter, n)
     problem = Problem(robot.lengths, np.ascontiguousarray(TD),
                       start_configurations(robot, N, method.uses_virtual_lengths, opts,
                                            kappa0, phi0))
@@ -167,3 +169,20 @@ def batch_result(robot: Robot, method: str, opts: SolveOptions, out: Outputs,
         pose_first_hit=frozen(out.pose_first_hit), history=batch_history,
         actuators=None if robot.routing is None
         else frozen(robot.routing.lengths(kappa, phi, lengths)))
+
+
+def _check_history_memory(N: int, max_iter: int, n: int) -> None:
+    """Refuse a history larger than the machine's memory, saying how large it would be."""
+    import os
+
+    need = 8 * N * (max_iter + 1) * (3 * n + 1)
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - not POSIX
+        return
+    if need > total:
+        raise InvalidOptionError(
+            f"history=True for {N:,} target(s) of {n} segment(s) with max_iter {max_iter:,} "
+            f"needs {need / 2**30:,.1f} GiB (8 bytes x targets x (max_iter + 1) x (3n + 1)); "
+            f"this machine has {total / 2**30:,.1f} GiB. Lower max_iter, solve fewer targets "
+            f"at a time, or drop history")

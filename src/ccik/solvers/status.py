@@ -16,3 +16,6 @@ class Status(enum.IntEnum):
     """``max_iter`` steps were taken without meeting it."""
     NON_FINITE = _kernel.STATUS_NON_FINITE
     """A step produced NaN or infinity; the last finite configuration is returned."""
+
+    def __str__(self) -> str:
+        return self.name

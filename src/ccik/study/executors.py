@@ -26,7 +26,9 @@ class LocalExecutor:
     description = "local"
 
     def __init__(self, threads: int | None = None) -> None:
-        self.threads = threads
+        from ccik._validation import int_option
+
+        self.threads = None if threads is None else int_option(threads, "threads", low=1)
 
     def __enter__(self) -> LocalExecutor:
         return self

@@ -20,6 +20,11 @@ from ccik.robot import Robot
 from ccik.solvers.methods import get_method
 from ccik.solvers.options import SolveOptions
 
+MAX_SEGMENTS = 127
+"""Largest n of a study (the ``n_segments`` column is int8)."""
+MAX_GROUPS = 32767
+"""Largest number of groups (the ``group`` column is int16)."""
+
 RNG_BLOCK = 1000
 """Trials per random stream: block b of (n, group) draws from
 ``SeedSequence(seed, spawn_key=(n, group, b))``, so targets do not depend on
@@ -120,11 +125,12 @@ class Protocol:
         return dataclasses.replace(self, **changes)
 
 
-def _positive_ints(values: tuple[int, ...], name: str, low: int) -> None:
+def _positive_ints(values: tuple[int, ...], name: str, low: int, high: int | None = None,
+                   why: str = "") -> None:
     if not values:
         raise InvalidOptionError(f"{name} must not be empty")
     for v in values:
-        int_option(v, f"{name} entry", low=low)
+        int_option(v, f"{name} entry", low=low, high=high, why=why)
     if len(set(values)) != len(values):
         raise InvalidOptionError(f"{name} must not repeat values; got {list(values)}")
 
@@ -139,7 +145,8 @@ def _range(values: tuple[float, float], name: str) -> None:
 
 
 def _check(p: Protocol) -> None:
-    _positive_ints(p.segments, "segments", low=1)
+    _positive_ints(p.segments, "segments", low=1, high=MAX_SEGMENTS,
+                   why=" (the results store n as int8)")
     if p.robot_description is not None:
         if not isinstance(p.robot_description, dict):
             raise InvalidOptionError(f"robot_description must be a robot's to_dict(); got "
@@ -166,7 +173,7 @@ def _check(p: Protocol) -> None:
     for name in p.methods:
         get_method(name)
     _positive_ints(p.iteration_limits, "iteration_limits", low=0)
-    int_option(p.groups, "groups", low=1)
+    int_option(p.groups, "groups", low=1, high=MAX_GROUPS, why=" (stored as int16)")
     int_option(p.trials, "trials", low=1)
     _range(p.theta_range, "theta_range")
     _range(p.phi_range, "phi_range")
