@@ -285,3 +285,30 @@ def test_claims_that_the_data_cannot_test_say_so(segments: tuple[int, ...],
     assert "not testable" in text
     if segments != (3,):
         assert "a trend needs two" in text
+
+
+# -- rough edges ---------------------------------------------------------------------------
+
+
+def test_version_and_help_texts(capsys: pytest.CaptureFixture[str]) -> None:
+    assert ccik_main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"ccik {ccik.__version__}"
+    with pytest.raises(SystemExit):
+        ccik_main(["study", "--help"])
+    text = " ".join(capsys.readouterr().out.replace("│", " ").split())  # unwrapped
+    assert "{None}" not in text
+    assert "(default: None)" not in text
+    assert "3.6 million" in text  # the paper preset, four methods
+    assert Protocol().replace(groups=15, trials=10_000).solves == 3_600_000
+    with pytest.raises(SystemExit):
+        ccik_main(["report", "--help"])
+    assert "``" not in capsys.readouterr().out
+
+
+def test_batch_repr_is_a_summary_and_statuses_have_names() -> None:
+    robot = ccik.Robot([1.0, 1.0])
+    T = robot.fk(np.full((1000, 2), 0.5), np.zeros((1000, 2)))
+    batch = ccik.solve_batch(robot, T)
+    assert len(repr(batch)) < 300
+    assert "targets=1000" in repr(batch)
+    assert batch.status_names()[:2] == ["CONVERGED", "CONVERGED"]

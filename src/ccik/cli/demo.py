@@ -121,8 +121,8 @@ def demo(gif: Path | None = None, gif_method: str = "vvl",
     Args:
         gif: also write an animated GIF of one IK run in 3D to this path.
         gif_method: the method of the animated run.
-        gif_beta: its step factor (ccik's default; at 0.5 vvl does not converge on this
-            case, at 0.3 it does: see the report's beta table).
+        gif_beta: its step factor (ccik's default; the report's beta table gives each
+            method's iterations on this case at every beta of its sweep).
         robot: a robot file (TOML): demonstrate that robot instead (with --gif: lm's run).
     """
     console = wide_console(110)

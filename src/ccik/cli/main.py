@@ -21,7 +21,8 @@ COMMANDS = {
 
 
 def _usage() -> str:
-    lines = ["usage: ccik COMMAND [options]   (ccik COMMAND --help for its options)", "",
+    lines = ["usage: ccik COMMAND [options]   (ccik COMMAND --help for its options; "
+             "ccik --version)", "",
              "commands:"]
     width = max(len(c) for c in COMMANDS)
     lines += [f"  {name:<{width}}  {summary}" for name, (_, summary) in COMMANDS.items()]
@@ -35,6 +36,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help"):
         print(_usage())
+        return 0
+    if args[0] in ("-V", "--version"):
+        from ccik import __version__
+
+        print(f"ccik {__version__}")
         return 0
     name, rest = args[0], args[1:]
     if name not in COMMANDS:

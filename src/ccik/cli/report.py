@@ -17,7 +17,7 @@ def report(directory: Annotated[Path, tyro.conf.Positional], figures: bool = Tru
     """Write DIRECTORY/report.md and its figures from the stored results.
 
     Args:
-        directory: a results directory written by ``ccik study``.
+        directory: a results directory written by 'ccik study'.
         figures: also render the PNG figures (otherwise only the tables and claims).
     """
     path = write_report(directory, figures=figures)

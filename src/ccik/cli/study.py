@@ -6,7 +6,7 @@ import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import tyro
 from rich.console import Console
@@ -23,6 +23,25 @@ from ccik.study.tables import print_summary
 SUMMARY_FILE = "summary.csv"
 
 
+
+def _optional(metavar: str) -> Any:
+    """An option whose None default the help text explains (no "{None}|", no "(default:
+    None)")."""
+    return tyro.conf.arg(metavar=metavar, help_behavior_hint="")
+
+
+_Int = Annotated[int | None, _optional("INT")]
+_Float = Annotated[float | None, _optional("FLOAT")]
+_Ints = Annotated[tuple[int, ...] | None, _optional("INT [INT ...]")]
+_Strs = Annotated[tuple[str, ...] | None, _optional("NAME [NAME ...]")]
+_Floats = Annotated[tuple[float, ...] | None, _optional("FLOAT [FLOAT ...]")]
+_File = Annotated[Path | None, _optional("FILE")]
+_Dir = Annotated[Path | None, _optional("DIR")]
+_Address = Annotated[str | None, _optional("ADDRESS")]
+_Range = Annotated[tuple[float, float] | None, _optional("LOW HIGH")]
+_Task = Annotated[Literal["pose", "position", "pointing"] | None,
+                  _optional("{pose,position,pointing}")]
+
 @dataclass(frozen=True)
 class StudyCommand:
     """Run the paper's study (a preset, with overrides) into a results directory.
@@ -33,39 +52,40 @@ class StudyCommand:
     """
 
     preset: Literal["quick", "paper"] = "quick"
-    """quick: 1 group x 1,000 trials per n; paper: 15 x 10,000 (2.7 million solves)."""
-    groups: int | None = None
+    """quick: 1 group x 1,000 trials per n; paper: 15 x 10,000 (3.6 million solves with
+    the four methods)."""
+    groups: _Int = None
     """Groups per n (overrides the preset)."""
-    trials: int | None = None
+    trials: _Int = None
     """Trials per group (overrides the preset)."""
-    segments: tuple[int, ...] | None = None
+    segments: _Ints = None
     """Numbers of segments, e.g. --segments 2 3 4."""
-    methods: tuple[str, ...] | None = None
+    methods: _Strs = None
     """IK methods, e.g. --methods jacobian vvl."""
-    length: tuple[float, ...] | None = None
+    length: _Floats = None
     """Segment lengths in any unit: one for every segment (e.g. --length 0.04) or one per
     segment (--length 0.3 0.25 0.2; the n-segment robot takes the first n). Default 1."""
-    robot: Path | None = None
+    robot: _File = None
     """A robot file (TOML, see ccik.robot_file): study that robot, its n segments, targets
     drawn within its limits (replaces --length and --segments)."""
-    beta: float | None = None
+    beta: _Float = None
     """Step factor of the paper's methods (default 0.5)."""
-    task: Literal["pose", "position", "pointing"] | None = None
+    task: _Task = None
     """What the tip must reach (default pose): position (the targets' points, rotation
     free) or pointing (their points and z axes); the targets are drawn as for pose."""
-    theta_range: tuple[float, float] | None = None
+    theta_range: _Range = None
     """Range of the target bending angles [rad], e.g. --theta-range 0 3.14159."""
-    seed: int | None = None
+    seed: _Int = None
     """Root seed of the random targets."""
-    out: Path | None = None
+    out: _Dir = None
     """Results directory (default results/<preset>)."""
     chunk_size: int = DEFAULT_CHUNK_TRIALS
     """Trials per chunk (one Parquet file; the unit of work)."""
-    dask: str | None = None
+    dask: _Address = None
     """Address of a running Dask scheduler to send the chunks to (e.g. tcp://host:8786)."""
-    workers: int | None = None
+    workers: _Int = None
     """Start a local Dask cluster with this many worker processes."""
-    threads: int | None = None
+    threads: _Int = None
     """Threads of the local kernel (default: numba's)."""
     report: bool = True
     """Write report.md and the figures after the run."""

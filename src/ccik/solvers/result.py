@@ -146,7 +146,8 @@ class BatchResult:
     success: BoolArray
     """(N,) success criterion met by the final configuration."""
     status: IntArray
-    """(N,) :class:`Status` codes."""
+    """(N,) :class:`Status` codes (integers, for array work: ``batch.status == Status.CONVERGED``;
+    :meth:`status_names` or ``batch[i].status`` give the names)."""
     iterations: IntArray
     """(N,) steps taken."""
     error: FloatArray
@@ -182,6 +183,21 @@ class BatchResult:
     def success_rate(self) -> float:
         """Fraction of targets solved."""
         return float(np.mean(self.success)) if len(self) else math.nan
+
+    def status_names(self) -> list[str]:
+        """The :class:`Status` name of every target (``"CONVERGED"``, ...)."""
+        return [Status(int(code)).name for code in self.status]
+
+    def __repr__(self) -> str:
+        """A summary (the arrays are fields; ``repr`` of a large batch would be huge)."""
+        N = len(self)
+        n = self.kappa.shape[1] if self.kappa.ndim == 2 else 0
+        median = (f"{np.median(self.iterations[self.success]):g}" if self.success.any()
+                  else "-")
+        return (f"BatchResult(method={self.method!r}, targets={N}, segments={n}, "
+                f"solved={int(self.success.sum())} ({self.success_rate:.2%}), "
+                f"median_iterations_solved={median}, criterion={self.criterion!r}, "
+                f"tol={self.tol:g}, history={self.history is not None})")
 
     def __getitem__(self, index: SupportsIndex) -> IKResult:
         """The :class:`IKResult` of target ``index``."""
