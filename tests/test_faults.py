@@ -312,3 +312,15 @@ def test_batch_repr_is_a_summary_and_statuses_have_names() -> None:
     assert len(repr(batch)) < 300
     assert "targets=1000" in repr(batch)
     assert batch.status_names()[:2] == ["CONVERGED", "CONVERGED"]
+
+
+def test_figures_of_an_agreeing_criterion_are_left_out(clean: Path, tmp_path: Path) -> None:
+    """jacobian and lm have no virtual lengths: the paper's criterion gives the same hits as
+    ccik's, so its two figures would repeat the main ones."""
+    root = copy_of(clean, tmp_path)
+    (root / "criteria.png").write_bytes(b"stale")
+    text = write_report(root).read_text()
+    assert "agree on every stored trial" in text
+    assert not (root / "criteria.png").exists()
+    assert not (root / "success_curves_pose.png").exists()
+    assert (root / "success_curves.png").exists()

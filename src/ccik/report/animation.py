@@ -21,9 +21,10 @@ def ik_animation(path: Path, res: ccik.IKResult, beta: float, frames: int = 60,
     :func:`ccik.experiments.validation_case.traced_run` with step factor ``beta``), or of
     a run on ``robot`` towards the configuration ``goal`` = (kappa, phi, lengths).
 
-    The backbone is drawn at every iteration (up to ``frames``), the target in green,
-    segments bent past the coil angle in red; the title gives the iteration, e_V and
-    the virtual lengths.
+    The backbone is drawn at every iteration up to the last (at most ``frames`` of them,
+    evenly spaced, the first and the last always included, so a long run is shown to its
+    end), the target in green, segments bent past the coil angle in vermillion (orange-red)
+    with a legend; the title gives the iteration, e_V and the virtual lengths.
     """
     if robot is None:
         robot = paper_case.robot()
@@ -34,23 +35,31 @@ def ik_animation(path: Path, res: ccik.IKResult, beta: float, frames: int = 60,
     if h is None:
         raise ValueError("ik_animation needs a run traced with history=True")
     assert h is not None
-    count = min(frames, res.iterations + 1)
+    shown = np.unique(np.linspace(0, res.iterations, min(frames, res.iterations + 1))
+                      .round().astype(int))
     fig = new_figure(5.0, 5.0)
     ax = fig.add_subplot(projection="3d")
     goal_points = robot.backbone(*goal, points_per_segment=40)
     reach = 0.75 * robot.total_length
     unit = robot.unit or "L"
 
-    def draw(k: int) -> None:
+    def draw(frame: int) -> None:
+        k = int(shown[frame])
         ax.clear()
-        for line in goal_points:
-            ax.plot(*line.T, color=TARGET_COLOR, linewidth=2.2)
+        for i, line in enumerate(goal_points):
+            ax.plot(*line.T, color=TARGET_COLOR, linewidth=2.2,
+                    label="target configuration" if i == 0 else None)
         pts = robot.backbone(h.kappa[k], h.phi[k], np.maximum(h.lengths[k], 1e-9),
                              points_per_segment=40)
+        labelled = set()
         for seg, line in enumerate(pts):
-            coiled = abs(h.kappa[k, seg] * h.lengths[k, seg]) > COIL_ANGLE
+            coiled = bool(abs(h.kappa[k, seg] * h.lengths[k, seg]) > COIL_ANGLE)
+            label = (f"coiled segment (|kappa l| > {COIL_ANGLE:.3g} rad)" if coiled
+                     else f"{method} iterate")
             ax.plot(*line.T, color=FAILURE_COLOR if coiled else method_color(method),
-                    linewidth=2.0)
+                    linewidth=2.0, label=None if label in labelled else label)
+            labelled.add(label)
+        ax.legend(loc="upper left", fontsize=7, frameon=False)
         ax.set_xlim(-reach, reach)
         ax.set_ylim(-reach, reach)
         ax.set_zlim(-reach, reach)
@@ -60,8 +69,9 @@ def ik_animation(path: Path, res: ccik.IKResult, beta: float, frames: int = 60,
         ax.set_zlabel(f"z [{unit}]")
         lengths = np.array2string(h.lengths[k], precision=3)
         step = "full steps" if method == "lm" else f"beta {beta:g}"
-        ax.set_title(f"{method}, {step}: iteration {k}, e_V = {h.error[k]:.2e}\n"
+        ax.set_title(f"{method}, {step}: iteration {k} of {res.iterations} "
+                     f"({res.status.name}), e_V = {h.error[k]:.2e}\n"
                      f"lengths {lengths} {unit}", fontsize=8)
 
-    anim = FuncAnimation(fig, draw, frames=count, interval=1000 / fps)
+    anim = FuncAnimation(fig, draw, frames=len(shown), interval=1000 / fps)
     anim.save(str(path), writer=PillowWriter(fps=fps))

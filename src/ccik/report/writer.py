@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from ccik.experiments.report_runs import ReportRuns, compute
@@ -46,11 +47,13 @@ def figure_specs(data: StudyData) -> list[FigureSpec]:
     loose = max(p.tolerances)
     strict = min(p.tolerances)
     limits = tuple(sorted({min(p.iteration_limits), max(p.iteration_limits)}))
+    differ = criteria_differ(data)
     return [
         FigureSpec("mechanism.png", "Mechanism (the paper's Fig. \"mechanism\")",
                    lambda d, r: mechanism(r.validation),
                    "The 4-segment validation case. Snapshots every 6 iterations (lighter = "
-                   "earlier), target in green, any segment bent past 2 pi in red. (b) "
+                   "earlier), target in green, any segment bent past 2 pi in vermillion; "
+                   "every 3D panel has the same axes. (b) "
                    "benchmark Jacobian from the straight start; (c) from a start bending away "
                    "from the target (half the target curvatures in the opposite planes); (d) "
                    "its first coiled configuration; (e) VVL from the straight start with "
@@ -64,11 +67,13 @@ def figure_specs(data: StudyData) -> list[FigureSpec]:
                    lambda d, r: success_curves(d, "success"),
                    "Success rate against the iteration limit for every n, method (colour) "
                    "and tolerance (line style), ccik's criterion (pose and lengths back at L); "
-                   "bands are 95% Wilson intervals; dotted lines mark the protocol's limits."),
-        FigureSpec("success_curves_pose.png", "Success versus iterations, the paper's criterion",
-                   lambda d, r: success_curves(d, "pose"),
-                   "As above with the paper's criterion (pose error only): for VVL it counts "
-                   "iterates whose virtual lengths are not yet back at L."),
+                   "bands are 95% Wilson intervals; pale vertical bars mark the protocol's "
+                   "limits."),
+        *([FigureSpec("success_curves_pose.png", "Success versus iterations, the paper's "
+                      "criterion", lambda d, r: success_curves(d, "pose"),
+                      "As above with the paper's criterion (pose error only): for VVL it "
+                      "counts iterates whose virtual lengths are not yet back at L.")]
+          if differ else []),
         FigureSpec("success_bars.png", "Success at the smallest and largest limit (the paper's "
                    "\"Fig\")", lambda d, r: success_bars(d, limits, loose),
                    f"Success within {limits[0]} and {limits[-1]} iterations at tol {loose:g} "
@@ -83,11 +88,24 @@ def figure_specs(data: StudyData) -> list[FigureSpec]:
                    "Trials not solved within the largest limit at the smallest tolerance, "
                    "split into those ending coiled (some |kappa l| > 2 pi; hatched) and the "
                    "rest."),
-        FigureSpec("criteria.png", "Beyond the paper: ccik's criterion against the paper's",
-                   lambda d, r: criteria_comparison(d, strict, limits),
-                   "Success under ccik's criterion (solid) and the paper's pose-only criterion "
-                   "(hatched): they differ only for methods with virtual lengths."),
+        *([FigureSpec("criteria.png", "Beyond the paper: ccik's criterion against the "
+                      "paper's", lambda d, r: criteria_comparison(d, strict, limits),
+                      "Success under ccik's criterion (solid) and the paper's pose-only "
+                      "criterion (hatched): they differ only for methods with virtual "
+                      "lengths.")] if differ else []),
     ]
+
+
+CRITERIA_FIGURES = ("success_curves_pose.png", "criteria.png")
+"""The figures of the paper's criterion, left out where it agrees with ccik's."""
+
+
+def criteria_differ(data: StudyData) -> bool:
+    """Whether ccik's criterion and the paper's disagree on some stored trial (they can
+    only for methods with virtual lengths); if not, their figures would be the same."""
+    p = data.protocol
+    return any(not np.array_equal(data.runs(n, m).first_hit, data.runs(n, m).pose_first_hit)
+               for n in p.segments for m in p.methods if data.has(n, m))
 
 
 _TASK_TEXT = {
@@ -283,7 +301,15 @@ def write_report(root: Path, *, figures: bool = True) -> Path:
     lines += _summary_section(data)
     if figures:
         lines += ["## Figures", ""]
-        for spec in figure_specs(data):
+        if not criteria_differ(data):
+            lines += ["ccik's criterion (pose and lengths back at L) and the paper's (pose "
+                      "only) agree on every stored trial (no method here has virtual lengths "
+                      "away from L at a pose hit), so the figures of the paper's criterion "
+                      "would repeat those below and are left out.", ""]
+        specs = figure_specs(data)
+        for stale in set(CRITERIA_FIGURES) - {spec.file for spec in specs}:
+            (root / stale).unlink(missing_ok=True)  # left by an earlier report
+        for spec in specs:
             fig = spec.draw(data, runs)
             fig.savefig(root / spec.file, dpi=150)
             lines += [f"### {spec.title}", "", f"![{spec.title}]({spec.file})", "",

@@ -50,7 +50,7 @@ def criteria_comparison(data: StudyData, tol: float = 1e-8, limits: tuple[int, .
     p = data.protocol
     j = data.tol_index(tol)
     methods, ns = list(p.methods), list(p.segments)
-    fig = new_figure(5.5 * len(limits), 3.6)
+    fig = new_figure(5.5 * len(limits), 4.2)
     axes = fig.subplots(1, len(limits), squeeze=False, sharey=True)[0]
     width = 0.8 / (2 * len(methods))
     x = np.arange(len(ns))
@@ -71,5 +71,6 @@ def criteria_comparison(data: StudyData, tol: float = 1e-8, limits: tuple[int, .
     handles += [Patch(color="0.4", label="pose and lengths (ccik)"),
                 Patch(facecolor="white", edgecolor="0.3", hatch="\\\\\\\\",
                       label="pose only (the paper)")]
-    axes[0].legend(handles=handles, loc="upper left", fontsize=7)
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=7,
+               frameon=False)  # below the bars, not over them
     return fig

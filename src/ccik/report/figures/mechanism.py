@@ -68,6 +68,8 @@ def _snapshots(ax: Axes3D, robot: ccik.Robot, run: CaseRun) -> None:
     res = run.result
     outcome = (f"converged in {res.iterations} iterations" if res.success else
                f"not converged after {res.iterations}, e_V = {res.error:.3g}")
+    if res.coiled:
+        outcome += f", coiled (max |kappa l| = {res.max_bending:.3g} rad)"
     note = f"(every {SNAPSHOT_EVERY} iterations up to {last})"
     if run.method == "vvl":
         means = ", ".join(f"{h.lengths[k].mean():.2f}" for k in steps[:5])
@@ -78,7 +80,7 @@ def _snapshots(ax: Axes3D, robot: ccik.Robot, run: CaseRun) -> None:
 @styled
 def mechanism(case: ValidationCase) -> Figure:
     """(a) target; (b) jacobian from the straight start; (c) jacobian from a start
-    bending away from the target, coiled segments in red; (d) the first coiled
+    bending away from the target, coiled segments in vermillion; (d) the first coiled
     configuration; (e) vvl from the straight start with lengths L/3; (f) e_V and
     vvl's virtual lengths per iteration (the runs of ``case``)."""
     robot = paper_case.robot()
@@ -90,8 +92,7 @@ def mechanism(case: ValidationCase) -> Figure:
     _target(ax, robot)
     ax.set_title("(a) target: kappa = [pi/2, pi/3, pi/4, pi/5],\n"
                  "phi = [pi/5, pi/4, pi/2, 3pi/4], l = 1", fontsize=8)
-    close = float(1.05 * np.abs(robot.backbone(paper_case.KAPPA, paper_case.PHI)).max())
-    _label_axes(ax, close)
+    _label_axes(ax, reach)  # every 3D panel on the same axes
     for slot, (run, letter) in enumerate(zip((runs[0], runs[1]), "bc", strict=True)):
         ax = fig.add_subplot(2, 3, 2 + slot, projection="3d")
         _snapshots(ax, robot, run)
@@ -106,8 +107,8 @@ def mechanism(case: ValidationCase) -> Figure:
     _target(ax, robot)
     bend = np.abs(h.kappa[k] * h.lengths[k])
     ax.set_title(f"(d) deadlock: iteration {k} of (c),\nbending angles "
-                 + np.array2string(bend, precision=1) + " rad", fontsize=8)
-    _label_axes(ax, close)
+                 + ", ".join(f"{b:.1f}" for b in bend) + " rad", fontsize=8)
+    _label_axes(ax, reach)
     ax = fig.add_subplot(2, 3, 5, projection="3d")
     _snapshots(ax, robot, runs[2])
     ax.set_title("(e) " + ax.get_title(), fontsize=8)
@@ -132,5 +133,5 @@ def mechanism(case: ValidationCase) -> Figure:
     twin.legend(loc="center right", fontsize=7)
     ax.set_title(f"(f) error per iteration (beta = {beta:g})", fontsize=8)
     fig.suptitle("The paper's validation case: snapshots every 6 iterations, target in green, "
-                 "segments bent past 2 pi in red")
+                 "segments bent past 2 pi in vermillion")
     return fig

@@ -23,7 +23,8 @@ def success_curve(hits: np.ndarray, max_iter: int) -> tuple[np.ndarray, np.ndarr
 @styled
 def success_curves(data: StudyData, criterion: str = "success") -> Figure:
     """One panel per n: success [%] against the iteration limit, per method and
-    tolerance, with 95% Wilson bands; dotted lines mark the protocol's limits."""
+    tolerance, with 95% Wilson bands; pale vertical bars mark the protocol's
+    limits (the tolerances' line styles include dotted)."""
     p = data.protocol
     ns = list(p.segments)
     cols = min(3, len(ns))
@@ -48,7 +49,7 @@ def success_curves(data: StudyData, criterion: str = "success") -> Figure:
                 ax.plot(x[1:], 100 * k[1:] / total, color=color,
                         linestyle=TOL_STYLES.get(j, "-"), linewidth=1.3)
         for limit in p.iteration_limits:
-            ax.axvline(limit, color="0.6", linestyle=":", linewidth=0.8)
+            ax.axvline(limit, color="0.88", linestyle="-", linewidth=3.0, zorder=0)
         ax.set_xscale("log")
         ax.set_xlim(1, p.max_iter)
         ax.set_ylim(0, 100)
