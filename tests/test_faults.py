@@ -324,3 +324,13 @@ def test_figures_of_an_agreeing_criterion_are_left_out(clean: Path, tmp_path: Pa
     assert not (root / "criteria.png").exists()
     assert not (root / "success_curves_pose.png").exists()
     assert (root / "success_curves.png").exists()
+
+
+def test_a_report_that_cannot_be_written_is_a_one_line_error(
+        clean: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    root = copy_of(clean, tmp_path)
+    (root / "report.md").mkdir()  # in the way (as a read-only directory would be)
+    assert ccik_main(["report", str(root), "--no-figures"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert "cannot write the report" in err[0], err

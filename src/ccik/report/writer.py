@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from ccik.errors import StudyError
 from ccik.experiments.report_runs import ReportRuns, compute
 from ccik.experiments.validation_case import BETAS, ValidationCase
 from ccik.report.beyond import section as beyond_section
@@ -285,7 +286,16 @@ def partial_notice(data: StudyData) -> list[str]:
 
 
 def write_report(root: Path, *, figures: bool = True) -> Path:
-    """Write ``root/report.md`` (and the PNG figures beside it); returns its path."""
+    """Write ``root/report.md`` (and the PNG figures beside it); returns its path. A
+    directory that cannot be written is a :class:`ccik.StudyError` saying so."""
+    try:
+        return _write_report(Path(root), figures)
+    except OSError as exc:
+        raise StudyError(f"cannot write the report into {root} ({exc.strerror or exc}); "
+                         f"make the directory writable, or copy the results elsewhere") from exc
+
+
+def _write_report(root: Path, figures: bool) -> Path:
     data = StudyData(root)
     p = data.protocol
     runs = compute(data)
