@@ -102,7 +102,7 @@ def test_report_of_a_partial_directory_names_what_is_missing(clean: Path, tmp_pa
     assert f"{6 * CHUNK * 2:,} IK solves stored" in text  # 6 chunks of 10 trials, 2 methods
     assert ccik_main(["report", str(root), "--no-figures"]) == 0
     assert "warning: partial results, 2 chunk(s)" in capsys.readouterr().err
-    complete = write_report(clean, figures=False).read_text()
+    complete = write_report(copy_of(clean, tmp_path / "complete"), figures=False).read_text()
     assert "Partial" not in complete
 
 
@@ -329,6 +329,7 @@ def test_figures_of_an_agreeing_criterion_are_left_out(clean: Path, tmp_path: Pa
 def test_a_report_that_cannot_be_written_is_a_one_line_error(
         clean: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     root = copy_of(clean, tmp_path)
+    (root / "report.md").unlink(missing_ok=True)
     (root / "report.md").mkdir()  # in the way (as a read-only directory would be)
     assert ccik_main(["report", str(root), "--no-figures"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
