@@ -79,6 +79,22 @@ def test_step_warm_starts_from_the_previous_answer() -> None:
     assert np.array_equal(solver.step(b).kappa, ccik.solve(robot, b).kappa)
 
 
+@pytest.mark.parametrize("method", ["vvl", "lm"])
+def test_a_solve_after_steps_starts_straight_again(method: str) -> None:
+    """A warm step leaves the previous answer's lengths (vvl's virtual ones) in the start;
+    the next plain solve must start from the method's straight start, as a batch does."""
+    robot = ccik.Robot([1.0, 1.0, 1.0])
+    a, b, c = _random_targets(robot, 3, 5)
+    solver = ccik.Solver(robot, method)
+    solver.solve(a)
+    solver.step(b)
+    after = solver.solve(c)
+    fresh = ccik.solve_batch(robot, c[None], method)
+    assert np.array_equal(after.kappa, fresh.kappa[0])
+    assert np.array_equal(after.lengths, fresh.lengths[0])
+    assert after.iterations == fresh.iterations[0]
+
+
 def test_a_bad_target_is_explained() -> None:
     solver = ccik.Solver(ccik.Robot([1.0, 1.0]))
     bad = np.eye(4)

@@ -53,16 +53,19 @@ def apply_qt_damped(H, tau, dense, b):
     """``b = Q^T b`` in place for the Q of :func:`qr_of_damped_transpose` with ``m =
     dense`` (``b`` of length dense + 6)."""
     for k in range(6):
-        t = tau[k]
-        if t == 0.0:
-            continue
-        end = dense + k + 1
-        acc = 0.0
-        for i in range(k, end):
-            acc += H[k, i] * b[i]
-        f = t * acc
-        for i in range(k, end):
-            b[i] -= f * H[k, i]
+        if tau[k] != 0.0:
+            _reflect(H, k, tau[k], b, dense + k + 1)
+
+
+@njit(cache=True, inline="always")
+def _reflect(H, k, t, v, end):
+    """``v[k:end] -= t (h . v) h`` for the reflector ``h = H[k, k:end]``."""
+    acc = 0.0
+    for i in range(k, end):
+        acc += H[k, i] * v[i]
+    f = t * acc
+    for i in range(k, end):
+        v[i] -= f * H[k, i]
 
 
 @njit(cache=True)
@@ -109,15 +112,8 @@ def apply_q(H, tau, m, w, out):
     for i in range(6, m):
         out[i] = 0.0
     for k in range(5, -1, -1):
-        t = tau[k]
-        if t == 0.0:
-            continue
-        acc = 0.0
-        for i in range(k, m):
-            acc += H[k, i] * out[i]
-        f = t * acc
-        for i in range(k, m):
-            out[i] -= f * H[k, i]
+        if tau[k] != 0.0:
+            _reflect(H, k, tau[k], out, m)
 
 
 @njit(cache=True)

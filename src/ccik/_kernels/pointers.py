@@ -12,26 +12,23 @@ from numba.extending import intrinsic
 from numba.np.numpy_support import carray
 
 
-@intrinsic
-def _float_pointer(typingctx, address):
-    """The address (an integer) as a float64 pointer."""
-    sig = types.CPointer(types.float64)(types.uintp)
+def _pointer_to(dtype: types.Type) -> object:
+    """An intrinsic taking an address (an integer) as a pointer to ``dtype``."""
 
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.float64)))
+    @intrinsic
+    def pointer(typingctx, address):
+        sig = types.CPointer(dtype)(types.uintp)
 
-    return sig, codegen
+        def codegen(context, builder, signature, args):
+            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(dtype)))
+
+        return sig, codegen
+
+    return pointer
 
 
-@intrinsic
-def _int_pointer(typingctx, address):
-    """The address (an integer) as an int64 pointer."""
-    sig = types.CPointer(types.int64)(types.uintp)
-
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int64)))
-
-    return sig, codegen
+_float_pointer = _pointer_to(types.float64)
+_int_pointer = _pointer_to(types.int64)
 
 
 @njit(cache=True, inline="always")

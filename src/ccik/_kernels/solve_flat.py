@@ -10,12 +10,13 @@ Int buffer: ``[method, n, T, K, start, status, iterations, first_hit (T),
 pose_first_hit (T)]``. Float buffer: ``[params, thresholds (T, 4), segments
 (n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), lengths (n), target
 (4, 4), start (3n), x (3n), measures (5), rigid tolerance, deviation (4), the
-solve's workspace]`` (:func:`ccik._kernels.workspace.workspace_size`); the measures are
-``[e_V, length error, position error, rotation error, largest |kappa_i l_i|]``. The
-start mode says where the solve starts: :data:`START_GIVEN` the start in the buffer,
-:data:`START_STRAIGHT` straight (zero curvatures and planes, the start's lengths),
-:data:`START_WARM` the previous answer ``x`` (a path's warm start without a copy in
-Python). A target that is not a finite rigid transform within the tolerance
+straight start's lengths (n), the solve's workspace]``
+(:func:`ccik._kernels.workspace.workspace_size`); the measures are ``[e_V, length
+error, position error, rotation error, largest |kappa_i l_i|]``. The start mode says
+where the solve starts: :data:`START_GIVEN` the start in the buffer,
+:data:`START_STRAIGHT` straight (zero curvatures and planes, the straight start's
+lengths), :data:`START_WARM` the previous answer ``x`` (a path's warm start without a
+copy in Python). A target that is not a finite rigid transform within the tolerance
 (:func:`ccik._kernels.rigid_check.rigid_deviation`) is not solved: status
 :data:`NOT_RIGID`, and the caller explains it.
 """
@@ -48,9 +49,10 @@ START_WARM = 2
 @njit(cache=True)
 def flat_offsets(n, T, K):
     """Offsets of the float buffer's parts: ``(thresholds, segments, matrix, bounds,
-    gram, lengths, target, start, x, measures, check, workspace)``; params start at 0;
-    ``check`` holds the rigid tolerance and the target's deviation (4); the workspace
-    runs to the end of the buffer."""
+    gram, lengths, target, start, x, measures, check, straight, workspace)``; params
+    start at 0; ``check`` holds the rigid tolerance and the target's deviation (4),
+    ``straight`` the lengths of the straight start (n); the workspace runs to the end of
+    the buffer."""
     thresholds = N_PARAMS
     segments = thresholds + T * N_BOUNDS
     matrix = segments + n * N_SEG
@@ -62,8 +64,9 @@ def flat_offsets(n, T, K):
     x = start + 3 * n
     measures = x + 3 * n
     check = measures + 5
+    straight = check + 5
     return (thresholds, segments, matrix, bounds, gram, lengths, target, start, x,
-            measures, check, check + 5)
+            measures, check, straight, straight + n)
 
 
 @njit(cache=True)
@@ -73,7 +76,7 @@ def solve_flat(fbuf, ibuf):
     n = ibuf[I_N]
     T = ibuf[I_T]
     K = ibuf[I_K]
-    th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, ws = flat_offsets(n, T, K)
+    th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, sl, ws = flat_offsets(n, T, K)
     f = address(fbuf)  # views without references (pointers): ~20 ns saved per part
     target = view(f, tg, (4, 4))
     deviation = view(f, ck + 1, (1, 4))
@@ -94,6 +97,8 @@ def solve_flat(fbuf, ibuf):
     elif mode == START_STRAIGHT:
         for j in range(2 * n):
             x0[j] = 0.0
+        for j in range(n):
+            x0[2 * n + j] = fbuf[sl + j]
     i = address(ibuf)
     history = view(f, 0, (0, 3 * n + 1))
     status, it, err, lerr, pos, rot = solve_one(

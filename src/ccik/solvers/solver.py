@@ -206,7 +206,7 @@ class Solver:
         n = robot.n_segments
         T = thresholds.shape[0]
         K = matrix.shape[0]
-        (th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, ws) = _flat.flat_offsets(n, T, K)
+        (th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, sl, ws) = _flat.flat_offsets(n, T, K)
         free = bool(params[_layout.PARAM_FREE_LENGTHS])
         f = np.zeros(ws + workspace_size(method_id, n, free, K))
         f[:th] = params
@@ -231,6 +231,7 @@ class Solver:
         self._n, self._T = n, T
         self._start_lengths = (opts.vvl.length_ratio if self._method.uses_virtual_lengths
                                else 1.0) * robot.lengths
+        f[sl:ws] = self._start_lengths
         self._set_start(None, None)
         self._has_answer = False
         self._compiled = False
