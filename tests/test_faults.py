@@ -82,8 +82,19 @@ def test_zeroed_truncated_or_swapped_chunks_are_recomputed(clean: Path, tmp_path
     files[2].write_bytes(b)
     files[3].write_bytes(a)
     (root / "chunks" / f"{files[4].stem}.sha256").write_text("0" * 64)  # a wrong checksum
-    (root / "chunks" / f"{files[5].stem}.sha256").unlink()  # killed before its checksum
-    assert run(root) == 6
+    (root / "chunks" / f"{files[5].stem}.sha256").unlink()  # killed before its checksum:
+    assert run(root) == 5  # the chunk itself is whole (atomic), so it is adopted
+    assert_same_rows(stored_rows(root), stored_rows(clean))
+
+
+def test_chunks_from_before_checksums_are_adopted_once(clean: Path, tmp_path: Path) -> None:
+    root = copy_of(clean, tmp_path)
+    for sidecar in (root / "chunks").glob("*.sha256"):
+        sidecar.unlink()
+    files = chunk_files(root)
+    files[0].write_bytes(files[0].read_bytes()[:-40])  # a damaged one is not adopted
+    assert run(root) == 1
+    assert len(list((root / "chunks").glob("*.sha256"))) == 8
     assert_same_rows(stored_rows(root), stored_rows(clean))
 
 
@@ -101,7 +112,7 @@ def test_report_of_a_partial_directory_names_what_is_missing(clean: Path, tmp_pa
            f"({files[0].stem}, {files[1].stem})" in text
     assert f"{6 * CHUNK * 2:,} IK solves stored" in text  # 6 chunks of 10 trials, 2 methods
     assert ccik_main(["report", str(root), "--no-figures"]) == 0
-    assert "warning: partial results, 2 chunk(s)" in capsys.readouterr().err
+    assert "warning: Partial results: 2 of 8 chunks" in capsys.readouterr().err
     complete = write_report(copy_of(clean, tmp_path / "complete"), figures=False).read_text()
     assert "Partial" not in complete
 

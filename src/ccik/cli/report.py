@@ -10,7 +10,6 @@ import tyro
 from rich.console import Console
 
 from ccik.report.writer import write_report
-from ccik.study.data import StudyData
 
 
 def report(directory: Annotated[Path, tyro.conf.Positional], figures: bool = True) -> None:
@@ -22,12 +21,10 @@ def report(directory: Annotated[Path, tyro.conf.Positional], figures: bool = Tru
     """
     path = write_report(directory, figures=figures)
     Console().print(f"report written to {path}", markup=False, highlight=False)
-    missing = StudyData(directory).missing
-    if missing:
-        Console(stderr=True).print(
-            f"ccik report: warning: partial results, {len(missing)} chunk(s) missing or "
-            f"corrupt ({', '.join(missing[:5])}{', ...' if len(missing) > 5 else ''}); the "
-            f"report says so", markup=False, highlight=False)
+    first = path.read_text().split("\n", 3)[2]  # the partial notice, if any
+    if first.startswith("**Partial results"):
+        Console(stderr=True).print(f"ccik report: warning: {first.replace('**', '')}",
+                                   markup=False, highlight=False)
 
 
 def main(argv: Sequence[str], prog: str) -> int:

@@ -12,11 +12,11 @@ import tyro
 from rich.console import Console
 
 from ccik._console import wide_console
-from ccik.errors import InvalidOptionError
+from ccik.errors import InvalidOptionError, StudyError
 from ccik.robot import Robot
 from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import PRESETS, Protocol
-from ccik.study.runner import DEFAULT_CHUNK_TRIALS, run_study
+from ccik.study.runner import DEFAULT_CHUNK_TRIALS, StudyRun, run_study
 from ccik.study.summary import summarize_store
 from ccik.study.tables import print_summary
 
@@ -137,11 +137,21 @@ def run(cmd: StudyCommand, console: Console) -> Path:
     console.print(f"ccik study: {protocol.solves:,} solves ({protocol.groups} x "
                   f"{protocol.trials:,} trials x {len(protocol.segments)} n x "
                   f"{len(protocol.methods)} methods) into {out}", markup=False, highlight=False)
-    result = run_study(protocol, out, executor, cmd.chunk_size, show_progress=cmd.progress)
+    run_study(protocol, out, executor, cmd.chunk_size, show_progress=cmd.progress,
+              finish=lambda result: _finish(cmd, protocol, out, result, console))
+    return out
+
+
+def _finish(cmd: StudyCommand, protocol: Protocol, out: Path, result: StudyRun,
+            console: Console) -> None:
+    """Print and save the summary, write the report (the directory still locked)."""
     console.print(f"{result.chunks - result.skipped} chunk(s) solved, {result.skipped} already "
                   f"done, in {result.seconds:.1f} s", markup=False, highlight=False)
     summary = summarize_store(result.store)
-    summary.to_csv(out / SUMMARY_FILE, index=False)
+    try:
+        summary.to_csv(out / SUMMARY_FILE, index=False)
+    except OSError as exc:
+        raise StudyError(f"cannot write {out / SUMMARY_FILE} ({exc.strerror or exc})") from exc
     print_summary(console, summary, protocol)
     console.print(f"results: {out}/chunks/*.parquet (schema in the README), protocol: "
                   f"{out}/protocol.json, summary: {out / SUMMARY_FILE}",
@@ -152,7 +162,6 @@ def run(cmd: StudyCommand, console: Console) -> Path:
         with Console(stderr=True).status("writing the report and its figures..."):
             path = write_report(out)
         console.print(f"report: {path} (figures beside it)", markup=False, highlight=False)
-    return out
 
 
 def main(argv: Sequence[str], prog: str) -> int:

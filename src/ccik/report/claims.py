@@ -214,6 +214,10 @@ def claim_monotone_in_n(m: ClaimMeasures) -> Claim:
         rates = ", ".join(f"{m.rate(n, method, lim, j):.1f}" for n in ns)
         texts.append(f"{method}: {rates}" + (f" (drop {drops[0][0]}->{drops[0][1]})"
                                              if drops else ""))
+    if not mono:
+        return Claim("results", "success rises monotonically with the number of segments for "
+                     "n >= 3", "none of the paper's methods (jacobian, dls, vvl) in the study",
+                     "-", NA)
     measurement = (f"success [%] at {lim} iterations, tol {m.tols[j]:g}, n = "
                    f"{ns[0]}..{ns[-1]}: " + "; ".join(texts))
     verdict = HOLDS if all(mono) else PARTLY if any(mono) else FAILS
@@ -263,7 +267,7 @@ def claim_two_segments(m: ClaimMeasures) -> Claim:
 
 def claim_boundary(m: ClaimMeasures, quantile: float = 0.8) -> Claim:
     j, lim = m.loose, m.big
-    clusters, removed, texts = 0, 0, []
+    clusters, removed, tested, texts = 0, 0, 0, []
     for n in m.p.segments:
         tips = m.data.target_tips(n)
         r = np.linalg.norm(tips, axis=1)
@@ -271,6 +275,7 @@ def claim_boundary(m: ClaimMeasures, quantile: float = 0.8) -> Claim:
         if outer.all() or not outer.any():
             texts.append(f"n = {n}: too few trials to split")
             continue
+        tested += 1
         fail_j = ~m.ok(n, "jacobian", lim, j)
         fail_v = ~m.ok(n, "vvl", lim, j)
         rate_out = fail_j[outer].mean()
@@ -284,11 +289,11 @@ def claim_boundary(m: ClaimMeasures, quantile: float = 0.8) -> Claim:
         removed += int(cut >= 0.25)
         texts.append(f"n = {n}: {100 * rate_out:.0f}% vs {100 * rate_in:.0f}%, vvl removes "
                      f"{100 * cut:+.0f}%")
-    half = len(m.p.segments) / 2
+    half = tested / 2
     measurement = (f"jacobian failure rate in the outer {100 * (1 - quantile):.0f}% of targets "
                    f"by distance from the base vs the rest, and the share of those outer "
                    f"failures vvl removes: " + "; ".join(texts))
-    verdict = (HOLDS if clusters > half and removed > half else
+    verdict = (NA if tested == 0 else HOLDS if clusters > half and removed > half else
                PARTLY if clusters > half or removed > half else FAILS)
     return Claim("abstract, results", "failures cluster near the workspace boundary and VVL "
                  "removes many of them", measurement,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,8 +48,11 @@ class StudyRun:
 
 def run_study(protocol: Protocol, out: Path, executor: LocalExecutor | DaskExecutor,
               chunk_trials: int = DEFAULT_CHUNK_TRIALS, console: Console | None = None,
-              show_progress: bool = True) -> StudyRun:
-    """Solve every missing chunk of ``protocol`` into ``out``; returns the run's record."""
+              show_progress: bool = True,
+              finish: Callable[[StudyRun], None] | None = None) -> StudyRun:
+    """Solve every missing chunk of ``protocol`` into ``out``; returns the run's record.
+    ``finish`` (the summary and report, say) runs with the run's record while the
+    directory is still locked, so a second run waiting on it sees the finished files."""
     import time
 
     if console is None:
@@ -78,4 +82,8 @@ def run_study(protocol: Protocol, out: Path, executor: LocalExecutor | DaskExecu
             for key, table in executor.map(protocol, pending):
                 store.write_chunk(key, table)
                 progress.advance(task, key.trials)
-    return StudyRun(store, len(keys), len(keys) - len(pending), time.perf_counter() - start)
+        record = StudyRun(store, len(keys), len(keys) - len(pending),
+                          time.perf_counter() - start)
+        if finish is not None:
+            finish(record)
+    return record

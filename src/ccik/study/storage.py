@@ -9,8 +9,10 @@ Layout::
 
 Writes are atomic (a temporary file in the same directory, fsync, rename),
 so a killed run leaves only whole files. A chunk counts only if its file's SHA-256
-matches its ``.sha256`` and its footer names its chunk, protocol and row count: a
-rerun recomputes missing, truncated, corrupted (a flipped byte) or unreadable chunks,
+matches its ``.sha256`` and its footer names its chunk, protocol and row count (a chunk
+without a ``.sha256``, from before checksums or from a run killed just after writing it,
+is adopted if it decodes completely): a rerun recomputes missing, truncated, corrupted
+(a flipped byte) or unreadable chunks,
 skips the valid ones and never duplicates a row; a report names the chunks it lacks.
 A second run on the same directory waits for the first (``.lock``), then finds its
 chunks done.
@@ -91,14 +93,19 @@ class ResultsStore:
                 raise ProtocolMismatchError(
                     f"{self.root} was written with --chunk-size {stored['chunk_trials']}; "
                     f"rerun with that chunk size, or pass another --out directory.")
-            self.chunk_dir.mkdir(exist_ok=True)
+            self._make_chunk_dir()
             if stored["ccik_version"] != mine["ccik_version"]:
                 return (f"{self.root} was started by ccik {stored['ccik_version']}; this is "
                         f"ccik {mine['ccik_version']}: its finished chunks are reused as they "
                         f"are, the missing ones solved by this version")
             return None
         leftovers = {CHUNK_DIR, LOCK_FILE}
-        for entry in self.root.iterdir():
+        try:
+            entries = list(self.root.iterdir())
+        except OSError as exc:
+            raise StudyError(f"cannot list {self.root} ({exc.strerror or exc}); pass a "
+                             f"directory you can read and write") from exc
+        for entry in entries:
             if entry.name.startswith(_TMP_PREFIX):
                 continue
             if entry.name not in leftovers or (entry.name == CHUNK_DIR and (
@@ -107,8 +114,15 @@ class ResultsStore:
                     f"{self.root} is not empty and holds no {PROTOCOL_FILE}; refusing to "
                     "write into it. Pass an empty or new --out directory.")
         self._atomic_write_bytes(path, json.dumps(self._record(), indent=2).encode())
-        self.chunk_dir.mkdir(exist_ok=True)
+        self._make_chunk_dir()
         return None
+
+    def _make_chunk_dir(self) -> None:
+        try:
+            self.chunk_dir.mkdir(exist_ok=True)
+        except OSError as exc:
+            raise StudyError(f"cannot create {self.chunk_dir} ({exc.strerror or exc}); "
+                             f"remove what is in the way or pass another --out") from exc
 
     @contextlib.contextmanager
     def locked(self, waiting: Callable[[], None] | None = None) -> Iterator[None]:
@@ -119,11 +133,15 @@ class ResultsStore:
         prepare_directory(self.root)
         lock = FileLock(str(self.root / LOCK_FILE))
         try:
-            lock.acquire(timeout=0)
-        except Timeout:
-            if waiting is not None:
-                waiting()
-            lock.acquire()
+            try:
+                lock.acquire(timeout=0)
+            except Timeout:
+                if waiting is not None:
+                    waiting()
+                lock.acquire()
+        except (OSError, NotImplementedError) as exc:
+            raise StudyError(f"cannot lock {self.root / LOCK_FILE} ({exc}); remove it if it is "
+                             f"not a file, or use a directory on a local file system") from exc
         try:
             yield
         finally:
@@ -137,16 +155,26 @@ class ResultsStore:
 
     def _verified(self, key: ChunkKey) -> bytes | None:
         """The chunk file's bytes if its SHA-256 matches its checksum file and its footer
-        names this chunk, protocol and row count; else None."""
+        names this chunk, protocol and row count; else None. A chunk without a checksum
+        (written before checksums, or by a run killed between the chunk and its checksum,
+        both atomic) is adopted if it also decodes completely; its checksum is written
+        then."""
         try:
             data = self.chunk_path(key).read_bytes()
-            expected = self.checksum_path(key).read_text().strip()
+        except OSError:
+            return None
+        try:
+            expected: str | None = self.checksum_path(key).read_text().strip()
+        except FileNotFoundError:
+            expected = None
         except (OSError, UnicodeDecodeError):
             return None
-        if hashlib.sha256(data).hexdigest() != expected:
+        if expected is not None and hashlib.sha256(data).hexdigest() != expected:
             return None
         try:
             meta = pq.read_metadata(pa.BufferReader(data))
+            if expected is None:
+                pq.read_table(pa.BufferReader(data))  # every page decodes
         except (OSError, pa.ArrowException, ValueError):
             return None
         kv = meta.metadata or {}
@@ -154,6 +182,10 @@ class ResultsStore:
         if (meta.num_rows != expected_rows or kv.get(b"ccik.chunk") != key.name.encode()
                 or kv.get(b"ccik.protocol") != _protocol_tag(self.protocol)):
             return None
+        if expected is None:
+            with contextlib.suppress(StudyError):  # a read-only directory: adopt in memory
+                self._atomic_write_bytes(self.checksum_path(key),
+                                         hashlib.sha256(data).hexdigest().encode())
         return data
 
     def is_complete(self, key: ChunkKey) -> bool:
@@ -187,8 +219,11 @@ class ResultsStore:
         sink = pa.BufferOutputStream()
         pq.write_table(table, sink, compression="zstd")
         data = sink.getvalue().to_pybytes()
-        with contextlib.suppress(FileNotFoundError):  # a stale checksum never vouches
-            self.checksum_path(key).unlink()
+        try:  # a stale checksum never vouches for the new chunk
+            self.checksum_path(key).unlink(missing_ok=True)
+        except OSError as exc:
+            raise StudyError(f"cannot replace {self.checksum_path(key)} "
+                             f"({exc.strerror or exc})") from exc
         self._atomic_write_bytes(self.chunk_path(key), data)
         self._atomic_write_bytes(self.checksum_path(key),
                                  hashlib.sha256(data).hexdigest().encode())
