@@ -9,7 +9,8 @@ from typing import Annotated
 import tyro
 from rich.console import Console
 
-from ccik.report.writer import write_report
+from ccik.report.writer import partial_notice, write_report
+from ccik.study.data import StudyData
 
 
 def report(directory: Annotated[Path, tyro.conf.Positional], figures: bool = True) -> None:
@@ -19,11 +20,11 @@ def report(directory: Annotated[Path, tyro.conf.Positional], figures: bool = Tru
         directory: a results directory written by 'ccik study'.
         figures: also render the PNG figures (otherwise only the tables and claims).
     """
-    path = write_report(directory, figures=figures)
+    data = StudyData(directory)
+    path = write_report(directory, figures=figures, data=data)
     Console().print(f"report written to {path}", markup=False, highlight=False)
-    first = path.read_text().split("\n", 3)[2]  # the partial notice, if any
-    if first.startswith("**Partial results"):
-        Console(stderr=True).print(f"ccik report: warning: {first.replace('**', '')}",
+    for line in partial_notice(data)[:1]:
+        Console(stderr=True).print(f"ccik report: warning: {line.replace('**', '')}",
                                    markup=False, highlight=False)
 
 

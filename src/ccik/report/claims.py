@@ -126,6 +126,12 @@ class ClaimMeasures:
         return bool(wilcoxon(ha, hb, alternative="less", zero_method="wilcox").pvalue < ALPHA)
 
 
+def _untestable(said: tuple[str, str], why: str) -> Claim:
+    """The claim ``said`` = (source, claim), not testable on this study's data because
+    ``why``."""
+    return Claim(*said, why, "-", NA)
+
+
 def _has(p: StudyData, *methods: str) -> bool:
     return all(m in p.protocol.methods for m in methods)
 
@@ -151,13 +157,13 @@ def claim_success_gain(m: ClaimMeasures) -> Claim:
 
 
 def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
+    said = ("abstract", "40-80% fewer iterations on average at equal accuracy (1e-4 to 1e-8)")
     changes = {(n, j): m.iteration_change(n, "vvl", "jacobian", j)
                for n in m.p.segments for j in range(len(m.tols))}
     vals = np.array([v for v in changes.values() if not math.isnan(v)])
     if vals.size == 0:
-        return Claim("abstract", "40-80% fewer iterations on average at equal accuracy "
-                     "(1e-4 to 1e-8)", "no trial solved by both vvl and jacobian at any "
-                     "tolerance: iterations cannot be compared", "-", NA)
+        return _untestable(said, "no trial solved by both vvl and jacobian at any tolerance: "
+                           "iterations cannot be compared")
     in_range = int(np.sum((vals <= -40) & (vals >= -80)))
     reduced = int(np.sum(vals <= -20))
     increased = int(np.sum(vals > 0))
@@ -172,18 +178,18 @@ def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
                    f"{max(capped):+.0f}%)")
     verdict = (HOLDS if in_range >= vals.size / 2 and increased == 0 else
                PARTLY if reduced > 0 else FAILS)
-    return Claim("abstract", "40-80% fewer iterations on average at equal accuracy "
-                 "(1e-4 to 1e-8)", measurement,
+    return Claim(*said, measurement,
                  "holds: a 40-80% reduction in at least half of the (n, tol) settings and no "
                  "increase; partly: a >= 20% reduction somewhere", verdict)
 
 
 def claim_three_segments_dls(m: ClaimMeasures) -> Claim:
+    said = ("results", "the 3-segment case is an outlier where DLS improves success most, "
+            "over both the benchmark and VVL")
     j, lim = m.loose, m.big
     gains = {n: m.compare(n, "dls", "jacobian", lim, j) for n in m.p.segments}
     if 3 not in gains:
-        return Claim("results", "the 3-segment case is an outlier where DLS helps most",
-                     "n = 3 not in the study", "-", NA)
+        return _untestable(said, "n = 3 not in the study")
     top = max(gains, key=lambda n: gains[n].delta_pp)
     vs_vvl = m.compare(3, "dls", "vvl", lim, j)
     measurement = (f"dls vs jacobian at {lim} iterations, tol {m.tols[j]:g}: n = 3 "
@@ -191,19 +197,18 @@ def claim_three_segments_dls(m: ClaimMeasures) -> Claim:
                    f"{vs_vvl.text()}")
     verdict = (HOLDS if top == 3 and gains[3].better and vs_vvl.better else
                PARTLY if gains[3].better else FAILS)
-    return Claim("results", "the 3-segment case is an outlier where DLS improves success "
-                 "most, over both the benchmark and VVL", measurement,
+    return Claim(*said, measurement,
                  "holds: n = 3 has dls's largest gain, significant against jacobian and vvl; "
                  "partly: significant against jacobian only", verdict)
 
 
 def claim_monotone_in_n(m: ClaimMeasures) -> Claim:
+    said = ("results", "success rises monotonically with the number of segments for n >= 3")
     j, lim = m.loose, m.big
     ns = [n for n in m.p.segments if n >= 3]
     if len(ns) < 2:
-        return Claim("results", "success rises monotonically with the number of segments for "
-                     "n >= 3", f"the study has {len(ns)} segment count(s) >= 3; a trend "
-                     "needs two", "-", NA)
+        return _untestable(said, f"the study has {len(ns)} segment count(s) >= 3; a trend "
+                           "needs two")
     mono = []
     texts = []
     for method in [mm for mm in ("jacobian", "dls", "vvl") if mm in m.p.methods]:
@@ -215,14 +220,11 @@ def claim_monotone_in_n(m: ClaimMeasures) -> Claim:
         texts.append(f"{method}: {rates}" + (f" (drop {drops[0][0]}->{drops[0][1]})"
                                              if drops else ""))
     if not mono:
-        return Claim("results", "success rises monotonically with the number of segments for "
-                     "n >= 3", "none of the paper's methods (jacobian, dls, vvl) in the study",
-                     "-", NA)
+        return _untestable(said, "none of the paper's methods (jacobian, dls, vvl) in the study")
     measurement = (f"success [%] at {lim} iterations, tol {m.tols[j]:g}, n = "
                    f"{ns[0]}..{ns[-1]}: " + "; ".join(texts))
     verdict = HOLDS if all(mono) else PARTLY if any(mono) else FAILS
-    return Claim("results", "success rises monotonically with the number of segments for "
-                 "n >= 3", measurement,
+    return Claim(*said, measurement,
                  "holds: no significant drop from n to n + 1 for any method; partly: for some "
                  "methods", verdict)
 
@@ -237,9 +239,10 @@ def _significant_drop(m: ClaimMeasures, method: str, a: int, b: int, lim: int, j
 
 
 def claim_two_segments(m: ClaimMeasures) -> Claim:
+    said = ("results", "with 2 segments all methods do well, and VVL converges more often "
+            "with fewer iterations")
     if 2 not in m.p.segments:
-        return Claim("results", "with 2 segments all methods do well, VVL with fewer "
-                     "iterations", "n = 2 not in the study", "-", NA)
+        return _untestable(said, "n = 2 not in the study")
     j = m.loose
     rates = {meth: m.rate(2, meth, m.big, j) for meth in m.p.methods}
     its = [m.iteration_change(2, "vvl", "jacobian", jj) for jj in range(len(m.tols))]
@@ -258,8 +261,7 @@ def claim_two_segments(m: ClaimMeasures) -> Claim:
                    f"in {worse} of {len(cells)} settings")
     verdict = HOLDS if high and all(fewer) and better and not worse else \
         PARTLY if high else FAILS
-    return Claim("results", "with 2 segments all methods do well, and VVL converges more "
-                 "often with fewer iterations", measurement,
+    return Claim(*said, measurement,
                  "holds: all >= 90%, vvl significantly fewer iterations (Wilcoxon, p < 0.01) at "
                  "every tolerance, significantly higher success somewhere and lower nowhere; "
                  "partly: all >= 90%", verdict)
@@ -316,11 +318,11 @@ def claim_dls_no_help(m: ClaimMeasures) -> Claim:
 
 
 def claim_early_iterations(m: ClaimMeasures) -> Claim:
+    said = ("results (fig1)", "VVL persistently achieves higher success at low iteration "
+            "limits (n = 2, 3, 5)")
     ns = [n for n in (2, 3, 5) if n in m.p.segments]
     if not ns:
-        return Claim("results (fig1)", "VVL persistently achieves higher success at low "
-                     "iteration limits (n = 2, 3, 5)", "none of n = 2, 3, 5 in the study", "-",
-                     NA)
+        return _untestable(said, "none of n = 2, 3, 5 in the study")
     early = [lim for lim in m.limits if lim <= 60] or m.limits[:1]
     cells = [m.compare(n, "vvl", "jacobian", lim, j) for n in ns for lim in early
              for j in range(len(m.tols))]
@@ -329,25 +331,23 @@ def claim_early_iterations(m: ClaimMeasures) -> Claim:
     measurement = (f"vvl vs jacobian at {early} iterations for n in {ns}, every tolerance: "
                    f"significantly better in {better}, worse in {worse} of {len(cells)}")
     verdict = HOLDS if better > 0 and worse == 0 else PARTLY if better > worse else FAILS
-    return Claim("results (fig1)", "VVL persistently achieves higher success at low iteration "
-                 "limits (n = 2, 3, 5)", measurement,
+    return Claim(*said, measurement,
                  "holds: better somewhere, never worse; partly: better more often than worse",
                  verdict)
 
 
 def claim_all_but_three(m: ClaimMeasures) -> Claim:
+    said = ("results", "except for 3 segments, VVL substantially improves success for every n")
     j, lim = m.loose, m.big
     ns = [n for n in m.p.segments if n != 3]
     if not ns:
-        return Claim("results", "except for 3 segments, VVL substantially improves success for "
-                     "every n", "the study has no n other than 3", "-", NA)
+        return _untestable(said, "the study has no n other than 3")
     subst = [n for n in ns if m.compare(n, "vvl", "jacobian", lim, j).better
              and m.compare(n, "vvl", "jacobian", lim, j).delta_pp >= 5]
     texts = [f"n = {n}: {m.compare(n, 'vvl', 'jacobian', lim, j).text()}" for n in ns]
     measurement = (f"vvl vs jacobian at {lim} iterations, tol {m.tols[j]:g}: " + "; ".join(texts))
     verdict = HOLDS if len(subst) == len(ns) else PARTLY if subst else FAILS
-    return Claim("results", "except for 3 segments, VVL substantially improves success for "
-                 "every n", measurement,
+    return Claim(*said, measurement,
                  "holds: a significant gain >= 5 pp for every n except 3; partly: for some",
                  verdict)
 

@@ -285,18 +285,18 @@ def partial_notice(data: StudyData) -> list[str]:
             f"options and `--out` to complete them.", ""]
 
 
-def write_report(root: Path, *, figures: bool = True) -> Path:
-    """Write ``root/report.md`` (and the PNG figures beside it); returns its path. A
-    directory that cannot be written is a :class:`ccik.StudyError` saying so."""
+def write_report(root: Path, *, figures: bool = True, data: StudyData | None = None) -> Path:
+    """Write ``root/report.md`` (and the PNG figures beside it) from ``data`` (default: the
+    directory, loaded); returns its path. A directory that cannot be written is a
+    :class:`ccik.StudyError` saying so."""
     try:
-        return _write_report(Path(root), figures)
+        return _write_report(Path(root), figures, StudyData(root) if data is None else data)
     except OSError as exc:
         raise StudyError(f"cannot write the report into {root} ({exc.strerror or exc}); "
                          f"make the directory writable, or copy the results elsewhere") from exc
 
 
-def _write_report(root: Path, figures: bool) -> Path:
-    data = StudyData(root)
+def _write_report(root: Path, figures: bool, data: StudyData) -> Path:
     p = data.protocol
     runs = compute(data)
     claims = all_claims(data, runs.validation) if p.options.task == "pose" else []

@@ -77,12 +77,6 @@ class ResultsStore:
         if path.exists():
             stored = load_record(path)
             mine = self._record()
-            if stored["schema_version"] != mine["schema_version"]:
-                raise ProtocolMismatchError(
-                    f"{self.root} holds results of schema {stored['schema_version']} (ccik "
-                    f"{stored['ccik_version']}); this ccik writes schema "
-                    f"{mine['schema_version']}. Pass another --out directory, or use the ccik "
-                    f"that wrote it.")
             if stored["protocol"] != mine["protocol"]:
                 diff = _differences(stored["protocol"], mine["protocol"])
                 raise ProtocolMismatchError(
@@ -283,7 +277,8 @@ def prepare_directory(root: Path) -> None:
 
 def load_record(path: Path) -> dict[str, Any]:
     """``protocol.json``'s record, checked: a JSON object with the protocol (an object),
-    the chunk size, the schema version (integers) and ccik's version (a string)."""
+    the chunk size, the schema version (integers; this ccik's schema) and ccik's version
+    (a string)."""
     try:
         stored = json.loads(path.read_bytes().decode("utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -302,6 +297,11 @@ def load_record(path: Path) -> dict[str, Any]:
         raise StudyError(f"{path} is not a ccik protocol record (expected an object with "
                          f"{', '.join(_RECORD_KEYS)}; got {'; '.join(problems)}); move it "
                          f"away or choose another --out")
+    if stored["schema_version"] != SCHEMA_VERSION:
+        raise ProtocolMismatchError(
+            f"{path.parent} holds results of schema {stored['schema_version']} (ccik "
+            f"{stored['ccik_version']}); this ccik uses schema {SCHEMA_VERSION}: pass another "
+            f"directory, or use the ccik that wrote it")
     record: dict[str, Any] = stored
     return record
 
@@ -312,11 +312,6 @@ def open_existing(root: Path) -> ResultsStore:
     if not path.exists():
         raise StudyError(f"{root} is not a ccik results directory (no {PROTOCOL_FILE})")
     stored = load_record(path)
-    if stored["schema_version"] != SCHEMA_VERSION:
-        raise ProtocolMismatchError(
-            f"{root} holds results of schema {stored['schema_version']} (ccik "
-            f"{stored['ccik_version']}); this ccik reads schema {SCHEMA_VERSION}: use the "
-            f"ccik that wrote it")
     try:
         protocol = Protocol.from_json(stored["protocol"])
     except (TypeError, ValueError, KeyError) as exc:
