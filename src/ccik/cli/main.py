@@ -13,6 +13,8 @@ from collections.abc import Sequence
 
 COMMANDS = {
     "study": ("ccik.cli.study", "the paper's statistical study: run, store, resume, summarize"),
+    "sweep": ("ccik.cli.sweep", "the study over a grid of beta, target range and vvl ratio, "
+              "and its report"),
     "demo": ("ccik.cli.demo", "the paper's 4-segment validation case: kinematics and IK runs"),
     "report": ("ccik.cli.report", "report.md and the figures of a stored study"),
     "bench": ("ccik.cli.bench", "speed of the compiled engine against a NumPy loop"),

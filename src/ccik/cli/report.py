@@ -9,17 +9,24 @@ from typing import Annotated
 import tyro
 from rich.console import Console
 
+from ccik.report.sweep import write_sweep_report
 from ccik.report.writer import partial_notice, write_report
 from ccik.study.data import StudyData
+from ccik.study.sweep import SWEEP_FILE
 
 
 def report(directory: Annotated[Path, tyro.conf.Positional], figures: bool = True) -> None:
     """Write DIRECTORY/report.md and its figures from the stored results.
 
     Args:
-        directory: a results directory written by 'ccik study'.
+        directory: a results directory written by 'ccik study', or a sweep directory
+            written by 'ccik sweep' (its sweep report).
         figures: also render the PNG figures (otherwise only the tables and claims).
     """
+    if (directory / SWEEP_FILE).exists():
+        path = write_sweep_report(directory, figures=figures)
+        Console().print(f"sweep report written to {path}", markup=False, highlight=False)
+        return
     data = StudyData(directory)
     path = write_report(directory, figures=figures, data=data)
     Console().print(f"report written to {path}", markup=False, highlight=False)

@@ -116,24 +116,28 @@ class StudyCommand:
         return preset.replace(**changes)
 
 
+def executor_from(dask: str | None, workers: int | None,
+                  threads: int | None) -> LocalExecutor | DaskExecutor:
+    """The executor of --dask ADDRESS, --workers K or (neither) the local kernel."""
+    if dask is not None and workers is not None:
+        raise InvalidOptionError("give either --dask ADDRESS or --workers K, not both")
+    if workers is not None and workers < 1:
+        raise InvalidOptionError(f"--workers must be >= 1; got {workers}")
+    if dask is not None:
+        return DaskExecutor(address=dask)
+    if workers is not None:
+        return DaskExecutor(workers=workers)
+    return LocalExecutor(threads=threads)
+
+
 def run(cmd: StudyCommand, console: Console) -> Path:
     """Run the study of ``cmd``; returns the results directory."""
     protocol = cmd.protocol()
     if cmd.chunk_size < 1:
         raise InvalidOptionError(f"--chunk-size must be >= 1; got {cmd.chunk_size}")
-    if cmd.dask is not None and cmd.workers is not None:
-        raise InvalidOptionError("give either --dask ADDRESS or --workers K, not both")
-    if cmd.workers is not None and cmd.workers < 1:
-        raise InvalidOptionError(f"--workers must be >= 1; got {cmd.workers}")
+    executor = executor_from(cmd.dask, cmd.workers, cmd.threads)
     out = cmd.out or Path("results") / (cmd.preset if cmd.robot is None
                                         else f"{cmd.preset}-{cmd.robot.stem}")
-    executor: LocalExecutor | DaskExecutor
-    if cmd.dask is not None:
-        executor = DaskExecutor(address=cmd.dask)
-    elif cmd.workers is not None:
-        executor = DaskExecutor(workers=cmd.workers)
-    else:
-        executor = LocalExecutor(threads=cmd.threads)
     console.print(f"ccik study: {protocol.solves:,} solves ({protocol.groups} x "
                   f"{protocol.trials:,} trials x {len(protocol.segments)} n x "
                   f"{len(protocol.methods)} methods) into {out}", markup=False, highlight=False)

@@ -24,6 +24,12 @@ from ccik.study.data import StudyData
 
 HOLDS, PARTLY, FAILS, NA = "holds", "partly", "does not hold", "not testable"
 ALPHA = 0.01
+GAIN_CLAIM = "VVL gives up to a 20% increase in success rate over the benchmark Jacobian"
+ITERATIONS_CLAIM = "40-80% fewer iterations on average at equal accuracy (1e-4 to 1e-8)"
+THIRTY_CLAIM = "VVL (lengths L/3) converges within 30 iterations"
+HEADLINE_CLAIMS = (GAIN_CLAIM, ITERATIONS_CLAIM, THIRTY_CLAIM)
+"""The paper's headline numbers: up to +20% success, 40-80% fewer iterations, VVL within
+30 iterations on the validation case."""
 
 
 @dataclass(frozen=True)
@@ -35,6 +41,9 @@ class Claim:
     measurement: str
     rule: str
     verdict: str
+    value: float = math.nan
+    """The number the verdict mostly rests on, larger = closer to the claim (a sweep ranks
+    settings of equal verdict by it); NaN where the verdict is all there is."""
 
 
 @dataclass(frozen=True)
@@ -150,14 +159,13 @@ def claim_success_gain(m: ClaimMeasures) -> Claim:
                    + (f", e.g. n = {worse[0][0]}: {worse[0][3].text()}" if worse else ""))
     verdict = (HOLDS if d.delta_pp >= 15 and not worse else
                PARTLY if d.delta_pp >= 5 else FAILS)
-    return Claim("abstract", "VVL gives up to a 20% increase in success rate over the benchmark "
-                 "Jacobian", measurement,
+    return Claim("abstract", GAIN_CLAIM, measurement,
                  "holds: largest gain >= 15 pp and vvl never significantly worse; partly: "
-                 "largest gain >= 5 pp; else does not hold", verdict)
+                 "largest gain >= 5 pp; else does not hold", verdict, d.delta_pp)
 
 
 def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
-    said = ("abstract", "40-80% fewer iterations on average at equal accuracy (1e-4 to 1e-8)")
+    said = ("abstract", ITERATIONS_CLAIM)
     changes = {(n, j): m.iteration_change(n, "vvl", "jacobian", j)
                for n in m.p.segments for j in range(len(m.tols))}
     vals = np.array([v for v in changes.values() if not math.isnan(v)])
@@ -180,7 +188,8 @@ def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
                PARTLY if reduced > 0 else FAILS)
     return Claim(*said, measurement,
                  "holds: a 40-80% reduction in at least half of the (n, tol) settings and no "
-                 "increase; partly: a >= 20% reduction somewhere", verdict)
+                 "increase; partly: a >= 20% reduction somewhere", verdict,
+                 -float(np.median(vals)))
 
 
 def claim_three_segments_dls(m: ClaimMeasures) -> Claim:
@@ -369,12 +378,13 @@ def claim_validation(case: ValidationCase) -> list[Claim]:
               f"{deadlock.error:.3g} after {deadlock.iterations} iterations",
               "holds: a start that coils and stalls exists (the paper's start is not given)",
               HOLDS if deadlock.coiled and not deadlock.success else FAILS),
-        Claim("validation", "VVL (lengths L/3) converges within 30 iterations",
+        Claim("validation", THIRTY_CLAIM,
               f"at beta = {case.beta:g}: {_its(vvl)}; at beta "
               + ", ".join(f"{b:g}: {_its(sweep.get(('vvl', b)))}" for b in BETAS),
               f"holds: within 30 at beta = {case.beta:g}; partly: within 30 at some beta of "
               "the sweep",
-              HOLDS if vvl.success and vvl.iterations <= 30 else PARTLY if vvl30 else FAILS),
+              HOLDS if vvl.success and vvl.iterations <= 30 else PARTLY if vvl30 else FAILS,
+              -float(vvl.iterations) if vvl.success else -math.inf),
     ]
     return out
 

@@ -192,13 +192,19 @@ def _claims_section(claims: list[Claim], data: StudyData) -> list[str]:
              "Differences between methods are paired (same targets): intervals are 95%, "
              "significance is McNemar's exact test at p < 0.01. Each verdict follows the rule "
              "listed below the table: the rules are code (`ccik/report/claims.py`) applied to "
-             "the stored results, not a judgement made after looking at them.", "",
-             "| # | source | claim | measured | verdict |", "| --- | --- | --- | --- | --- |"]
-    for i, c in enumerate(claims, 1):
-        lines.append(f"| {i} | {c.source} | {c.claim} | {c.measurement} | **{c.verdict}** |")
+             "the stored results, not a judgement made after looking at them.", ""]
+    lines += claims_table(claims)
     lines += ["", "Rules:", ""]
     lines += [f"{i}. {c.rule}" for i, c in enumerate(claims, 1)]
     lines.append("")
+    return lines
+
+
+def claims_table(claims: list[Claim]) -> list[str]:
+    """The claims as a Markdown table (number, source, claim, measurement, verdict)."""
+    lines = ["| # | source | claim | measured | verdict |", "| --- | --- | --- | --- | --- |"]
+    for i, c in enumerate(claims, 1):
+        lines.append(f"| {i} | {c.source} | {c.claim} | {c.measurement} | **{c.verdict}** |")
     return lines
 
 

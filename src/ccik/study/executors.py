@@ -1,13 +1,14 @@
 """Where chunks are solved: in this process, or on a Dask cluster.
 
-Both yield ``(chunk, table)`` as chunks finish; the caller stores them. A
-chunk's rows depend only on the protocol and the chunk, so every executor
-produces the same data.
+Both take tasks ``(protocol, chunk)`` (of one study, or of every point of a sweep) and
+yield ``(task index, table)`` as chunks finish; the caller stores them. A chunk's rows
+depend only on its protocol and key, so every executor produces the same data.
 """
 
 from __future__ import annotations
 
 import contextlib
+import uuid
 from collections.abc import Iterator, Sequence
 from types import TracebackType
 from typing import Any
@@ -18,6 +19,9 @@ from ccik.errors import ClusterConnectionError
 from ccik.study.chunks import ChunkKey
 from ccik.study.compute import solve_chunk
 from ccik.study.protocol import Protocol
+
+Task = tuple[Protocol, ChunkKey]
+"""One chunk to solve and the protocol it belongs to."""
 
 
 class LocalExecutor:
@@ -36,10 +40,9 @@ class LocalExecutor:
     def __exit__(self, *exc: object) -> None:
         return None
 
-    def map(self, protocol: Protocol,
-            keys: Sequence[ChunkKey]) -> Iterator[tuple[ChunkKey, pa.Table]]:
-        for key in keys:
-            yield key, solve_chunk(protocol, key, self.threads)
+    def map(self, tasks: Sequence[Task]) -> Iterator[tuple[int, pa.Table]]:
+        for i, (protocol, key) in enumerate(tasks):
+            yield i, solve_chunk(protocol, key, self.threads)
 
 
 class DaskExecutor:
@@ -93,11 +96,12 @@ class DaskExecutor:
             if self._cluster is not None:
                 self._cluster.close()
 
-    def map(self, protocol: Protocol,
-            keys: Sequence[ChunkKey]) -> Iterator[tuple[ChunkKey, pa.Table]]:
+    def map(self, tasks: Sequence[Task]) -> Iterator[tuple[int, pa.Table]]:
         from distributed import as_completed
 
+        run = uuid.uuid4().hex[:8]  # task keys unique on a shared scheduler
         futures = {self._client.submit(solve_chunk, protocol, key, 1, pure=False,
-                                       key=f"ccik-{key.name}"): key for key in keys}
+                                       key=f"ccik-{run}-{i}-{key.name}"): i
+                   for i, (protocol, key) in enumerate(tasks)}
         for future in as_completed(futures):
             yield futures[future], future.result()

@@ -1,6 +1,8 @@
-"""Binomial confidence intervals for success rates."""
+"""Binomial confidence intervals for success rates, and the power of paired comparisons."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from scipy.stats import norm
@@ -24,3 +26,32 @@ def wilson_interval(successes: int, trials: int, confidence: float = 0.95) -> tu
     """:func:`wilson_bounds` of one proportion, as floats."""
     lo, hi = wilson_bounds(successes, trials, confidence)
     return float(lo), float(hi)
+
+
+def mcnemar_power(trials: int, discordant: float, delta: float, alpha: float = 0.01) -> float:
+    """Power of the two-sided McNemar test at level ``alpha`` to detect a paired
+    difference ``delta`` of two success rates on ``trials`` paired trials of which a
+    fraction ``discordant`` (>= |delta|) are discordant (Connor 1987's normal
+    approximation)."""
+    if not 0 <= abs(delta) <= discordant <= 1:
+        raise ValueError(f"need 0 <= |delta| <= discordant <= 1; got delta {delta}, "
+                         f"discordant {discordant}")
+    z = float(norm.ppf(1 - alpha / 2))
+    spread = math.sqrt(discordant - delta * delta)
+    if spread == 0:
+        return 1.0 if delta else 0.0
+    return float(norm.cdf((math.sqrt(trials) * abs(delta) - z * math.sqrt(discordant))
+                          / spread))
+
+
+def mcnemar_detectable(trials: int, discordant: float, power: float = 0.8,
+                       alpha: float = 0.01) -> float:
+    """Smallest paired difference that :func:`mcnemar_power` detects with ``power`` when a
+    fraction ``discordant`` of the trials are discordant (or, for a larger difference,
+    as many as it needs)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        weak = mcnemar_power(trials, max(discordant, mid), mid, alpha) < power
+        lo, hi = (mid, hi) if weak else (lo, mid)
+    return hi

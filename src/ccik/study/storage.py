@@ -107,7 +107,7 @@ class ResultsStore:
                 raise ProtocolMismatchError(
                     f"{self.root} is not empty and holds no {PROTOCOL_FILE}; refusing to "
                     "write into it. Pass an empty or new --out directory.")
-        self._atomic_write_bytes(path, json.dumps(self._record(), indent=2).encode())
+        atomic_write(path, json.dumps(self._record(), indent=2).encode())
         self._make_chunk_dir()
         return None
 
@@ -178,7 +178,7 @@ class ResultsStore:
             return None
         if expected is None:
             with contextlib.suppress(StudyError):  # a read-only directory: adopt in memory
-                self._atomic_write_bytes(self.checksum_path(key),
+                atomic_write(self.checksum_path(key),
                                          hashlib.sha256(data).hexdigest().encode())
         return data
 
@@ -218,8 +218,8 @@ class ResultsStore:
         except OSError as exc:
             raise StudyError(f"cannot replace {self.checksum_path(key)} "
                              f"({exc.strerror or exc})") from exc
-        self._atomic_write_bytes(self.chunk_path(key), data)
-        self._atomic_write_bytes(self.checksum_path(key),
+        atomic_write(self.chunk_path(key), data)
+        atomic_write(self.checksum_path(key),
                                  hashlib.sha256(data).hexdigest().encode())
         _fsync_dir(self.chunk_dir)
 
@@ -241,20 +241,21 @@ class ResultsStore:
             raise StudyError(f"{self.root} holds no complete chunk yet")
         return pa.concat_tables(tables)
 
-    def _atomic_write_bytes(self, path: Path, data: bytes) -> None:
-        tmp = path.with_name(f"{_TMP_PREFIX}{path.name}-{uuid.uuid4().hex}")
-        try:
-            with open(tmp, "wb") as fh:
-                fh.write(data)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except OSError as exc:
-            raise StudyError(f"cannot write {path} ({exc.strerror or exc}); check that the "
-                             f"directory is writable and the disk not full") from exc
-        finally:
-            with contextlib.suppress(OSError):
-                tmp.unlink()
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (a temporary file beside it, fsync, rename)."""
+    tmp = path.with_name(f"{_TMP_PREFIX}{path.name}-{uuid.uuid4().hex}")
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise StudyError(f"cannot write {path} ({exc.strerror or exc}); check that the "
+                         f"directory is writable and the disk not full") from exc
+    finally:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
 
 
 def prepare_directory(root: Path) -> None:

@@ -1,0 +1,286 @@
+"""Write a sweep's ``report.md``: the paper's claims at every grid point, the heat map of
+vvl's gain, and the answer to "does some setting make the paper's claims hold?".
+
+Every verdict is the study report's (the fixed rules of :mod:`ccik.report.claims`),
+applied to each grid point's stored results; nothing here chooses a rule.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ccik.errors import StudyError
+from ccik.experiments.validation_case import validation_case
+from ccik.report.claims import (
+    FAILS,
+    GAIN_CLAIM,
+    HEADLINE_CLAIMS,
+    HOLDS,
+    ITERATIONS_CLAIM,
+    NA,
+    PARTLY,
+    THIRTY_CLAIM,
+    Claim,
+    ClaimMeasures,
+    Paired,
+    all_claims,
+)
+from ccik.report.figures.sweep_gain import sweep_gain
+from ccik.report.writer import REPORT_FILE, claims_table
+from ccik.study.data import StudyData
+from ccik.study.stats import mcnemar_detectable, mcnemar_power
+from ccik.study.sweep import SweepPoint, SweepStore, open_sweep
+
+HEATMAP_FILE = "gain_heatmap.png"
+DETECT_PP = 5.0
+"""The paired difference [pp] whose power the report states."""
+_RANK = {HOLDS: 3, PARTLY: 2, FAILS: 1, NA: 0}
+
+
+@dataclass(frozen=True)
+class PointOutcome:
+    """What one grid point's stored results say."""
+
+    point: SweepPoint
+    claims: tuple[Claim, ...]
+    """The claims table of the point (empty when it has no complete chunk)."""
+    gains: dict[int, Paired]
+    """n -> vvl minus jacobian (paper's criterion) at the largest limit, loosest tol."""
+    discordant: dict[int, float]
+    """n -> fraction of trials that exactly one of vvl and jacobian solves there."""
+    trials: dict[int, int]
+    """n -> stored trials."""
+    missing: tuple[str, ...]
+    """Planned chunks absent or failing their checks."""
+
+    def verdict(self, claim: str) -> Claim | None:
+        """The row of ``claim`` (its text), if judged here."""
+        return next((c for c in self.claims if c.claim == claim), None)
+
+    def holds(self, claim: str) -> bool:
+        row = self.verdict(claim)
+        return row is not None and row.verdict == HOLDS
+
+
+def measure_point(point: SweepPoint, root: Path) -> PointOutcome:
+    """The claims and the gains of one grid point's results directory."""
+    try:
+        data = StudyData(root)
+        missing = data.missing
+        data.table  # noqa: B018 -- raises when no chunk is complete
+    except StudyError:
+        return PointOutcome(point, (), {}, {}, {}, ("all",))
+    p = data.protocol
+    claims = tuple(all_claims(data, validation_case(p.methods, p.options)))
+    m = ClaimMeasures(data)
+    gains, discordant, trials = {}, {}, {}
+    for n in p.segments:
+        if data.has(n, "vvl") and data.has(n, "jacobian"):
+            a, b = m.ok(n, "vvl", m.big, m.loose), m.ok(n, "jacobian", m.big, m.loose)
+            if a.size == b.size:
+                gains[n] = m.compare(n, "vvl", "jacobian", m.big, m.loose)
+                discordant[n] = float(np.mean(a != b))
+                trials[n] = int(a.size)
+    return PointOutcome(point, claims, gains, discordant, trials, missing)
+
+
+def measure(store: SweepStore) -> list[PointOutcome]:
+    """Every grid point's outcome."""
+    return [measure_point(p, store.point_root(p)) for p in store.grid.points]
+
+
+def write_sweep_report(root: Path, *, figures: bool = True) -> Path:
+    """Write ``root/report.md`` (and the heat map beside it) from a sweep directory."""
+    store = open_sweep(Path(root))
+    outcomes = measure(store)
+    try:
+        return _write(store, outcomes, figures)
+    except OSError as exc:
+        raise StudyError(f"cannot write the sweep report into {root} "
+                         f"({exc.strerror or exc})") from exc
+
+
+def _write(store: SweepStore, outcomes: list[PointOutcome], figures: bool) -> Path:
+    grid, base = store.grid, store.grid.base
+    limit, tol = max(base.iteration_limits), max(base.tolerances)
+    incomplete = [o for o in outcomes if o.missing]
+    lines = [f"# ccik sweep report: {store.root.name}", ""]
+    if incomplete:
+        lines += [f"**Partial sweep**: {len(incomplete)} of {len(outcomes)} grid points lack "
+                  f"chunks (e.g. {incomplete[0].point.name}); their claims are not judged and "
+                  f"their heat-map cells are blank. Rerun `ccik sweep` with the same options "
+                  f"to complete them.", ""]
+    lines += _setting(store)
+    lines += ["## The answer", "", *_answer(outcomes), ""]
+    lines += _power(outcomes)
+    lines += _headline_table(outcomes)
+    if figures:
+        fig = sweep_gain(grid, {o.point.name: o.gains for o in outcomes}, limit, tol)
+        fig.savefig(store.root / HEATMAP_FILE, dpi=150)
+        lines += ["## vvl's gain over the benchmark Jacobian", "",
+                  f"![vvl minus jacobian success]({HEATMAP_FILE})", "",
+                  f"vvl minus jacobian success rate [percentage points] within {limit} "
+                  f"iterations at tol {tol:g} (the paper's pose criterion), on the same "
+                  f"targets; a dot marks a significant difference (McNemar, p < 0.01).", ""]
+    lines += _every_claim(outcomes)
+    path = store.root / REPORT_FILE
+    path.write_text("\n".join(lines))
+    return path
+
+
+def _setting(store: SweepStore) -> list[str]:
+    grid, base = store.grid, store.grid.base
+    return [
+        "## The grid", "",
+        f"{len(grid.points)} grid points, each a normal study directory under "
+        f"`{store.root}/points/` (`ccik report` writes a full report of any of them): "
+        f"beta in {{{', '.join(f'{b:g}' for b in grid.betas)}}} x theta ~ "
+        + " or ".join(f"U({lo:.4g}, {hi:.4g})" for lo, hi in grid.theta_ranges)
+        + " x vvl lengths from "
+        + ", ".join(f"{r:.4g} L" for r in grid.length_ratios)
+        + f". Every point: n = {', '.join(map(str, base.segments))}, methods "
+        f"{', '.join(base.methods)}, {base.groups} x {base.trials:,} targets per n, iteration "
+        f"limits {list(base.iteration_limits)}, tolerances {list(base.tolerances)}, straight "
+        f"start, the paper's conventions (success by e_V, raw last iterate); "
+        f"{grid.solves:,} solves in all. All points share the seed {base.seed}: points with "
+        "the same theta range solve the same targets, so beta and the vvl ratio are "
+        "compared on identical problems.", "",
+        "Each verdict follows the study report's fixed rules (`ccik/report/claims.py`, listed "
+        "at the end), written before any sweep was run; a sweep only applies them at more "
+        "settings. With many settings, some verdicts can flip by chance near a rule's "
+        "threshold: read a claim that holds at one isolated setting with that in mind.", ""]
+
+
+def _ranked(outcomes: list[PointOutcome], claim: str) -> list[tuple[PointOutcome, Claim]]:
+    """Points with the claim, best first (verdict, then the claim's value)."""
+    found = [(o, c) for o in outcomes if not o.missing and (c := o.verdict(claim)) is not None]
+    return sorted(found, key=lambda oc: (_RANK[oc[1].verdict],
+                                         -math.inf if math.isnan(oc[1].value)
+                                         else oc[1].value), reverse=True)
+
+
+def _count(pairs: list[tuple[PointOutcome, Claim]], verdict: str) -> int:
+    return sum(c.verdict == verdict for _, c in pairs)
+
+
+def _answer(outcomes: list[PointOutcome]) -> list[str]:
+    complete = [o for o in outcomes if o.claims and not o.missing]
+    if not complete:
+        return ["No grid point has complete results yet."]
+    total = len(complete)
+    gain = _ranked(complete, GAIN_CLAIM)
+    its = _ranked(complete, ITERATIONS_CLAIM)
+    thirty = _ranked(complete, THIRTY_CLAIM)
+    text = []
+    if gain:
+        o, c = gain[0]
+        largest = max(gain, key=lambda oc: oc[1].value)
+        text.append(
+            f"**Up to +20% success.** The largest vvl-over-jacobian gain anywhere in the "
+            f"grid is {largest[1].value:+.1f} points ({largest[0].point.label}). The claim "
+            f"holds at {_count(gain, HOLDS)} of {total} settings and partly at "
+            f"{_count(gain, PARTLY)}; best: {o.point.label} ({c.verdict}).")
+    if its:
+        o, c = its[0]
+        text.append(
+            f"**40-80% fewer iterations.** It holds at {_count(its, HOLDS)} of {total} "
+            f"settings and partly at {_count(its, PARTLY)}. The best median change of vvl's "
+            f"mean iterations against jacobian's is {-c.value:+.0f}% ({o.point.label}; "
+            f"{c.verdict}).")
+    if thirty:
+        within = [o.point for o, c in thirty if c.verdict == HOLDS]
+        betas = sorted({p.beta for p in within})
+        text.append(
+            f"**VVL within 30 iterations** (the validation case). It holds at {len(within)} "
+            f"of {total} settings"
+            + (f" (beta {', '.join(f'{b:g}' for b in betas)})" if within else "")
+            + f"; best: {thirty[0][0].point.label}, {_its_text(thirty[0][1])}.")
+    counts = {o.point.name: sum(o.holds(h) for h in HEADLINE_CLAIMS) for o in complete}
+    top = max(counts.values())
+    best = [o for o in complete if counts[o.point.name] == top]
+    if top == len(HEADLINE_CLAIMS):
+        text.append(f"**Together.** All three headline claims hold at "
+                    f"{'; '.join(o.point.label for o in best)}.")
+    else:
+        def held(o: PointOutcome) -> str:
+            names = [short for short, h in zip(("+20% success", "fewer iterations",
+                                                "within 30"), HEADLINE_CLAIMS, strict=True)
+                     if o.holds(h)]
+            return ", ".join(names) or "none"
+
+        examples = "; ".join(f"{o.point.label}: {held(o)}" for o in best[:4])
+        text.append(f"**Together.** No single setting makes the three headline claims hold "
+                    f"together: the most any setting reaches is {top} of 3, at {len(best)} "
+                    f"setting(s) ({examples}{'; ...' if len(best) > 4 else ''}).")
+    return ["\n\n".join(text)]
+
+
+def _its_text(c: Claim) -> str:
+    return "does not converge" if c.value == -math.inf else f"{-c.value:.0f} iterations"
+
+
+def _power(outcomes: list[PointOutcome]) -> list[str]:
+    cells = [(o, n) for o in outcomes for n in o.gains]
+    if not cells:
+        return []
+    trials = min(o.trials[n] for o, n in cells)
+    disc = [o.discordant[n] for o, n in cells]
+    delta = DETECT_PP / 100
+    powers = [mcnemar_power(o.trials[n], max(o.discordant[n], delta), delta) for o, n in cells]
+    detectable = [mcnemar_detectable(o.trials[n], o.discordant[n]) for o, n in cells]
+    worst = max(detectable)
+    return [
+        "## Power", "",
+        f"{trials:,} or more paired targets per (setting, n). vvl and jacobian disagree on "
+        f"{100 * min(disc):.0f}% to {100 * max(disc):.0f}% of them (at the heat map's limit and "
+        f"tolerance). With that, McNemar's test at p < 0.01 finds a {DETECT_PP:g}-point "
+        f"difference with power {100 * min(powers):.0f}% or more (median "
+        f"{100 * float(np.median(powers)):.0f}%; Connor's normal approximation), and at 80% "
+        f"power detects differences of {100 * worst:.1f} points or more everywhere"
+        + ("" if min(powers) >= 0.8 else
+           " -- too few targets for the question: use `--preset full`") + ".", ""]
+
+
+def _headline_table(outcomes: list[PointOutcome]) -> list[str]:
+    lines = ["## Headline claims at every setting", "",
+             "| beta | theta range | vvl start | +20% success: largest gain | 40-80% fewer "
+             "iterations: median change | within 30: vvl on the validation case | claims "
+             "holding |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for o in outcomes:
+        p = o.point
+        if not o.claims or o.missing:
+            lines.append(f"| {p.beta:g} | U({p.theta_range[0]:.3g}, {p.theta_range[1]:.3g}) | "
+                         f"{p.length_ratio:.3g} L | (incomplete) | | | |")
+            continue
+        g, i, t = (o.verdict(h) for h in HEADLINE_CLAIMS)
+        cols = [f"{g.value:+.1f} pp, {g.verdict}" if g else "-",
+                f"{-i.value:+.0f}%, {i.verdict}" if i and not math.isnan(i.value)
+                else (i.verdict if i else "-"),
+                f"{_its_text(t)}, {t.verdict}" if t else "-"]
+        testable = [c for c in o.claims if c.verdict != NA]
+        held = sum(c.verdict == HOLDS for c in testable)
+        lines.append(f"| {p.beta:g} | U({p.theta_range[0]:.3g}, {p.theta_range[1]:.3g}) | "
+                     f"{p.length_ratio:.3g} L | {' | '.join(cols)} | {held} of "
+                     f"{len(testable)} |")
+    lines.append("")
+    return lines
+
+
+def _every_claim(outcomes: list[PointOutcome]) -> list[str]:
+    lines = ["## Every claim at every setting", ""]
+    rules: list[Claim] = []
+    for o in outcomes:
+        if not o.claims:
+            continue
+        rules = rules or list(o.claims)
+        lines += [f"<details><summary>{o.point.label}</summary>", "",
+                  *claims_table(list(o.claims)), "", "</details>", ""]
+    if rules:
+        lines += ["Rules (the same at every setting):", ""]
+        lines += [f"- {c.claim}: {c.rule}" for c in rules]
+        lines.append("")
+    return lines
