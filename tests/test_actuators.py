@@ -103,7 +103,7 @@ def test_inconsistent_actuator_lengths_give_the_least_squares_configuration():
 
 
 def test_ik_results_carry_actuator_lengths_within_their_limits():
-    robot = ccik.Robot.from_file("robots/tendon-3section.toml")
+    robot = ccik.Robot.from_file("examples/robots/tendon-3section.toml")
     target = robot.fk(np.array([5.0, 8.0, 3.0]), np.array([0.3, -1.0, 2.0]))
     res = ccik.solve(robot, target)
     assert res.success

@@ -10,7 +10,7 @@ import ccik
 from ccik.actuators.routing import BoundRouting
 from ccik.cli.main import main
 
-ROBOTS = sorted(Path("robots").glob("*.toml"))
+ROBOTS = sorted(Path("examples/robots").glob("*.toml"))
 
 
 def _routing(robot: ccik.Robot) -> BoundRouting:
@@ -31,7 +31,7 @@ def test_examples_read_and_round_trip(path, tmp_path):
 
 
 def test_micsolver_layout():
-    robot = ccik.Robot.from_file("robots/tendon-3section.toml")
+    robot = ccik.Robot.from_file("examples/robots/tendon-3section.toml")
     spec = robot.actuators
     assert isinstance(spec, ccik.Tendons)
     assert spec.count == 3
@@ -57,11 +57,11 @@ def test_bad_files_name_the_file_and_the_key(tmp_path, text, message):
 
 
 def test_ccik_solve_prints_json_with_actuators(capsys):
-    robot = ccik.Robot.from_file("robots/tendon-3section.toml")
+    robot = ccik.Robot.from_file("examples/robots/tendon-3section.toml")
     kappa, phi = np.array([4.0, 6.0, 2.0]), np.array([0.3, -1.0, 2.0])
     T = robot.fk(kappa, phi)
     rv = ccik.se3.log(T)[:3]  # rotation vector of the target
-    code = main(["solve", "robots/tendon-3section.toml", "--position", *map(str, T[:3, 3]),
+    code = main(["solve", "examples/robots/tendon-3section.toml", "--position", *map(str, T[:3, 3]),
                  "--rotation-vector", *map(str, rv), "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
@@ -75,9 +75,9 @@ def test_ccik_solve_prints_json_with_actuators(capsys):
 
 
 def test_ccik_solve_without_rotation_solves_the_position(capsys):
-    robot = ccik.Robot.from_file("robots/benchmark-2x4cm.toml")
+    robot = ccik.Robot.from_file("examples/robots/benchmark-2x4cm.toml")
     point = robot.fk(np.array([20.0, 30.0]), np.array([0.4, -1.2]))[:3, 3]
-    code = main(["solve", "robots/benchmark-2x4cm.toml", "--position", *map(str, point),
+    code = main(["solve", "examples/robots/benchmark-2x4cm.toml", "--position", *map(str, point),
                  "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
@@ -87,9 +87,9 @@ def test_ccik_solve_without_rotation_solves_the_position(capsys):
 
 
 def test_ccik_solve_with_a_direction_solves_the_pointing(capsys):
-    robot = ccik.Robot.from_file("robots/tendon-3section.toml")
+    robot = ccik.Robot.from_file("examples/robots/tendon-3section.toml")
     T = robot.fk(np.array([4.0, 6.0, 2.0]), np.array([0.3, -1.0, 2.0]))
-    code = main(["solve", "robots/tendon-3section.toml", "--position", *map(str, T[:3, 3]),
+    code = main(["solve", "examples/robots/tendon-3section.toml", "--position", *map(str, T[:3, 3]),
                  "--direction", *map(str, 2.0 * T[:3, 2]), "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
@@ -100,7 +100,7 @@ def test_ccik_solve_with_a_direction_solves_the_pointing(capsys):
 
 
 def test_ccik_solve_with_two_rotations_is_a_one_line_error(capsys):
-    code = main(["solve", "robots/benchmark-2x4cm.toml", "--position", "0", "0", "0.08",
+    code = main(["solve", "examples/robots/benchmark-2x4cm.toml", "--position", "0", "0", "0.08",
                  "--quaternion", "1", "0", "0", "0", "--direction", "0", "0", "1"])
     assert code == 2
     assert "--quaternion and --direction" in capsys.readouterr().err

@@ -54,3 +54,7 @@ class ProtocolMismatchError(StudyError, ValueError):
 
 class ClusterConnectionError(StudyError, ConnectionError):
     """A Dask cluster could not be reached."""
+
+
+class MissingExtraError(CcikError, ImportError):
+    """An optional part of ccik needs a package that is not installed (its extra)."""

@@ -17,6 +17,8 @@ COMMANDS = {
               "and its report"),
     "demo": ("ccik.cli.demo", "the paper's 4-segment validation case: kinematics and IK runs"),
     "report": ("ccik.cli.report", "report.md and the figures of a stored study"),
+    "view": ("ccik.cli.view", "an interactive 3-D viewer: drag a target, watch the IK "
+             "(extra ccik[view])"),
     "bench": ("ccik.cli.bench", "speed of the compiled engine against a NumPy loop"),
     "solve": ("ccik.cli.solve", "the IK of one target pose for a robot file"),
 }

@@ -80,7 +80,7 @@ def solve_command(robot: Annotated[Path, tyro.conf.Positional],
     closest configuration found and exits 1.
 
     Args:
-        robot: the robot file (see ccik.robot_file; examples in robots/).
+        robot: the robot file (see ccik.robot_file; examples in examples/robots/).
         position: target tip position X Y Z, in the robot file's length unit.
         quaternion: target rotation as a unit quaternion W X Y Z (scalar first).
         rotation_vector: target rotation as a rotation vector RX RY RZ [rad].

@@ -1,0 +1,424 @@
+"""The viewer: a viser server showing a robot, a target to drag and the IK that follows.
+
+One worker thread solves: the gizmo's callbacks only wake it, it reads the newest target
+pose and solves that (a fast drag never queues stale targets). Every scene change goes
+through :meth:`Viewer.show`, so IK, the sliders and the replay draw the same way.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+import ccik
+from ccik.errors import MissingExtraError
+from ccik.robot import Robot
+from ccik.view.geometry import (
+    TARGET_COLOR,
+    FloatArray,
+    camera,
+    coiled_segments,
+    initial_configuration,
+    rgb,
+    segment_color,
+    tube,
+    tube_radius,
+)
+
+METHODS = ("auto", "jacobian", "dls", "vvl")
+TASKS = ("pose", "position", "pointing")
+REPLAY_SECONDS = 3.0
+
+
+def import_viser() -> Any:
+    """The viser module, or a :class:`MissingExtraError` saying how to install it."""
+    try:
+        import viser
+    except ImportError as exc:
+        raise MissingExtraError("the viewer needs viser, ccik's optional extra: "
+                                "pip install 'ccik[view]'") from exc
+    return viser
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """What the viewer shows: a configuration in the robot's units."""
+
+    kappa: FloatArray
+    phi: FloatArray
+    lengths: FloatArray
+
+
+@dataclass
+class Solution:
+    """The newest IK answer and the target it answers."""
+
+    target: FloatArray
+    result: ccik.IKResult
+    seconds: float
+    count: int = 0
+    """How many solutions the viewer has produced (1 for the first)."""
+
+
+@dataclass
+class _State:
+    configuration: Configuration
+    target: FloatArray
+    solution: Solution | None = None
+    solved_pose: tuple[float, ...] | None = None
+    dirty: bool = True
+    syncing: bool = False
+    solutions: int = 0
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+
+class Viewer:
+    """A live viewer of ``robot`` on ``host:port`` (viser); :meth:`close` stops it."""
+
+    def __init__(self, robot: Robot, host: str = "127.0.0.1", port: int = 8080,
+                 save_dir: Path = Path()) -> None:
+        viser = import_viser()
+        self.robot = robot
+        self.save_dir = Path(save_dir)
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server.scene.set_up_direction("+z")
+        position, look_at = camera(robot, self.server.initial_camera.fov)
+        self.server.initial_camera.position = tuple(position)
+        self.server.initial_camera.look_at = tuple(look_at)
+        self.server.initial_camera.up = (0.0, 0.0, 1.0)
+        kappa, phi, ell = initial_configuration(robot)
+        start = Configuration(kappa, phi, ell)
+        self._state = _State(start, robot.fk(kappa, phi, ell))
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._replaying = threading.Event()
+        self._draw_lock = threading.RLock()
+        self._build_scene()
+        self._build_gui()
+        self.show(start)
+        self._worker = threading.Thread(target=self._solve_loop, name="ccik-view-ik",
+                                        daemon=True)
+        self._worker.start()
+
+    # -- public ---------------------------------------------------------------------
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.server.get_host()}:{self.server.get_port()}"
+
+    @property
+    def solution(self) -> Solution | None:
+        """The newest IK answer (None before the first)."""
+        return self._state.solution
+
+    @property
+    def configuration(self) -> Configuration:
+        return self._state.configuration
+
+    def move_target(self, target: FloatArray) -> None:
+        """Put the gizmo at the pose ``target`` (4, 4), as a drag does; the worker
+        solves it."""
+        T = np.asarray(target, dtype=float)
+        self.target_control.position = tuple(T[:3, 3])
+        self.target_control.wxyz = tuple(_wxyz(T[:3, :3]))
+        self._wake.set()
+
+    def wait_for_solution(self, after: int, timeout: float = 10.0) -> Solution:
+        """Block until the viewer has produced more than ``after`` solutions."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            s = self._state.solution
+            if s is not None and s.count > after:
+                return s
+            time.sleep(0.01)
+        raise TimeoutError(f"no new IK solution within {timeout:g} s")
+
+    def save(self) -> Path:
+        """Write the shown configuration, the target and the IK settings to a JSON file
+        in ``save_dir``; returns its path."""
+        c, s = self._state.configuration, self._state.solution
+        record: dict[str, Any] = {
+            "robot": self.robot.to_dict(),
+            "configuration": {"kappa": c.kappa.tolist(), "phi": c.phi.tolist(),
+                              "lengths": c.lengths.tolist()},
+            "target": self._state.target.tolist(),
+            "method": self.method.value, "task": self.task.value, "beta": self.beta.value,
+        }
+        if self.robot.actuators is not None:
+            record["actuator_lengths"] = self.robot.actuator_lengths(
+                c.kappa, c.phi, c.lengths).tolist()
+        if s is not None:
+            record["solution"] = {"status": s.result.status.name,
+                                  "success": s.result.success,
+                                  "iterations": s.result.iterations,
+                                  "position_error": s.result.position_error,
+                                  "rotation_error": s.result.rotation_error}
+        self.save_dir.mkdir(parents=True, exist_ok=True)
+        path = self.save_dir / f"ccik-view-{datetime.now():%Y%m%d-%H%M%S-%f}.json"
+        path.write_text(json.dumps(record, indent=2))
+        return path
+
+    def close(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        self._worker.join(timeout=5)
+        self.server.stop()
+
+    # -- scene ------------------------------------------------------------------------
+
+    def _build_scene(self) -> None:
+        scene, total = self.server.scene, self.robot.total_length
+        scene.add_grid("/ground", width=2.5 * total, height=2.5 * total,
+                       cell_size=total / 10, section_size=total / 2)
+        scene.add_frame("/base", axes_length=0.15 * total, axes_radius=0.006 * total)
+        scene.add_cylinder("/base/plate", radius=0.08 * total, height=0.01 * total,
+                           color=(60, 60, 60), position=(0.0, 0.0, -0.005 * total))
+        self.target_control = scene.add_transform_controls(
+            "/target", scale=0.25 * total, position=tuple(self._state.target[:3, 3]),
+            wxyz=tuple(_wxyz(self._state.target[:3, :3])))
+        scene.add_frame("/target/axes", axes_length=0.08 * total, axes_radius=0.004 * total)
+        scene.add_icosphere("/target/ball", radius=0.02 * total, color=rgb(TARGET_COLOR))
+        self.target_control.on_update(lambda _event: self._wake.set())
+
+    def show(self, c: Configuration, trail: FloatArray | None = None) -> None:
+        """Draw configuration ``c`` (tubes, segment frames, coil labels) and set the
+        sliders and actuator table to it."""
+        robot, scene = self.robot, self.server.scene
+        n = robot.n_segments
+        drawn = np.maximum(c.lengths, 1e-9 * robot.length_unit)  # vvl's virtual lengths
+        points = robot.backbone(c.kappa, c.phi, drawn, points_per_segment=25)  # can be <= 0
+        frames = robot.frames(c.kappa, c.phi, drawn)
+        coiled = coiled_segments(c.kappa, c.lengths)
+        radius, total = tube_radius(robot), robot.total_length
+        with self._draw_lock, self.server.atomic():
+            for i in range(n):
+                v, f = tube(points[i], radius)
+                scene.add_mesh_simple(f"/robot/segment{i}", v, f,
+                                      color=rgb(segment_color(i, bool(coiled[i]))))
+                scene.add_frame(f"/robot/frame{i}", axes_length=0.07 * total,
+                                axes_radius=0.003 * total, position=tuple(frames[i, :3, 3]),
+                                wxyz=tuple(_wxyz(frames[i, :3, :3])))
+                label = f"/robot/coil{i}"
+                if coiled[i]:
+                    scene.add_label(label, f"segment {i + 1} coiled",
+                                    position=tuple(points[i, len(points[i]) // 2]))
+                else:
+                    with contextlib.suppress(Exception):
+                        scene.remove_by_name(label)
+            if trail is not None and len(trail) > 1:
+                pairs = np.stack([trail[:-1], trail[1:]], axis=1)
+                scene.add_line_segments("/trail", pairs, (110, 110, 110),
+                                        thickness=0.004 * total)
+            elif trail is None:
+                with contextlib.suppress(Exception):
+                    scene.remove_by_name("/trail")
+        self._state.configuration = c
+        self._sync_gui(c)
+
+    # -- GUI --------------------------------------------------------------------------
+
+    def _build_gui(self) -> None:
+        gui, robot = self.server.gui, self.robot
+        gui.add_markdown(f"**{robot.name or 'robot'}**: {robot.n_segments} segments, "
+                         f"{robot.total_length:g} {robot.unit or 'length units'} long")
+        with gui.add_folder("Inverse kinematics"):
+            methods = [m for m in METHODS if not (m == "vvl" and robot.extensible.any())]
+            self.method = gui.add_dropdown("method", methods, initial_value="auto")
+            self.beta = gui.add_slider("beta (paper's methods)", min=0.05, max=2.0, step=0.05,
+                                       initial_value=0.5)
+            self.task = gui.add_dropdown("task", TASKS, initial_value="pose")
+            self.warm = gui.add_checkbox("start from the shown configuration",
+                                         initial_value=True)
+            self.trail = gui.add_checkbox("show the iterates' tip path", initial_value=True)
+            replay = gui.add_button("replay the last run")
+            self.status = gui.add_markdown("drag the target (green) to solve")
+        for handle in (self.method, self.beta, self.task):
+            handle.on_update(lambda _e: self._resolve())
+        replay.on_click(lambda _e: self._replay())
+        self.sliders: list[tuple[str, int, Any]] = []
+        with gui.add_folder("Forward kinematics", expand_by_default=False):
+            self._build_sliders()
+            to_tip = gui.add_button("put the target at the tip")
+        to_tip.on_click(lambda _e: self.move_target(self._tip()))
+        self.actuator_table = None
+        if robot.actuators is not None:
+            kind = type(robot.actuators).__name__.lower()
+            with gui.add_folder(f"Actuators ({kind})"):
+                self.actuator_table = gui.add_markdown("")
+        save = gui.add_button("save configuration and target")
+        self.saved = gui.add_markdown("")
+        save.on_click(lambda _e: self._save_clicked())
+
+    def _build_sliders(self) -> None:
+        gui, robot = self.server.gui, self.robot
+        lim = robot.limits
+        unit = robot.unit or "length"
+        for i in range(robot.n_segments):
+            ell = robot.lengths[i]
+            shortest = float(lim.length_limits[i, 0])
+            bend = float(lim.max_bending[i]) if np.isfinite(lim.max_bending[i]) else 2 * math.pi
+            top = float(min(lim.max_curvature[i], bend / shortest))
+            k = gui.add_slider(f"kappa_{i + 1} [1/{unit}]", min=0.0, max=top,
+                               step=top / 200, initial_value=0.0)
+            p = gui.add_slider(f"phi_{i + 1} [rad]", min=-math.pi, max=math.pi, step=0.01,
+                               initial_value=0.0)
+            self.sliders += [("kappa", i, k), ("phi", i, p)]
+            if robot.extensible[i]:
+                lo, hi = (float(v) for v in lim.length_limits[i])
+                e = gui.add_slider(f"l_{i + 1} [{unit}]", min=lo, max=hi,
+                                   step=(hi - lo) / 200, initial_value=float(ell))
+                self.sliders.append(("length", i, e))
+        for _, _, handle in self.sliders:
+            handle.on_update(lambda _e: self._slider_moved())
+
+    def _sync_gui(self, c: Configuration) -> None:
+        self._state.syncing = True
+        try:
+            for kind, i, handle in self.sliders:
+                value = {"kappa": abs(c.kappa[i]), "length": c.lengths[i],
+                         "phi": _wrap(c.phi[i] + (math.pi if c.kappa[i] < 0 else 0.0))}[kind]
+                handle.value = float(np.clip(value, handle.min, handle.max))
+        finally:
+            self._state.syncing = False
+        if self.actuator_table is not None:
+            self.actuator_table.content = self._actuator_text(c)
+
+    def _actuator_text(self, c: Configuration) -> str:
+        robot = self.robot
+        values = robot.actuator_lengths(c.kappa, c.phi, c.lengths)
+        unit = robot.unit or ""
+        inside = robot.within_limits(c.kappa, c.phi, c.lengths)
+        rows = ["| segment | " + " | ".join(f"#{j + 1}" for j in range(values.shape[1]))
+                + " |", "|---" * (values.shape[1] + 1) + "|"]
+        rows += [f"| {i + 1} | " + " | ".join(f"{v:.4g}" for v in values[i]) + " |"
+                 for i in range(values.shape[0])]
+        return (f"lengths [{unit}]\n\n" + "\n".join(rows)
+                + ("\n\nwithin the limits" if inside else "\n\n**outside the limits**"))
+
+    def _slider_moved(self) -> None:
+        if self._state.syncing:
+            return
+        c = self._state.configuration
+        kappa, phi, ell = c.kappa.copy(), c.phi.copy(), c.lengths.copy()
+        for kind, i, handle in self.sliders:
+            {"kappa": kappa, "phi": phi, "length": ell}[kind][i] = handle.value
+        self.show(Configuration(kappa, phi, ell))
+        self.status.content = "forward kinematics: tip at " + ", ".join(
+            f"{v:.4g}" for v in self._tip()[:3, 3])
+
+    def _tip(self) -> FloatArray:
+        c = self._state.configuration
+        return np.asarray(self.robot.fk(c.kappa, c.phi, c.lengths))
+
+    def _save_clicked(self) -> None:
+        try:
+            self.saved.content = f"saved to `{self.save()}`"
+        except OSError as exc:
+            self.saved.content = f"could not save: {exc}"
+
+    # -- solving ----------------------------------------------------------------------
+
+    def _resolve(self) -> None:
+        self._state.dirty = True
+        self._wake.set()
+
+    def _solve_loop(self) -> None:
+        while not self._stop.is_set():
+            self._wake.wait(timeout=0.1)
+            self._wake.clear()
+            if self._stop.is_set():
+                return
+            pose = (*self.target_control.position, *self.target_control.wxyz)
+            if pose == self._state.solved_pose and not self._state.dirty:
+                continue
+            self._state.solved_pose, self._state.dirty = pose, False
+            try:
+                self._solve(_pose(self.target_control.position, self.target_control.wxyz))
+            except Exception as exc:  # shown in the viewer; the loop goes on
+                self.status.content = f"**error**: {exc}"
+
+    def _solve(self, target: FloatArray) -> None:
+        options = ccik.SolveOptions(beta=float(self.beta.value), task=self.task.value)
+        c = self._state.configuration
+        warm = bool(self.warm.value) and np.all(c.lengths > 0)
+        start = time.perf_counter()
+        result = ccik.solve(self.robot, target, self.method.value, options,
+                            kappa0=c.kappa if warm else None, phi0=c.phi if warm else None,
+                            history=True)
+        seconds = time.perf_counter() - start
+        self._state.target = target
+        self._state.solutions += 1
+        self._last = result
+        trail = None
+        if self.trail.value and result.history is not None:
+            h = result.history
+            tips = self.robot.fk(h.kappa, h.phi, np.maximum(h.lengths, 1e-12))[:, :3, 3]
+            trail = tips if len(tips) > 1 else None
+        final = Configuration(result.kappa, result.phi, result.lengths)
+        self.show(final, trail)
+        self.status.content = _status_text(self.robot, result, seconds)
+        self._state.solution = Solution(target, result, seconds, self._state.solutions)
+
+    def _replay(self) -> None:
+        result = getattr(self, "_last", None)
+        if result is None or result.history is None or self._replaying.is_set():
+            return
+        self._replaying.set()
+        h = result.history
+
+        def run() -> None:
+            try:
+                steps = len(h.kappa)
+                pause = REPLAY_SECONDS / max(steps, 1)
+                for k in range(steps):
+                    self.show(Configuration(h.kappa[k], h.phi[k], h.lengths[k]))
+                    self.status.content = (f"replay: iteration {k} of {steps - 1}, e_V "
+                                           f"{h.error[k]:.3g}")
+                    time.sleep(pause)
+                self.status.content = _status_text(self.robot, result, None)
+            finally:
+                self._replaying.clear()
+
+        threading.Thread(target=run, name="ccik-view-replay", daemon=True).start()
+
+
+def _status_text(robot: Robot, r: ccik.IKResult, seconds: float | None) -> str:
+    unit = robot.unit or "length units"
+    took = "" if seconds is None else f" in {1e3 * seconds:.2f} ms"
+    lines = [f"**{r.status}** ({r.method}): {r.iterations} iterations{took}",
+             f"position error {r.position_error:.3g} {unit}, rotation error "
+             f"{r.rotation_error:.3g} rad"]
+    if r.coiled:
+        lines.append(f"**coiled**: a segment bends {r.max_bending:.3g} rad (> 2 pi)")
+    if not r.physical:
+        lines.append("**not a configuration of the robot** (virtual lengths away from L)")
+    return "\n\n".join(lines)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _wxyz(R: FloatArray) -> FloatArray:
+    """Unit quaternion (w, x, y, z) of a rotation matrix."""
+    x, y, z, w = Rotation.from_matrix(R).as_quat()
+    return np.array([w, x, y, z])
+
+
+def _pose(position: Any, wxyz: Any) -> FloatArray:
+    """4x4 pose from a position and a quaternion (w, x, y, z)."""
+    w, x, y, z = (float(v) for v in wxyz)
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat([x, y, z, w]).as_matrix()
+    T[:3, 3] = np.asarray(position, dtype=float)
+    return T

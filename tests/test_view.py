@@ -1,0 +1,168 @@
+"""The viewer: its geometry (closed-form checks), its IK loop through viser's server API,
+and what a real browser draws (headless Chromium, a screenshot)."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import socket
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import ccik
+from ccik.cli.main import main as ccik_main
+from ccik.errors import MissingExtraError
+from ccik.view.geometry import camera, coiled_segments, initial_configuration, tube
+
+# A DeprecationWarning raised inside viser's server thread while a browser connects would,
+# under the suite's "error" filter, end that connection silently (an empty page).
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+TENDONS = Path("examples/robots/tendon-3section.toml")
+BROWSER = shutil.which("chromium-headless-shell") or shutil.which("chromium")
+WIDTH, HEIGHT = 900, 700
+
+
+def test_tube_is_a_tube_around_the_backbone() -> None:
+    robot = ccik.Robot([1.0, 0.5])
+    points = robot.backbone([2.0, 3.0], [0.3, -1.0], points_per_segment=30)[1]
+    v, f = tube(points, 0.05, sides=12)
+    assert v.shape == (30 * 12, 3)
+    assert f.shape == (2 * 29 * 12, 3)
+    assert f.min() == 0
+    assert f.max() == v.shape[0] - 1
+    rings = v.reshape(30, 12, 3) - points[:, None, :]
+    assert np.allclose(np.linalg.norm(rings, axis=2), 0.05)  # every vertex at the radius
+    tangent = np.gradient(points, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    assert np.abs(np.einsum("jsk,jk->js", rings, tangent)).max() < 1e-3  # ring _|_ backbone
+
+
+def test_camera_frames_the_robot_and_coils_are_flagged() -> None:
+    robot = ccik.Robot.from_file(TENDONS)
+    fov = math.radians(60)
+    position, look_at = camera(robot, fov)
+    tips = robot.backbone(*initial_configuration(robot)).reshape(-1, 3)
+    axis = (look_at - position) / np.linalg.norm(look_at - position)
+    d = tips - position
+    angle = np.arccos(d @ axis / np.linalg.norm(d, axis=1))
+    assert angle.max() < fov / 2  # every backbone point inside the view cone
+    assert list(coiled_segments(np.array([1.0, 7.0]), np.array([1.0, 1.0]))) == [False, True]
+    kappa, phi, ell = initial_configuration(robot)
+    assert robot.within_limits(kappa, phi, ell)
+
+
+def test_missing_extra_is_a_clear_error(monkeypatch: pytest.MonkeyPatch,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    from ccik.view.app import import_viser
+
+    monkeypatch.setitem(sys.modules, "viser", None)
+    with pytest.raises(MissingExtraError, match=r"pip install 'ccik\[view\]'"):
+        import_viser()
+    assert ccik_main(["view", str(TENDONS)]) == 2
+    assert "pip install 'ccik[view]'" in capsys.readouterr().err
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture(scope="module")
+def viewer(tmp_path_factory: pytest.TempPathFactory) -> Iterator[object]:
+    pytest.importorskip("viser")
+    from ccik.view.app import Viewer
+
+    v = Viewer(ccik.Robot.from_file(TENDONS), port=_free_port(),
+               save_dir=tmp_path_factory.mktemp("saved"))
+    v.wait_for_solution(0)
+    yield v
+    v.close()
+
+
+def test_dragging_the_target_through_viser_gives_a_new_solution(viewer: object) -> None:
+    from ccik.view.app import Viewer
+
+    assert isinstance(viewer, Viewer)
+    robot = viewer.robot
+    before = viewer.solution
+    assert before is not None
+    target = robot.fk([4.0, 2.0, 5.0], [0.5, -2.0, 1.0])
+    viewer.move_target(target)  # sets the gizmo's pose through viser's handle
+    after = viewer.wait_for_solution(before.count)
+    assert after.result.success
+    assert np.allclose(after.target, target, atol=1e-9)
+    reached = robot.fk(after.result.kappa, after.result.phi, after.result.lengths)
+    assert np.linalg.norm(reached[:3, 3] - target[:3, 3]) < 1e-6
+    shown = viewer.configuration  # the scene shows the answer
+    assert np.allclose(shown.kappa, after.result.kappa)
+    viewer.task.value = "position"  # a setting change solves again
+    again = viewer.wait_for_solution(after.count)
+    assert again.result.success
+    path = viewer.save()
+    saved = json.loads(path.read_text())
+    c = saved["configuration"]
+    tip = robot.fk(c["kappa"], c["phi"], c["lengths"])
+    assert np.linalg.norm(tip[:3, 3] - np.array(saved["target"])[:3, 3]) < 1e-6
+    assert np.array(saved["actuator_lengths"]).shape == (3, 3)
+
+
+def _project(points: np.ndarray, position: np.ndarray, look_at: np.ndarray,
+             fov: float) -> np.ndarray:
+    """Pixel coordinates (m, 2) of points seen by a pinhole camera (vertical fov, z up)."""
+    f = (look_at - position) / np.linalg.norm(look_at - position)
+    r = np.cross(f, [0.0, 0.0, 1.0])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    d = points - position
+    scale = math.tan(fov / 2)
+    x = (d @ r) / (d @ f) / (scale * WIDTH / HEIGHT)
+    y = (d @ u) / (d @ f) / scale
+    return np.stack([(x + 1) / 2 * WIDTH, (1 - y) / 2 * HEIGHT], axis=1)
+
+
+@pytest.mark.skipif(BROWSER is None, reason="no headless Chromium (.ci/run installs "
+                    "Debian's chromium-headless-shell)")
+def test_a_real_browser_draws_the_robot(viewer: object, tmp_path: Path) -> None:
+    from ccik.view.app import Viewer
+
+    assert isinstance(viewer, Viewer)
+    robot = viewer.robot
+    kappa, phi, ell = initial_configuration(robot)
+    count = viewer.solution.count if viewer.solution else 0
+    viewer.move_target(robot.fk(0.9 * kappa, phi, ell))
+    assert viewer.wait_for_solution(count).result.success
+    shot = tmp_path / "view.png"
+    subprocess.run([str(BROWSER), "--headless", "--no-sandbox", "--use-angle=swiftshader",
+                    "--enable-unsafe-swiftshader", "--disable-background-networking",
+                    "--disable-component-update", "--no-first-run",
+                    f"--user-data-dir={tmp_path / 'profile'}",
+                    f"--window-size={WIDTH},{HEIGHT}", "--virtual-time-budget=30000",
+                    f"--screenshot={shot}", viewer.url], check=True, timeout=120,
+                   capture_output=True)
+    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    assert image.shape[:2] == (HEIGHT, WIDTH)
+    c = viewer.configuration
+    backbone = robot.backbone(c.kappa, c.phi, c.lengths, points_per_segment=40).reshape(-1, 3)
+    cam = viewer.server.initial_camera
+    pixels = _project(backbone, np.asarray(cam.position), np.asarray(cam.look_at), cam.fov)
+    panel = WIDTH - 360  # the GUI panel covers the right side
+    seen = pixels[(pixels[:, 0] > 5) & (pixels[:, 0] < panel) & (pixels[:, 1] > 160)
+                  & (pixels[:, 1] < HEIGHT - 5)].astype(int)
+    assert len(seen) > 40
+    colours = image[seen[:, 1], seen[:, 0]]
+    saturated = colours.max(axis=1) - colours.min(axis=1) > 40  # the tubes' colours
+    assert saturated.mean() > 0.8
+    # Away from the robot (points far from its projection), the background is plain.
+    rng = np.random.default_rng(0)
+    probes = np.stack([rng.integers(5, panel, 400), rng.integers(160, HEIGHT - 5, 400)], 1)
+    far = np.min(np.linalg.norm(probes[:, None, :] - pixels[None, :, :], axis=2), axis=1) > 40
+    background = image[probes[far, 1], probes[far, 0]]
+    assert (background.max(axis=1) - background.min(axis=1) > 40).mean() < 0.05
