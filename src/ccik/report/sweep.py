@@ -116,6 +116,7 @@ def _write(store: SweepStore, outcomes: list[PointOutcome], figures: bool) -> Pa
                   f"to complete them.", ""]
     lines += _setting(store)
     lines += ["## The answer", "", *_answer(outcomes), ""]
+    lines += _best_per_claim(outcomes)
     lines += _power(outcomes)
     lines += _headline_table(outcomes)
     if figures:
@@ -148,7 +149,8 @@ def _setting(store: SweepStore) -> list[str]:
         f"start, the paper's conventions (success by e_V, raw last iterate); "
         f"{grid.solves:,} solves in all. All points share the seed {base.seed}: points with "
         "the same theta range solve the same targets, so beta and the vvl ratio are "
-        "compared on identical problems.", "",
+        "compared on identical problems. The validation-case claims run the paper's "
+        "4-segment example with each point's beta and vvl ratio.", "",
         "Each verdict follows the study report's fixed rules (`ccik/report/claims.py`, listed "
         "at the end), written before any sweep was run; a sweep only applies them at more "
         "settings. With many settings, some verdicts can flip by chance near a rule's "
@@ -179,10 +181,15 @@ def _answer(outcomes: list[PointOutcome]) -> list[str]:
     if gain:
         o, c = gain[0]
         largest = max(gain, key=lambda oc: oc[1].value)
+        twenty = [(oo, cc) for oo, cc in gain if cc.value >= 20]
         text.append(
             f"**Up to +20% success.** The largest vvl-over-jacobian gain anywhere in the "
-            f"grid is {largest[1].value:+.1f} points ({largest[0].point.label}). The claim "
-            f"holds at {_count(gain, HOLDS)} of {total} settings and partly at "
+            f"grid is {largest[1].value:+.1f} points ({largest[0].point.label}); a gain of "
+            f"20 points or more appears at {len(twenty)} of {total} settings"
+            + (f", {_count(twenty, HOLDS)} of them without vvl being significantly worse "
+               "than jacobian anywhere else in the setting (the rule's other half)"
+               if twenty else "")
+            + f". The claim holds at {_count(gain, HOLDS)} settings and partly at "
             f"{_count(gain, PARTLY)}; best: {o.point.label} ({c.verdict}).")
     if its:
         o, c = its[0]
@@ -217,6 +224,28 @@ def _answer(outcomes: list[PointOutcome]) -> list[str]:
                     f"together: the most any setting reaches is {top} of 3, at {len(best)} "
                     f"setting(s) ({examples}{'; ...' if len(best) > 4 else ''}).")
     return ["\n\n".join(text)]
+
+
+def _best_per_claim(outcomes: list[PointOutcome]) -> list[str]:
+    """A row per claim: at how many settings it holds, and the best setting with what was
+    measured there."""
+    complete = [o for o in outcomes if o.claims and not o.missing]
+    if not complete:
+        return []
+    lines = ["### The best setting for each claim", "",
+             f"Over the {len(complete)} settings with complete results; the best is the one "
+             "with the best verdict (then the claim's headline number, where it has one).",
+             "", "| claim | holds at | partly at | best setting | measured there |",
+             "| --- | --- | --- | --- | --- |"]
+    for claim in (c.claim for c in complete[0].claims):
+        ranked = _ranked(complete, claim)
+        if not ranked:
+            continue
+        o, c = ranked[0]
+        lines.append(f"| {claim} | {_count(ranked, HOLDS)} | {_count(ranked, PARTLY)} | "
+                     f"{o.point.label} ({c.verdict}) | {c.measurement} |")
+    lines.append("")
+    return lines
 
 
 def _its_text(c: Claim) -> str:

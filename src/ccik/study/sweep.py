@@ -148,10 +148,11 @@ SWEEP_PRESETS: dict[str, SweepGrid] = {
     "quick": SweepGrid(_base(groups=1, trials=300)),
     "full": SweepGrid(_base(groups=2, trials=2000)),
 }
-"""``quick``: 300 targets per (point, n), 36 points, about 2 minutes on 2 cores (too few
-targets to find 5-point differences reliably: the report states its power); ``full``:
-4,000 per (point, n), 2.6 million solves, about 25 minutes on 2 cores, at least 97% power
-for a 5-point paired difference at p < 0.01 (see :func:`ccik.study.stats.mcnemar_power`)."""
+"""``quick``: 300 targets per (point, n), 36 points (too few targets to find 5-point
+differences reliably: the report states its power); ``full``: 4,000 per (point, n),
+2.6 million solves, 26 minutes on 2 cores, at least 90% power for a 5-point paired
+difference at p < 0.01 where vvl and jacobian disagree on up to 68% of the targets (97%
+at 50%; see :func:`ccik.study.stats.mcnemar_power`)."""
 
 
 class SweepStore:
