@@ -106,6 +106,10 @@ def test_dragging_the_target_through_viser_gives_a_new_solution(viewer: object) 
     viewer.task.value = "position"  # a setting change solves again
     again = viewer.wait_for_solution(after.count)
     assert again.result.success
+    assert viewer.target_control.disable_rotations  # a point has no orientation to drag
+    viewer.task.value = "pose"
+    viewer.wait_for_solution(again.count)
+    assert not viewer.target_control.disable_rotations
     path = viewer.save()
     saved = json.loads(path.read_text())
     c = saved["configuration"]

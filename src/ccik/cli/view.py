@@ -24,10 +24,13 @@ def view(robot: Annotated[Path | None, tyro.conf.Positional] = None, port: int =
         host: address to listen on (127.0.0.1: this machine only; 0.0.0.0: every network).
         save_dir: where the "save" button writes its JSON files.
     """
+    from ccik._validation import int_option
     from ccik.view.app import Viewer, import_viser
 
+    int_option(port, "--port", low=1, high=65535)
     import_viser()
-    model = Robot.from_file(robot) if robot is not None else Robot([1.0, 1.0, 1.0, 1.0])
+    model = (Robot.from_file(robot) if robot is not None
+             else Robot([1.0, 1.0, 1.0, 1.0], name="the paper's 4 unit segments"))
     viewer = Viewer(model, host=host, port=port, save_dir=save_dir)
     print(f"ccik view: {model.name or 'robot'} at {viewer.url} (Ctrl-C stops it)", flush=True)
     try:

@@ -78,7 +78,7 @@ class ResultsStore:
             stored = load_record(path)
             mine = self._record()
             if stored["protocol"] != mine["protocol"]:
-                diff = _differences(stored["protocol"], mine["protocol"])
+                diff = record_differences(stored["protocol"], mine["protocol"])
                 raise ProtocolMismatchError(
                     f"{self.root} holds results of a different protocol ({diff}). Nothing was "
                     f"changed. To continue that study, rerun with its options; to start "
@@ -325,7 +325,7 @@ def _protocol_tag(protocol: Protocol) -> bytes:
     return json.dumps(protocol.to_json(), sort_keys=True).encode()
 
 
-def _differences(a: Any, b: Any, prefix: str = "") -> str:
+def record_differences(a: Any, b: Any, prefix: str = "") -> str:
     """The fields that differ between two protocol records, nested ones by dotted path."""
     if not (isinstance(a, dict) and isinstance(b, dict)):
         return f"{prefix or 'protocol'}: stored {a!r}, requested {b!r}"
@@ -335,7 +335,7 @@ def _differences(a: Any, b: Any, prefix: str = "") -> str:
         if x == y:
             continue
         name = f"{prefix}.{k}" if prefix else k
-        diffs.append(_differences(x, y, name) if isinstance(x, dict) and isinstance(y, dict)
+        diffs.append(record_differences(x, y, name) if isinstance(x, dict) and isinstance(y, dict)
                      else f"{name}: stored {x!r}, requested {y!r}")
     return "; ".join(diffs) if diffs else "unknown difference"
 

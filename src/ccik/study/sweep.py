@@ -32,7 +32,12 @@ from ccik.solvers.options import VVLOptions
 from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import Protocol
 from ccik.study.runner import StudyRun, run_stores
-from ccik.study.storage import ResultsStore, atomic_write, prepare_directory
+from ccik.study.storage import (
+    ResultsStore,
+    atomic_write,
+    prepare_directory,
+    record_differences,
+)
 
 SWEEP_FILE = "sweep.json"
 POINT_DIR = "points"
@@ -183,8 +188,9 @@ class SweepStore:
             stored = load_sweep_record(path)
             if stored != self._record():
                 raise ProtocolMismatchError(
-                    f"{self.root} holds a sweep of another grid or chunk size; nothing was "
-                    f"changed. Rerun with that sweep's options, or pass another --out.")
+                    f"{self.root} holds a sweep of another grid or chunk size "
+                    f"({record_differences(stored, self._record())}); nothing was changed. "
+                    f"Rerun with that sweep's options, or pass another --out.")
             return
         if any(self.root.iterdir()):
             raise ProtocolMismatchError(f"{self.root} is not empty and holds no {SWEEP_FILE}; "

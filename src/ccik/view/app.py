@@ -242,8 +242,9 @@ class Viewer:
             self.trail = gui.add_checkbox("show the iterates' tip path", initial_value=True)
             replay = gui.add_button("replay the last run")
             self.status = gui.add_markdown("drag the target (green) to solve")
-        for handle in (self.method, self.beta, self.task):
+        for handle in (self.method, self.beta):
             handle.on_update(lambda _e: self._resolve())
+        self.task.on_update(lambda _e: self._task_changed())
         replay.on_click(lambda _e: self._replay())
         self.sliders: list[tuple[str, int, Any]] = []
         with gui.add_folder("Forward kinematics", expand_by_default=False):
@@ -327,6 +328,11 @@ class Viewer:
             self.saved.content = f"could not save: {exc}"
 
     # -- solving ----------------------------------------------------------------------
+
+    def _task_changed(self) -> None:
+        """A position target has no orientation to drag: hide the rotation rings."""
+        self.target_control.disable_rotations = self.task.value == "position"
+        self._resolve()
 
     def _resolve(self) -> None:
         self._state.dirty = True
