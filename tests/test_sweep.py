@@ -72,6 +72,8 @@ def test_grid_is_the_full_factorial_of_its_axes() -> None:
     ({"length_ratios": (-1.0,)}, "length_ratios entry"),
     ({"theta_ranges": ((1.0, 0.5),)}, "theta_range must have low < high"),
     ({"base": BASE.replace(options=BASE.options.replace(task="position"))}, "full poses"),
+    ({"length_ratios": (0.33333, 0.33334)}, "would share the directory"),
+    ({"betas": (0.5, 0.5000001)}, "would share the directory"),
 ])
 def test_bad_grids(changes: dict[str, Any], pattern: str) -> None:
     with pytest.raises(InvalidOptionError, match=pattern):
@@ -178,6 +180,10 @@ def test_report_of_a_partial_sweep_says_so(swept: Path, tmp_path: Path) -> None:
     text = write_sweep_report(root, figures=False).read_text()
     assert "**Partial sweep**: 1 of 2 grid points" in text
     assert "(incomplete)" in text
+    outcomes = measure(open_sweep(root))
+    assert outcomes[1].gains == {}  # not judged: its heat-map cells stay blank
+    assert outcomes[1].claims == ()
+    assert text.count("<details>") == 1
 
 
 def test_mcnemar_power_against_simulated_exact_tests() -> None:

@@ -9,6 +9,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -116,6 +117,28 @@ def test_dragging_the_target_through_viser_gives_a_new_solution(viewer: object) 
     tip = robot.fk(c["kappa"], c["phi"], c["lengths"])
     assert np.linalg.norm(tip[:3, 3] - np.array(saved["target"])[:3, 3]) < 1e-6
     assert np.array(saved["actuator_lengths"]).shape == (3, 3)
+
+
+def test_a_replay_never_hides_a_newer_solution(viewer: object,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    from ccik.view import app
+
+    assert isinstance(viewer, app.Viewer)
+    monkeypatch.setattr(app, "REPLAY_SECONDS", 1.0)
+    robot = viewer.robot
+    viewer.warm.value = False  # a run of many iterations to replay
+    first = viewer.solution
+    assert first is not None
+    viewer.move_target(robot.fk([8.0, 3.0, 9.0], [0.2, -2.5, 1.9]))
+    slow = viewer.wait_for_solution(first.count)
+    viewer._replay()
+    viewer.move_target(robot.fk([5.0, 6.0, 2.0], [1.0, 2.0, -1.0]))  # during the replay
+    newest = viewer.wait_for_solution(slow.count)
+    deadline = time.monotonic() + 5
+    while viewer._replaying.is_set() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    viewer.warm.value = True
+    assert np.array_equal(viewer.configuration.kappa, newest.result.kappa)
 
 
 def _project(points: np.ndarray, position: np.ndarray, look_at: np.ndarray,

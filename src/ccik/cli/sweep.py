@@ -32,7 +32,7 @@ class SweepCommand:
 
     preset: Literal["quick", "full"] = "quick"
     """quick: 300 targets per (point, n), a few minutes on 2 cores, low power; full:
-    2 x 2,000 per (point, n), 2.6 million solves, 26 minutes on 2 cores, >= 90% power for
+    2 x 2,000 per (point, n), 2.6 million solves, 26 minutes on 2 cores, >= 89% power for
     a 5-point difference."""
     betas: _Floats = None
     """Step factors (default 0.1 0.2 0.3 0.5 0.7 1)."""

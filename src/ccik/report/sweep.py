@@ -71,9 +71,10 @@ def measure_point(point: SweepPoint, root: Path) -> PointOutcome:
     try:
         data = StudyData(root)
         missing = data.missing
-        data.table  # noqa: B018 -- raises when no chunk is complete
     except StudyError:
         return PointOutcome(point, (), {}, {}, {}, ("all",))
+    if missing:  # not judged: the methods' trials would not be the same
+        return PointOutcome(point, (), {}, {}, {}, missing)
     p = data.protocol
     claims = tuple(all_claims(data, validation_case(p.methods, p.options)))
     m = ClaimMeasures(data)
@@ -191,8 +192,9 @@ def _answer(outcomes: list[PointOutcome]) -> list[str]:
                if twenty else "")
             + f". The claim holds at {_count(gain, HOLDS)} settings and partly at "
             f"{_count(gain, PARTLY)}; best: {o.point.label} ({c.verdict}).")
-    if its:
-        o, c = its[0]
+    measured = [(oo, cc) for oo, cc in its if not math.isnan(cc.value)]
+    if measured:
+        o, c = max(measured, key=lambda oc: oc[1].value)
         text.append(
             f"**40-80% fewer iterations.** It holds at {_count(its, HOLDS)} of {total} "
             f"settings and partly at {_count(its, PARTLY)}. The best median change of vvl's "
@@ -234,7 +236,9 @@ def _best_per_claim(outcomes: list[PointOutcome]) -> list[str]:
         return []
     lines = ["### The best setting for each claim", "",
              f"Over the {len(complete)} settings with complete results; the best is the one "
-             "with the best verdict (then the claim's headline number, where it has one).",
+             "with the best verdict, then the claim's headline number where it has one (the "
+             "largest gain, the largest median reduction of iterations, the fewest "
+             "iterations); claims without one name the settings that tie.",
              "", "| claim | holds at | partly at | best setting | measured there |",
              "| --- | --- | --- | --- | --- |"]
     for claim in (c.claim for c in complete[0].claims):
@@ -242,8 +246,11 @@ def _best_per_claim(outcomes: list[PointOutcome]) -> list[str]:
         if not ranked:
             continue
         o, c = ranked[0]
+        ties = sum(1 for _, cc in ranked if cc.verdict == c.verdict)
+        best = (f"{o.point.label} ({c.verdict})" if not math.isnan(c.value) or ties == 1
+                else f"any of {ties} ({c.verdict}), e.g. {o.point.label}")
         lines.append(f"| {claim} | {_count(ranked, HOLDS)} | {_count(ranked, PARTLY)} | "
-                     f"{o.point.label} ({c.verdict}) | {c.measurement} |")
+                     f"{best} | {c.measurement} |")
     lines.append("")
     return lines
 
@@ -267,9 +274,10 @@ def _power(outcomes: list[PointOutcome]) -> list[str]:
         f"{trials:,} or more paired targets per (setting, n). vvl and jacobian disagree on "
         f"{100 * min(disc):.0f}% to {100 * max(disc):.0f}% of them (at the heat map's limit and "
         f"tolerance). With that, McNemar's test at p < 0.01 finds a {DETECT_PP:g}-point "
-        f"difference with power {100 * min(powers):.0f}% or more (median "
-        f"{100 * float(np.median(powers)):.0f}%; Connor's normal approximation), and at 80% "
-        f"power detects differences of {100 * worst:.1f} points or more everywhere"
+        f"difference with power {math.floor(100 * min(powers))}% or more (median "
+        f"{math.floor(100 * float(np.median(powers)))}%; Connor's normal approximation), and "
+        f"at 80% power it detects differences of {math.ceil(1000 * worst) / 10:.1f} points "
+        "or more in every (setting, n)"
         + ("" if min(powers) >= 0.8 else
            " -- too few targets for the question: use `--preset full`") + ".", ""]
 

@@ -5,7 +5,8 @@ Layout::
     DIR/sweep.json                    the grid (base protocol and axes), the chunk size
     DIR/points/<point>/               one normal results directory per grid point
                                       (protocol.json, chunks/; ``ccik report`` reads it)
-    DIR/sweep_report.md, DIR/*.png    written by :mod:`ccik.report.sweep`
+    DIR/report.md, DIR/*.png          written by :mod:`ccik.report.sweep`
+    DIR/.lock                         held by the run writing the sweep
 
 Every point of a sweep has the base protocol's seed, so points with the same target
 range solve the same targets (beta and the vvl length ratio change only how they are
@@ -33,6 +34,7 @@ from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import Protocol
 from ccik.study.runner import StudyRun, run_stores
 from ccik.study.storage import (
+    LOCK_FILE,
     ResultsStore,
     atomic_write,
     prepare_directory,
@@ -117,7 +119,14 @@ class SweepGrid:
         if self.base.options.task != "pose":
             raise InvalidOptionError(f"a sweep judges the paper's claims, which are about "
                                      f"full poses; got task {self.base.options.task!r}")
-        self.points  # every point's protocol is valid  # noqa: B018
+        names: dict[str, SweepPoint] = {}
+        for point in self.points:  # every point's protocol is valid, its directory its own
+            other = names.setdefault(point.name, point)
+            if other is not point:
+                raise InvalidOptionError(
+                    f"the grid points ({other.label}) and ({point.label}) would share the "
+                    f"directory {point.name}: give values that differ in their first four "
+                    "significant digits")
 
     @property
     def points(self) -> tuple[SweepPoint, ...]:
@@ -155,7 +164,7 @@ SWEEP_PRESETS: dict[str, SweepGrid] = {
 }
 """``quick``: 300 targets per (point, n), 36 points (too few targets to find 5-point
 differences reliably: the report states its power); ``full``: 4,000 per (point, n),
-2.6 million solves, 26 minutes on 2 cores, at least 90% power for a 5-point paired
+2.6 million solves, 26 minutes on 2 cores, at least 89% power for a 5-point paired
 difference at p < 0.01 where vvl and jacobian disagree on up to 68% of the targets (97%
 at 50%; see :func:`ccik.study.stats.mcnemar_power`)."""
 
@@ -181,8 +190,7 @@ class SweepStore:
 
     def open(self) -> None:
         """Create the sweep directory, or check that it holds this grid (else
-        :class:`ProtocolMismatchError`, nothing touched)."""
-        prepare_directory(self.root)
+        :class:`ProtocolMismatchError`, nothing touched). Call it holding :meth:`locked`."""
         path = self.root / SWEEP_FILE
         if path.exists():
             stored = load_sweep_record(path)
@@ -192,7 +200,7 @@ class SweepStore:
                     f"({record_differences(stored, self._record())}); nothing was changed. "
                     f"Rerun with that sweep's options, or pass another --out.")
             return
-        if any(self.root.iterdir()):
+        if any(entry.name != LOCK_FILE for entry in self.root.iterdir()):
             raise ProtocolMismatchError(f"{self.root} is not empty and holds no {SWEEP_FILE}; "
                                         "pass an empty or new --out directory")
         atomic_write(path, json.dumps(self._record(), indent=2).encode())
@@ -231,5 +239,9 @@ def run_sweep(store: SweepStore, executor: LocalExecutor | DaskExecutor,
               finish: Callable[[list[StudyRun]], None] | None = None) -> list[StudyRun]:
     """Solve every missing chunk of every grid point (one executor, one progress bar);
     returns a record per point. ``finish`` runs while the points are still locked."""
-    store.open()
-    return run_stores(store.stores(), executor, "sweep", console, show_progress, finish)
+    from filelock import FileLock
+
+    prepare_directory(store.root)
+    with FileLock(str(store.root / LOCK_FILE)):  # a second sweep waits, then checks the grid
+        store.open()
+        return run_stores(store.stores(), executor, "sweep", console, show_progress, finish)

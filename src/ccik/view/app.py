@@ -103,6 +103,11 @@ class Viewer:
         self._stop = threading.Event()
         self._replaying = threading.Event()
         self._draw_lock = threading.RLock()
+        """Held while drawing and syncing the GUI: one thread at a time shows a state."""
+        self._pose_lock = threading.Lock()
+        """Held while the gizmo's position and orientation are set or read together."""
+        self._generation = 0
+        """Bumped by every new solution: a replay of an older run stops."""
         self._build_scene()
         self._build_gui()
         self.show(start)
@@ -129,8 +134,9 @@ class Viewer:
         """Put the gizmo at the pose ``target`` (4, 4), as a drag does; the worker
         solves it."""
         T = np.asarray(target, dtype=float)
-        self.target_control.position = tuple(T[:3, 3])
-        self.target_control.wxyz = tuple(_wxyz(T[:3, :3]))
+        with self._pose_lock:
+            self.target_control.position = tuple(T[:3, 3])
+            self.target_control.wxyz = tuple(_wxyz(T[:3, :3]))
         self._wake.set()
 
     def wait_for_solution(self, after: int, timeout: float = 10.0) -> Solution:
@@ -222,8 +228,8 @@ class Viewer:
             elif trail is None:
                 with contextlib.suppress(Exception):
                     scene.remove_by_name("/trail")
-        self._state.configuration = c
-        self._sync_gui(c)
+            self._state.configuration = c
+            self._sync_gui(c)
 
     # -- GUI --------------------------------------------------------------------------
 
@@ -266,9 +272,7 @@ class Viewer:
         unit = robot.unit or "length"
         for i in range(robot.n_segments):
             ell = robot.lengths[i]
-            shortest = float(lim.length_limits[i, 0])
-            bend = float(lim.max_bending[i]) if np.isfinite(lim.max_bending[i]) else 2 * math.pi
-            top = float(min(lim.max_curvature[i], bend / shortest))
+            top = self._kappa_top(i, float(ell))
             k = gui.add_slider(f"kappa_{i + 1} [1/{unit}]", min=0.0, max=top,
                                step=top / 200, initial_value=0.0)
             p = gui.add_slider(f"phi_{i + 1} [rad]", min=-math.pi, max=math.pi, step=0.01,
@@ -282,10 +286,20 @@ class Viewer:
         for _, _, handle in self.sliders:
             handle.on_update(lambda _e: self._slider_moved())
 
+    def _kappa_top(self, i: int, length: float) -> float:
+        """Largest curvature of segment i at ``length`` within its bending and curvature
+        limits (a full turn for a segment without them)."""
+        lim = self.robot.limits
+        bend = float(lim.max_bending[i]) if np.isfinite(lim.max_bending[i]) else 2 * math.pi
+        return float(min(lim.max_curvature[i], bend / length))
+
     def _sync_gui(self, c: Configuration) -> None:
         self._state.syncing = True
         try:
             for kind, i, handle in self.sliders:
+                if kind == "kappa":  # the bending limit's curvature at this length
+                    top = self._kappa_top(i, float(max(c.lengths[i], 1e-12)))
+                    handle.max, handle.step = top, top / 200
                 value = {"kappa": abs(c.kappa[i]), "length": c.lengths[i],
                          "phi": _wrap(c.phi[i] + (math.pi if c.kappa[i] < 0 else 0.0))}[kind]
                 handle.value = float(np.clip(value, handle.min, handle.max))
@@ -307,15 +321,19 @@ class Viewer:
                 + ("\n\nwithin the limits" if inside else "\n\n**outside the limits**"))
 
     def _slider_moved(self) -> None:
-        if self._state.syncing:
-            return
-        c = self._state.configuration
-        kappa, phi, ell = c.kappa.copy(), c.phi.copy(), c.lengths.copy()
-        for kind, i, handle in self.sliders:
-            {"kappa": kappa, "phi": phi, "length": ell}[kind][i] = handle.value
-        self.show(Configuration(kappa, phi, ell))
-        self.status.content = "forward kinematics: tip at " + ", ".join(
-            f"{v:.4g}" for v in self._tip()[:3, 3])
+        with self._draw_lock:  # waits while another thread syncs the sliders
+            if self._state.syncing:  # our own sync's callback
+                return
+            c = self._state.configuration
+            kappa, phi, ell = c.kappa.copy(), c.phi.copy(), c.lengths.copy()
+            for kind, i, handle in self.sliders:
+                {"kappa": kappa, "phi": phi, "length": ell}[kind][i] = handle.value
+            for i in range(self.robot.n_segments):  # a longer segment bends less far
+                kappa[i] = min(kappa[i], self._kappa_top(i, float(ell[i])))
+            self._generation += 1  # a replay stops
+            self.show(Configuration(kappa, phi, ell))
+            self.status.content = "forward kinematics: tip at " + ", ".join(
+                f"{v:.4g}" for v in self._tip()[:3, 3])
 
     def _tip(self) -> FloatArray:
         c = self._state.configuration
@@ -344,12 +362,14 @@ class Viewer:
             self._wake.clear()
             if self._stop.is_set():
                 return
-            pose = (*self.target_control.position, *self.target_control.wxyz)
+            with self._pose_lock:
+                position, wxyz = self.target_control.position, self.target_control.wxyz
+            pose = (*position, *wxyz)
             if pose == self._state.solved_pose and not self._state.dirty:
                 continue
             self._state.solved_pose, self._state.dirty = pose, False
             try:
-                self._solve(_pose(self.target_control.position, self.target_control.wxyz))
+                self._solve(_pose(position, wxyz))
             except Exception as exc:  # shown in the viewer; the loop goes on
                 self.status.content = f"**error**: {exc}"
 
@@ -371,9 +391,11 @@ class Viewer:
             tips = self.robot.fk(h.kappa, h.phi, np.maximum(h.lengths, 1e-12))[:, :3, 3]
             trail = tips if len(tips) > 1 else None
         final = Configuration(result.kappa, result.phi, result.lengths)
-        self.show(final, trail)
-        self.status.content = _status_text(self.robot, result, seconds)
-        self._state.solution = Solution(target, result, seconds, self._state.solutions)
+        with self._draw_lock:
+            self._generation += 1
+            self.show(final, trail)
+            self.status.content = _status_text(self.robot, result, seconds)
+            self._state.solution = Solution(target, result, seconds, self._state.solutions)
 
     def _replay(self) -> None:
         result = getattr(self, "_last", None)
@@ -381,17 +403,25 @@ class Viewer:
             return
         self._replaying.set()
         h = result.history
+        generation = self._generation
 
         def run() -> None:
             try:
                 steps = len(h.kappa)
                 pause = REPLAY_SECONDS / max(steps, 1)
-                for k in range(steps):
-                    self.show(Configuration(h.kappa[k], h.phi[k], h.lengths[k]))
-                    self.status.content = (f"replay: iteration {k} of {steps - 1}, e_V "
-                                           f"{h.error[k]:.3g}")
+                for k in range(steps + 1):
+                    with self._draw_lock:
+                        if self._generation != generation:  # a newer solution is shown
+                            return
+                        if k == steps:  # the run's answer again
+                            self.show(Configuration(result.kappa, result.phi,
+                                                    result.lengths))
+                            self.status.content = _status_text(self.robot, result, None)
+                            return
+                        self.show(Configuration(h.kappa[k], h.phi[k], h.lengths[k]))
+                        self.status.content = (f"replay: iteration {k} of {steps - 1}, e_V "
+                                               f"{h.error[k]:.3g}")
                     time.sleep(pause)
-                self.status.content = _status_text(self.robot, result, None)
             finally:
                 self._replaying.clear()
 
