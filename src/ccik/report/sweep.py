@@ -190,8 +190,8 @@ def _answer(outcomes: list[PointOutcome]) -> list[str]:
             + (f", {_count(twenty, HOLDS)} of them without vvl being significantly worse "
                "than jacobian anywhere else in the setting (the rule's other half)"
                if twenty else "")
-            + f". The claim holds at {_count(gain, HOLDS)} settings and partly at "
-            f"{_count(gain, PARTLY)}; best: {o.point.label} ({c.verdict}).")
+            + f". The claim holds at {_count(gain, HOLDS)} of {total} settings and partly "
+            f"at {_count(gain, PARTLY)}; best: {o.point.label} ({c.verdict}).")
     measured = [(oo, cc) for oo, cc in its if not math.isnan(cc.value)]
     if measured:
         o, c = max(measured, key=lambda oc: oc[1].value)
@@ -223,8 +223,8 @@ def _answer(outcomes: list[PointOutcome]) -> list[str]:
 
         examples = "; ".join(f"{o.point.label}: {held(o)}" for o in best[:4])
         text.append(f"**Together.** No single setting makes the three headline claims hold "
-                    f"together: the most any setting reaches is {top} of 3, at {len(best)} "
-                    f"setting(s) ({examples}{'; ...' if len(best) > 4 else ''}).")
+                    f"together: the most any setting reaches is {top} of 3, at {len(best)} of "
+                    f"{total} settings ({examples}{'; ...' if len(best) > 4 else ''}).")
     return ["\n\n".join(text)]
 
 
