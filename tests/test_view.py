@@ -141,6 +141,32 @@ def test_a_replay_never_hides_a_newer_solution(viewer: object,
     assert np.array_equal(viewer.configuration.kappa, newest.result.kappa)
 
 
+def test_fk_sliders_stay_within_the_bending_limit_as_lengths_change() -> None:
+    pytest.importorskip("viser")
+    from ccik.view.app import Viewer
+
+    robot = ccik.Robot.from_file("examples/robots/bellows-3segment.toml")
+    viewer = Viewer(robot, port=_free_port())
+    try:
+        sliders = {(kind, i): h for kind, i, h in viewer.sliders}
+        assert "vvl" not in viewer.method.options  # extensible: vvl cannot solve it
+        assert sliders[("length", 0)].min == pytest.approx(0.1)
+        assert sliders[("length", 0)].max == pytest.approx(0.3)
+        kappa = sliders[("kappa", 0)]
+        assert kappa.max == pytest.approx((math.pi / 2) / 0.2)  # at the nominal length
+        kappa.value = kappa.max  # as a user drags it: the scene follows
+        shown = viewer.configuration
+        assert shown.kappa[0] * shown.lengths[0] == pytest.approx(math.pi / 2)
+        sliders[("length", 0)].value = 0.3  # longer: the same curvature would bend too far
+        shown = viewer.configuration
+        assert shown.lengths[0] == pytest.approx(0.3)
+        assert shown.kappa[0] * shown.lengths[0] <= math.pi / 2 * (1 + 1e-12)
+        assert kappa.max == pytest.approx((math.pi / 2) / 0.3)
+        assert viewer.status.content.startswith("forward kinematics")
+    finally:
+        viewer.close()
+
+
 def _project(points: np.ndarray, position: np.ndarray, look_at: np.ndarray,
              fov: float) -> np.ndarray:
     """Pixel coordinates (m, 2) of points seen by a pinhole camera (vertical fov, z up)."""
