@@ -6,15 +6,27 @@ import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import tyro
 from rich.console import Console
 
 from ccik._console import wide_console
+from ccik.cli.arguments import (
+    Address,
+    Dir,
+    File,
+    Float,
+    Floats,
+    Int,
+    Ints,
+    Range,
+    Strs,
+    TaskName,
+    executor_from,
+)
 from ccik.errors import InvalidOptionError, StudyError
 from ccik.robot import Robot
-from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import PRESETS, Protocol
 from ccik.study.runner import DEFAULT_CHUNK_TRIALS, StudyRun, run_study
 from ccik.study.summary import summarize_store
@@ -22,25 +34,6 @@ from ccik.study.tables import print_summary
 
 SUMMARY_FILE = "summary.csv"
 
-
-
-def _optional(metavar: str) -> Any:
-    """An option whose None default the help text explains (no "{None}|", no "(default:
-    None)")."""
-    return tyro.conf.arg(metavar=metavar, help_behavior_hint="")
-
-
-_Int = Annotated[int | None, _optional("INT")]
-_Float = Annotated[float | None, _optional("FLOAT")]
-_Ints = Annotated[tuple[int, ...] | None, _optional("INT [INT ...]")]
-_Strs = Annotated[tuple[str, ...] | None, _optional("NAME [NAME ...]")]
-_Floats = Annotated[tuple[float, ...] | None, _optional("FLOAT [FLOAT ...]")]
-_File = Annotated[Path | None, _optional("FILE")]
-_Dir = Annotated[Path | None, _optional("DIR")]
-_Address = Annotated[str | None, _optional("ADDRESS")]
-_Range = Annotated[tuple[float, float] | None, _optional("LOW HIGH")]
-_Task = Annotated[Literal["pose", "position", "pointing"] | None,
-                  _optional("{pose,position,pointing}")]
 
 @dataclass(frozen=True)
 class StudyCommand:
@@ -54,38 +47,38 @@ class StudyCommand:
     preset: Literal["quick", "paper"] = "quick"
     """quick: 1 group x 1,000 trials per n; paper: 15 x 10,000 (3.6 million solves with
     the four methods)."""
-    groups: _Int = None
+    groups: Int = None
     """Groups per n (overrides the preset)."""
-    trials: _Int = None
+    trials: Int = None
     """Trials per group (overrides the preset)."""
-    segments: _Ints = None
+    segments: Ints = None
     """Numbers of segments, e.g. --segments 2 3 4."""
-    methods: _Strs = None
+    methods: Strs = None
     """IK methods, e.g. --methods jacobian vvl."""
-    length: _Floats = None
+    length: Floats = None
     """Segment lengths in any unit: one for every segment (e.g. --length 0.04) or one per
     segment (--length 0.3 0.25 0.2; the n-segment robot takes the first n). Default 1."""
-    robot: _File = None
+    robot: File = None
     """A robot file (TOML, see ccik.robot_file): study that robot, its n segments, targets
     drawn within its limits (replaces --length and --segments)."""
-    beta: _Float = None
+    beta: Float = None
     """Step factor of the paper's methods (default 0.5)."""
-    task: _Task = None
+    task: TaskName = None
     """What the tip must reach (default pose): position (the targets' points, rotation
     free) or pointing (their points and z axes); the targets are drawn as for pose."""
-    theta_range: _Range = None
+    theta_range: Range = None
     """Range of the target bending angles [rad], e.g. --theta-range 0 3.14159."""
-    seed: _Int = None
+    seed: Int = None
     """Root seed of the random targets."""
-    out: _Dir = None
+    out: Dir = None
     """Results directory (default results/<preset>)."""
     chunk_size: int = DEFAULT_CHUNK_TRIALS
     """Trials per chunk (one Parquet file; the unit of work)."""
-    dask: _Address = None
+    dask: Address = None
     """Address of a running Dask scheduler to send the chunks to (e.g. tcp://host:8786)."""
-    workers: _Int = None
+    workers: Int = None
     """Start a local Dask cluster with this many worker processes."""
-    threads: _Int = None
+    threads: Int = None
     """Threads of the local kernel (default: numba's)."""
     report: bool = True
     """Write report.md and the figures after the run."""
@@ -114,20 +107,6 @@ class StudyCommand:
             if robot.extensible.any() and self.methods is None:
                 changes["methods"] = tuple(m for m in preset.methods if m != "vvl")
         return preset.replace(**changes)
-
-
-def executor_from(dask: str | None, workers: int | None,
-                  threads: int | None) -> LocalExecutor | DaskExecutor:
-    """The executor of --dask ADDRESS, --workers K or (neither) the local kernel."""
-    if dask is not None and workers is not None:
-        raise InvalidOptionError("give either --dask ADDRESS or --workers K, not both")
-    if workers is not None and workers < 1:
-        raise InvalidOptionError(f"--workers must be >= 1; got {workers}")
-    if dask is not None:
-        return DaskExecutor(address=dask)
-    if workers is not None:
-        return DaskExecutor(workers=workers)
-    return LocalExecutor(threads=threads)
 
 
 def run(cmd: StudyCommand, console: Console) -> Path:

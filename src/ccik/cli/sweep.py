@@ -12,12 +12,12 @@ import tyro
 from rich.console import Console
 
 from ccik._console import wide_console
-from ccik.cli.study import _Dir, _Floats, _Int, _Ints, _optional, executor_from
+from ccik.cli.arguments import Address, Dir, Floats, Int, Ints, executor_from, optional
 from ccik.errors import InvalidOptionError
 from ccik.study.runner import DEFAULT_CHUNK_TRIALS, StudyRun
 from ccik.study.sweep import SWEEP_PRESETS, SweepGrid, SweepStore, run_sweep
 
-_Ranges = Annotated[tuple[float, ...] | None, _optional("LOW HIGH [LOW HIGH ...]")]
+_Ranges = Annotated[tuple[float, ...] | None, optional("LOW HIGH [LOW HIGH ...]")]
 
 
 @dataclass(frozen=True)
@@ -34,32 +34,32 @@ class SweepCommand:
     """quick: 300 targets per (point, n), a few minutes on 2 cores, low power; full:
     2 x 2,000 per (point, n), 2.6 million solves, 26 minutes on 2 cores, >= 89% power for
     a 5-point difference."""
-    betas: _Floats = None
+    betas: Floats = None
     """Step factors (default 0.1 0.2 0.3 0.5 0.7 1)."""
     theta_ranges: _Ranges = None
     """Target bending-angle ranges [rad] as pairs (default 0 1.5707963267948966 0
     3.141592653589793)."""
-    ratios: _Floats = None
+    ratios: Floats = None
     """vvl's initial length ratios (default 0.25 0.3333333333333333 0.5)."""
-    segments: _Ints = None
+    segments: Ints = None
     """Numbers of segments (default 2 3 4 5 6 7)."""
-    groups: _Int = None
+    groups: Int = None
     """Groups per (point, n) (overrides the preset)."""
-    trials: _Int = None
+    trials: Int = None
     """Trials per group (overrides the preset)."""
-    max_iter: _Int = None
+    max_iter: Int = None
     """Largest iteration limit (default 500; the limits above it are dropped)."""
-    seed: _Int = None
+    seed: Int = None
     """Root seed of the random targets."""
-    out: _Dir = None
+    out: Dir = None
     """Sweep directory (default results/sweep-<preset>)."""
     chunk_size: int = DEFAULT_CHUNK_TRIALS
     """Trials per chunk (one Parquet file; the unit of work)."""
-    dask: Annotated[str | None, _optional("ADDRESS")] = None
+    dask: Address = None
     """Address of a running Dask scheduler to send the chunks to."""
-    workers: _Int = None
+    workers: Int = None
     """Start a local Dask cluster with this many worker processes."""
-    threads: _Int = None
+    threads: Int = None
     """Threads of the local kernel (default: numba's)."""
     report: bool = True
     """Write report.md and the heat map after the run."""

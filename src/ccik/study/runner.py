@@ -89,6 +89,7 @@ def run_stores(stores: Sequence[ResultsStore], executor: LocalExecutor | DaskExe
         tasks: list[tuple[Protocol, ChunkKey]] = []
         owner: list[int] = []
         planned = []
+        total = 0
         for i, store in enumerate(stores):
             note = store.open()
             if note is not None:
@@ -99,7 +100,7 @@ def run_stores(stores: Sequence[ResultsStore], executor: LocalExecutor | DaskExe
             planned.append((len(keys), len(pending)))
             tasks += [(store.protocol, k) for k in pending]
             owner += [i] * len(pending)
-        total = sum(sum(k.trials for k in plan(s.protocol, s.chunk_trials)) for s in stores)
+            total += sum(k.trials for k in keys)
         done = total - sum(key.trials for _, key in tasks)
         with progress:
             bar = progress.add_task(f"{label} ({executor.description})", total=total,

@@ -12,7 +12,7 @@ import json
 import math
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -59,14 +59,14 @@ class Configuration:
     lengths: FloatArray
 
 
-@dataclass
+@dataclass(frozen=True)
 class Solution:
     """The newest IK answer and the target it answers."""
 
     target: FloatArray
     result: ccik.IKResult
     seconds: float
-    count: int = 0
+    count: int
     """How many solutions the viewer has produced (1 for the first)."""
 
 
@@ -78,8 +78,6 @@ class _State:
     solved_pose: tuple[float, ...] | None = None
     dirty: bool = True
     syncing: bool = False
-    solutions: int = 0
-    lock: threading.Lock = field(default_factory=threading.Lock)
 
 
 class Viewer:
@@ -196,7 +194,7 @@ class Viewer:
         scene.add_icosphere("/target/ball", radius=0.02 * total, color=rgb(TARGET_COLOR))
         self.target_control.on_update(lambda _event: self._wake.set())
 
-    def show(self, c: Configuration, trail: FloatArray | None = None) -> None:
+    def show(self, c: Configuration) -> None:
         """Draw configuration ``c`` (tubes, segment frames, coil labels) and set the
         sliders and actuator table to it."""
         robot, scene = self.robot, self.server.scene
@@ -221,15 +219,18 @@ class Viewer:
                 else:
                     with contextlib.suppress(Exception):
                         scene.remove_by_name(label)
-            if trail is not None and len(trail) > 1:
-                pairs = np.stack([trail[:-1], trail[1:]], axis=1)
-                scene.add_line_segments("/trail", pairs, (110, 110, 110),
-                                        thickness=0.004 * total)
-            elif trail is None:
-                with contextlib.suppress(Exception):
-                    scene.remove_by_name("/trail")
             self._state.configuration = c
             self._sync_gui(c)
+
+    def _draw_trail(self, tips: FloatArray | None) -> None:
+        """The tip's path through a run's iterates (None, or a single point: none)."""
+        if tips is not None and len(tips) > 1:
+            pairs = np.stack([tips[:-1], tips[1:]], axis=1)
+            self.server.scene.add_line_segments("/trail", pairs, (110, 110, 110),
+                                                thickness=0.004 * self.robot.total_length)
+        else:
+            with contextlib.suppress(Exception):  # viser: nothing of that name yet
+                self.server.scene.remove_by_name("/trail")
 
     # -- GUI --------------------------------------------------------------------------
 
@@ -331,6 +332,7 @@ class Viewer:
             for i in range(self.robot.n_segments):  # a longer segment bends less far
                 kappa[i] = min(kappa[i], self._kappa_top(i, float(ell[i])))
             self._generation += 1  # a replay stops
+            self._draw_trail(None)  # the shown configuration is no run's any more
             self.show(Configuration(kappa, phi, ell))
             self.status.content = "forward kinematics: tip at " + ", ".join(
                 f"{v:.4g}" for v in self._tip()[:3, 3])
@@ -383,26 +385,27 @@ class Viewer:
                             history=True)
         seconds = time.perf_counter() - start
         self._state.target = target
-        self._state.solutions += 1
-        self._last = result
-        trail = None
+        tips = None
         if self.trail.value and result.history is not None:
             h = result.history
             tips = self.robot.fk(h.kappa, h.phi, np.maximum(h.lengths, 1e-12))[:, :3, 3]
-            trail = tips if len(tips) > 1 else None
-        final = Configuration(result.kappa, result.phi, result.lengths)
+        previous = self._state.solution
         with self._draw_lock:
             self._generation += 1
-            self.show(final, trail)
+            self._draw_trail(tips)
+            self.show(Configuration(result.kappa, result.phi, result.lengths))
             self.status.content = _status_text(self.robot, result, seconds)
-            self._state.solution = Solution(target, result, seconds, self._state.solutions)
+            self._state.solution = Solution(target, result, seconds,
+                                            1 if previous is None else previous.count + 1)
 
     def _replay(self) -> None:
-        result = getattr(self, "_last", None)
-        if result is None or result.history is None or self._replaying.is_set():
+        solution = self._state.solution
+        if solution is None or self._replaying.is_set():
+            return
+        result, h = solution.result, solution.result.history
+        if h is None:
             return
         self._replaying.set()
-        h = result.history
         generation = self._generation
 
         def run() -> None:

@@ -1,0 +1,44 @@
+"""Option types and the executor choice shared by the commands that run studies."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import tyro
+
+from ccik.errors import InvalidOptionError
+from ccik.study.executors import DaskExecutor, LocalExecutor
+
+
+def optional(metavar: str) -> Any:
+    """An option whose None default the help text explains (no "{None}|", no "(default:
+    None)")."""
+    return tyro.conf.arg(metavar=metavar, help_behavior_hint="")
+
+
+Int = Annotated[int | None, optional("INT")]
+Float = Annotated[float | None, optional("FLOAT")]
+Ints = Annotated[tuple[int, ...] | None, optional("INT [INT ...]")]
+Strs = Annotated[tuple[str, ...] | None, optional("NAME [NAME ...]")]
+Floats = Annotated[tuple[float, ...] | None, optional("FLOAT [FLOAT ...]")]
+File = Annotated[Path | None, optional("FILE")]
+Dir = Annotated[Path | None, optional("DIR")]
+Address = Annotated[str | None, optional("ADDRESS")]
+Range = Annotated[tuple[float, float] | None, optional("LOW HIGH")]
+TaskName = Annotated[Literal["pose", "position", "pointing"] | None,
+                     optional("{pose,position,pointing}")]
+
+
+def executor_from(dask: str | None, workers: int | None,
+                  threads: int | None) -> LocalExecutor | DaskExecutor:
+    """The executor of --dask ADDRESS, --workers K or (neither) the local kernel."""
+    if dask is not None and workers is not None:
+        raise InvalidOptionError("give either --dask ADDRESS or --workers K, not both")
+    if workers is not None and workers < 1:
+        raise InvalidOptionError(f"--workers must be >= 1; got {workers}")
+    if dask is not None:
+        return DaskExecutor(address=dask)
+    if workers is not None:
+        return DaskExecutor(workers=workers)
+    return LocalExecutor(threads=threads)
