@@ -35,3 +35,12 @@ def test_drops_cache_files_when_a_source_changes(tmp_path: Path) -> None:
     assert mine.exists()
     (src / "steps.py").write_text("x = 2\n")
     assert drop_stale(src, modules) == [mine]
+
+
+def test_a_change_in_a_kernel_subfolder_counts(tmp_path: Path) -> None:
+    src = tmp_path / "src"
+    (src / "solve").mkdir(parents=True)
+    (src / "solve" / "steps.py").write_text("x = 1\n")
+    before = source_digest(src)
+    (src / "solve" / "steps.py").write_text("x = 2\n")
+    assert source_digest(src) != before

@@ -1,4 +1,4 @@
-"""The damped step of DLS and lm (``ccik._kernels.damped``) against NumPy's least squares.
+"""The damped step of DLS and lm (``ccik._kernels.linalg.damped``) against NumPy's least squares.
 
 ``dy = A^T (A A^T + lambda^2 I)^-1 V`` is the minimiser of ``|A dy - V|^2 +
 lambda^2 |dy|^2``, which ``np.linalg.lstsq`` of the stacked ``[A; lambda I]`` computes
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ccik._kernels.damped import damped_step
+from ccik._kernels.linalg.damped import damped_step
 
 
 def reference(A: np.ndarray, V: np.ndarray, damping: float) -> np.ndarray:

@@ -9,7 +9,7 @@ same to the last bit.
 The DLS and lm entries were re-recorded once, deliberately, by
 ``tests/golden/rerecord.py`` (its log is in the file's ``rerecorded`` entry): issue 14
 changed their damped step's rounding (certified normal equations,
-``ccik._kernels.damped``). Of their 440 solves, every converged lm solve kept its
+``ccik._kernels.linalg.damped``). Of their 440 solves, every converged lm solve kept its
 iteration count; the differences were in runs that do not converge (DLS wandering for 500
 iterations, one lm run without restarts) and one DLS run that now converges. The
 benchmark Jacobian and VVL entries are those of the original recording.

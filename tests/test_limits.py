@@ -129,7 +129,7 @@ def test_unlimited_results_are_unchanged_by_the_limit_machinery():
 def test_bending_coordinates_match_finite_differences_of_fk():
     """The step's Jacobian in (theta, phi, l), theta = kappa l, against central
     differences of FK (spatial twist of T(q + h dq) T(q)^-1)."""
-    from ccik._kernels.limits import bending_coordinates
+    from ccik._kernels.solve.limits import bending_coordinates
 
     robot = ccik.Robot([0.1, 0.15, 0.08], length_limits=[0.05, 0.2])
     rng = np.random.default_rng(11)
@@ -175,7 +175,7 @@ def test_the_movement_bound_that_skips_actuator_checks_holds():
     displacements, trusting a bound per displacement on how far it can have moved; check
     those bounds against the displacements' true change (NumPy's actuator lengths) on
     random moves."""
-    from ccik._kernels.limits import ACT_FIRST, ACT_LAST, movement_reach
+    from ccik._kernels.solve.limits import ACT_FIRST, ACT_LAST, movement_reach
 
     robot = ccik.Robot([1.0, 1.0, 1.0], length_limits=[0.5, 1.5],
                        actuators=ccik.Tendons([0.1, 0.08, 0.05], offsets=[0.0, 0.7, 1.9],
@@ -204,7 +204,13 @@ def test_projection_onto_actuator_limits_tracks_displacements():
     """The alternating projections update the displacements through the Gram matrix
     instead of re-evaluating them: check the tracked values against NumPy's M @ z, and
     that a converged projection lands inside every tightened limit."""
-    from ccik._kernels.limits import ACT_HI_T, ACT_LO_T, SEG_BENDING, _project, actuators_within
+    from ccik._kernels.solve.limits import (
+        ACT_HI_T,
+        ACT_LO_T,
+        SEG_BENDING,
+        _project,
+        actuators_within,
+    )
 
     robot = ccik.Robot([1.0, 1.0, 1.0], max_bending=1.2, length_limits=[0.5, 1.5],
                        actuators=ccik.Tendons([0.1, 0.08, 0.05], offsets=[0.0, 0.7, 1.9],

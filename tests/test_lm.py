@@ -7,7 +7,7 @@ import pytest
 from scipy.stats import kstest
 
 import ccik
-from ccik._kernels.counter_rng import uniform
+from ccik._kernels.solve.counter_rng import uniform
 from tests.oracles import fk_expm, jacobian_fd, tip_errors
 from tests.solver_oracles import error_twist
 

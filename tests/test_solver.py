@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import ccik
-from ccik._kernels.workspace import carve_workspace, workspace_size
+from ccik._kernels.solve.workspace import carve_workspace, workspace_size
 from ccik.solvers.options import Task
 from ccik.solvers.redundancy import objective
 from ccik.solvers.solver import Step

@@ -9,7 +9,7 @@ import pytest
 
 import ccik
 from ccik import paper_case, se3
-from ccik._kernels.kinematics_batch import frames_batch, jacobian_batch
+from ccik._kernels.drivers.kinematics_batch import frames_batch, jacobian_batch
 from tests.oracles import fk_expm, tip_errors
 from tests.solver_oracles import reference_step
 

@@ -11,7 +11,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import ccik
-from ccik._kernels.tasks import TASK_POINTING, TASK_POSITION, task_jacobian
+from ccik._kernels.solve.tasks import TASK_POINTING, TASK_POSITION, task_jacobian
 
 METHODS = ["jacobian", "dls", "vvl", "lm"]
 

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ccik._kernels.rigid_check import rigid_deviation
+from ccik._kernels.geometry.rigid_check import rigid_deviation
 from ccik.errors import (
     InputTypeError,
     InvalidLengthError,

@@ -115,10 +115,10 @@ class SegmentLimits:
 
 def kernel_arrays(nominal: FloatArray, unit: float, limits: SegmentLimits,
                   routing: Any) -> Any:
-    """The limits in kernel units (:class:`ccik._kernels.limits.LimitArrays`), tightened
+    """The limits in kernel units (:class:`ccik._kernels.solve.limits.LimitArrays`), tightened
     by :data:`MARGIN`. ``routing`` is a :class:`ccik.actuators.routing.BoundRouting` or
     None."""
-    from ccik._kernels import limits as k
+    from ccik._kernels.solve import limits as k
 
     n = nominal.size
     seg = np.zeros((n, k.N_SEG))

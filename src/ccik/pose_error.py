@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ccik._kernels.se3_batch import pose_error_batch
+from ccik._kernels.drivers.se3_batch import pose_error_batch
 from ccik._validation import real_option, transforms
 from ccik.errors import ShapeError
 

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ccik._jit import announce_compilation
-from ccik._kernels import kinematics_batch
+from ccik._kernels.drivers import kinematics_batch
 from ccik._validation import (
     as_float_array,
     bool_option,
@@ -138,7 +138,7 @@ class Robot:
 
     @property
     def kernel_limits(self) -> Any:
-        """The limits in the IK kernel's units (:class:`ccik._kernels.limits.LimitArrays`)."""
+        """The limits in the IK kernel's units (:class:`ccik._kernels.solve.limits.LimitArrays`)."""
         return self._kernel_limits
 
     def to_dict(self) -> dict[str, Any]:
@@ -284,7 +284,7 @@ class Robot:
         Rows are the spatial twist ``[omega; v]`` of ``dT_e T_e^-1`` (base
         frame); columns are ordered ``[kappa_1..kappa_n, phi_1..phi_n]`` and,
         with ``wrt_lengths=True``, ``l_1..l_n`` (the paper's ``x_new``).
-        Closed form, exact at kappa = 0 (see ``ccik._kernels.segment``).
+        Closed form, exact at kappa = 0 (see ``ccik._kernels.geometry.segment``).
         """
         x, lead = self._flat(kappa, phi, lengths)
         n = self.n_segments

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ccik._kernels import se3_batch
+from ccik._kernels.drivers import se3_batch
 from ccik._validation import as_float_array, check_finite, transforms
 from ccik.errors import ShapeError
 

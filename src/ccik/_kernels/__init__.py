@@ -5,43 +5,47 @@ float64 arrays passed in by the caller (no allocation in hot loops).
 The NumPy-facing public API (``ccik.se3``, ``ccik.Robot``, ``ccik.solve``)
 validates inputs and then calls these kernels; there is no second
 implementation to keep in step.
+
+Folders, bottom up (each imports only those before it):
+
+- ``linalg/``: Householder QR, the one-sided Jacobi SVD, the damped least-squares step;
+- ``geometry/``: SO(3)/SE(3) series and maps, the CC segment, the chain's frames and
+  Jacobian, the canonical form, the rigidity check;
+- ``solve/``: one IK solve: the loop (``loop.py``), the methods' steps, tasks,
+  convergence, limits, restarts, lm's polish, the settings layout and the workspace;
+- ``drivers/``: entries for Python: one target through flat buffers, batches over
+  threads, batched FK/Jacobian and SE(3).
+
+``pointers.py`` (views without reference counts) and ``cache_guard.py`` (stale disk
+cache) serve them all.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ccik._kernels import (
-    canonical,
-    chain,
+from ccik._kernels import pointers
+from ccik._kernels.cache_guard import drop_stale
+from ccik._kernels.drivers import kinematics_batch, se3_batch, solve_batch, solve_flat
+from ccik._kernels.geometry import canonical, chain, rigid_check, se3, segment, series
+from ccik._kernels.linalg import damped, householder, jacobi_svd
+from ccik._kernels.solve import (
     convergence,
     counter_rng,
-    householder,
-    jacobi_svd,
-    kinematics_batch,
     limits,
+    loop,
     methods,
     params,
-    pointers,
     polish,
     restarts,
-    rigid_check,
-    se3,
-    se3_batch,
-    segment,
-    series,
-    solve_batch,
-    solve_flat,
-    solver,
     steps,
     tasks,
     workspace,
 )
-from ccik._kernels.cache_guard import drop_stale
 
-KERNEL_MODULES = [canonical, chain, convergence, counter_rng, householder, jacobi_svd,
-                  kinematics_batch, limits, methods, params, pointers, polish, restarts,
+KERNEL_MODULES = [canonical, chain, convergence, counter_rng, damped, householder, jacobi_svd,
+                  kinematics_batch, limits, loop, methods, params, pointers, polish, restarts,
                   rigid_check, se3, se3_batch, segment, series, solve_batch, solve_flat,
-                  solver, steps, tasks, workspace]
+                  steps, tasks, workspace]
 
 drop_stale(Path(__file__).parent, KERNEL_MODULES)

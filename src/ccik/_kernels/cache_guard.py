@@ -21,10 +21,10 @@ MARKER = "ccik-kernels.sha256"
 
 
 def source_digest(package_dir: Path) -> str:
-    """SHA-256 of every kernel source file, in name order."""
+    """SHA-256 of every kernel source file (its folders included), in path order."""
     h = hashlib.sha256()
-    for path in sorted(package_dir.glob("*.py")):
-        h.update(path.name.encode())
+    for path in sorted(package_dir.rglob("*.py")):
+        h.update(path.relative_to(package_dir).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()
 
@@ -46,7 +46,7 @@ def drop_stale(package_dir: Path, modules: list[ModuleType]) -> list[Path]:
     digest = source_digest(package_dir)
     # Every kernel file's caches, not only the given modules': a caller anywhere
     # embeds the callees it was compiled with.
-    stems = {path.stem for path in package_dir.glob("*.py")}
+    stems = {path.stem for path in package_dir.rglob("*.py")}
     removed: list[Path] = []
     for directory in cache_directories(modules):
         marker = directory / MARKER

@@ -4,13 +4,13 @@ Each method is an id of the compiled kernel; callers (``solve``, ``solve_batch``
 the study, the benchmark) only ever go through this registry. Adding a method
 means four things:
 
-1. an id (and, if its structure differs, a predicate) in ``ccik/_kernels/methods.py``;
-2. its update rule in ``ccik/_kernels/steps.py``, chosen in ``step_rule`` (and, for a
+1. an id (and, if its structure differs, a predicate) in ``ccik/_kernels/solve/methods.py``;
+2. its update rule in ``ccik/_kernels/solve/steps.py``, chosen in ``step_rule`` (and, for a
    new kind of step, a function beside ``wide_step`` and ``tall_step``);
 3. a registry entry here;
 4. if it has options of its own, an options part of :class:`ccik.SolveOptions`
    (``ccik/solvers/options.py``) written into the kernel's ``PARAM_*`` layout
-   (``ccik/_kernels/params.py``).
+   (``ccik/_kernels/solve/params.py``).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from ccik._kernels import methods as _kernel
+from ccik._kernels.solve import methods as _kernel
 from ccik.errors import UnknownMethodError
 
 

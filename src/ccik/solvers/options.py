@@ -18,9 +18,9 @@ from typing import Any, Literal
 import numpy as np
 
 from ccik._json import dataclass_fields, plain
-from ccik._kernels import convergence as _bounds
-from ccik._kernels import params as _layout
-from ccik._kernels import tasks as _tasks
+from ccik._kernels.solve import convergence as _bounds
+from ccik._kernels.solve import params as _layout
+from ccik._kernels.solve import tasks as _tasks
 from ccik._validation import bool_option, int_option, real_option
 from ccik.errors import InputTypeError, InvalidOptionError
 from ccik.robot import Robot
@@ -31,7 +31,7 @@ Task = Literal["pose", "position", "pointing"]
 """A task type's name (see ``SolveOptions.task``)."""
 TASKS = {"pose": _tasks.TASK_POSE, "position": _tasks.TASK_POSITION,
          "pointing": _tasks.TASK_POINTING}
-"""The task types (:mod:`ccik._kernels.tasks`) by name."""
+"""The task types (:mod:`ccik._kernels.solve.tasks`) by name."""
 """Success criteria: ``"tip"``, the tip's position and rotation errors within
 ``position_tol`` [length] and ``rotation_tol`` [rad]; ``"twist"``, the paper's
 ``e_V < tol`` with lengths in units of the robot's length unit."""
@@ -96,7 +96,7 @@ class LMOptions:
     has not succeeded refine its closest iterate by monotone damped Newton steps
     (no restarts) to a local least-squares minimum: the closest answer to an
     unreachable target (ccik's; 0: none; only when ``max_iter >= 2 polish``, so that
-    the main phase keeps at least half the steps; see ``ccik._kernels.polish``)."""
+    the main phase keeps at least half the steps; see ``ccik._kernels.solve.polish``)."""
 
     def __post_init__(self) -> None:
         _set(self, "seed", int_option(self.seed, "lm.seed", low=0))

@@ -7,8 +7,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ccik._jit import announce_compilation
-from ccik._kernels.params import Settings
-from ccik._kernels.solve_batch import Outputs, Problem, solve_parallel, solve_serial
+from ccik._kernels.drivers.solve_batch import Outputs, Problem, solve_parallel, solve_serial
+from ccik._kernels.solve.params import Settings
 from ccik._validation import int_option, segment_array
 from ccik.errors import InputTypeError, InvalidOptionError, ShapeError
 from ccik.robot import Robot

@@ -4,7 +4,7 @@ The plain functions :func:`ccik.solve` and :func:`ccik.solve_batch` build one pe
 a control loop keeps one and calls :meth:`Solver.solve` or :meth:`Solver.step` at every
 tick, which costs microseconds beyond the kernel's own work (the settings, the buffers
 and the result's constant fields are prepared once; a call copies the target into a
-buffer and runs :func:`ccik._kernels.solve_flat.solve_flat`, the same compiled solve as
+buffer and runs :func:`ccik._kernels.drivers.solve_flat.solve_flat`, the same compiled solve as
 every batch, so the answers are bitwise those of :func:`ccik.solve_batch`).
 """
 
@@ -17,9 +17,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ccik._jit import announce_compilation
-from ccik._kernels import params as _layout
-from ccik._kernels import solve_flat as _flat
-from ccik._kernels.workspace import workspace_size
+from ccik._kernels.drivers import solve_flat as _flat
+from ccik._kernels.solve import params as _layout
+from ccik._kernels.solve.workspace import workspace_size
 from ccik._validation import RIGID_TOLERANCE, segment_array, transforms
 from ccik.errors import InputTypeError, ShapeError
 from ccik.robot import Robot
@@ -313,7 +313,7 @@ class Solver:
 
     def _call(self, start: int) -> int:
         """Run the kernel on the buffers from the start mode ``start``
-        (:data:`ccik._kernels.solve_flat.START_GIVEN` and the others); returns the
+        (:data:`ccik._kernels.drivers.solve_flat.START_GIVEN` and the others); returns the
         status code."""
         ibuf = self._ibuf
         ibuf[_flat.I_START] = start

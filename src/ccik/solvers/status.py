@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import enum
 
-from ccik._kernels import solver as _kernel
+from ccik._kernels.solve import loop as _kernel
 
 
 class Status(enum.IntEnum):

@@ -25,7 +25,7 @@ from ccik.solvers.status import Status
 from ccik.solvers.targets import as_targets
 
 if TYPE_CHECKING:
-    from ccik._kernels.solve_batch import Outputs
+    from ccik._kernels.drivers.solve_batch import Outputs
     from ccik.solvers.solver import Solver
 
 FALLBACK_SEEDS = 16
@@ -72,8 +72,8 @@ def track(solver: Solver, targets: ArrayLike, kappa0: ArrayLike | None,
           phi0: ArrayLike | None) -> TrackResult:
     """Solve ``targets`` (N, 4, 4) (or (N, 3) points for the position task) in order;
     the first from ``kappa0``, ``phi0`` (default straight)."""
-    from ccik._kernels import solve_flat as flat
-    from ccik._kernels.solve_batch import Outputs
+    from ccik._kernels.drivers import solve_flat as flat
+    from ccik._kernels.drivers.solve_batch import Outputs
     from ccik.solvers.redundancy import resolve
     from ccik.solvers.solve import batch_result
     from ccik.solvers.solver import Solver

@@ -4,31 +4,31 @@ Passing a namedtuple of arrays to a compiled function costs about half a microse
 per array at every call (unboxing). A solver therefore packs its settings and one
 target's inputs and outputs into one float64 buffer and one int64 buffer, laid out by
 :func:`flat_offsets`, so a call unboxes two arrays; :func:`solve_flat` takes views of
-them and runs :func:`ccik._kernels.solver.solve_one`, the same code as every batch.
+them and runs :func:`ccik._kernels.solve.loop.solve_one`, the same code as every batch.
 
 Int buffer: ``[method, n, T, K, start, status, iterations, first_hit (T),
 pose_first_hit (T)]``. Float buffer: ``[params, thresholds (T, 4), segments
 (n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), lengths (n), target
 (4, 4), start (3n), x (3n), measures (5), rigid tolerance, deviation (4), the
 straight start's lengths (n), the solve's workspace]``
-(:func:`ccik._kernels.workspace.workspace_size`); the measures are ``[e_V, length
+(:func:`ccik._kernels.solve.workspace.workspace_size`); the measures are ``[e_V, length
 error, position error, rotation error, largest |kappa_i l_i|]``. The start mode says
 where the solve starts: :data:`START_GIVEN` the start in the buffer,
 :data:`START_STRAIGHT` straight (zero curvatures and planes, the straight start's
 lengths), :data:`START_WARM` the previous answer ``x`` (a path's warm start without a
 copy in Python). A target that is not a finite rigid transform within the tolerance
-(:func:`ccik._kernels.rigid_check.rigid_deviation`) is not solved: status
+(:func:`ccik._kernels.geometry.rigid_check.rigid_deviation`) is not solved: status
 :data:`NOT_RIGID`, and the caller explains it.
 """
 
 from numba import njit
 
-from ccik._kernels.convergence import N_BOUNDS
-from ccik._kernels.limits import N_ACT, N_SEG
-from ccik._kernels.params import N_PARAMS, Settings
+from ccik._kernels.geometry.rigid_check import rigid_deviation
 from ccik._kernels.pointers import address, int_view, view
-from ccik._kernels.rigid_check import rigid_deviation
-from ccik._kernels.solver import solve_one
+from ccik._kernels.solve.convergence import N_BOUNDS
+from ccik._kernels.solve.limits import N_ACT, N_SEG
+from ccik._kernels.solve.loop import solve_one
+from ccik._kernels.solve.params import N_PARAMS, Settings
 
 I_METHOD = 0
 I_N = 1

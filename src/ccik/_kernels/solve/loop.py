@@ -2,10 +2,10 @@
 
 Configuration ``x = [kappa (n), phi (n), l (n)]``. Each iteration evaluates the
 frames at ``x``, the error twist ``V_D = log(T_D T_e^-1)`` and the convergence
-measures (:mod:`ccik._kernels.convergence`), records the first iteration at which
-each tolerance is met, and, unless finished, takes one step of the method
-(the rule chosen by :func:`ccik._kernels.steps.step_rule`, applied by ``advance``); lm restarts when
-its error stalls (:mod:`ccik._kernels.restarts`). Iteration k means "after k
+measures (:mod:`ccik._kernels.solve.convergence`), records the first iteration at which
+each tolerance is met, and, unless finished, takes one step of the method (the
+rule chosen by :func:`ccik._kernels.solve.steps.step_rule`, applied by ``advance``);
+lm restarts when its error stalls (:mod:`ccik._kernels.solve.restarts`). Iteration k means "after k
 steps"; at most ``max_iter`` steps are taken, a restart counting as one.
 
 Units: the loop works in lengths divided by the robot's length unit ``u``
@@ -17,7 +17,7 @@ iterations. At ``u = 1`` (the paper's unit segments) nothing is rescaled. Inputs
 and outputs are in the caller's units.
 
 Limits: with ``PARAM_LIMITED`` set, the start, every restart and every step are
-moved within the robot's limits (:mod:`ccik._kernels.limits`), so every iterate, and
+moved within the robot's limits (:mod:`ccik._kernels.solve.limits`), so every iterate, and
 the returned configuration, lies within them; variables and actuator displacements on
 a bound the step pushes against are held there (active sets). With
 ``PARAM_FREE_LENGTHS`` the lengths of extensible segments are unknowns: the Jacobian
@@ -25,15 +25,15 @@ keeps their length columns (3n unknowns, in bending angles rather than curvature
 and they take no part in the length error.
 
 Tasks: a task other than the plain pose (``PARAM_TASK``, weights) rewrites the
-residual and the Jacobian rows (:mod:`ccik._kernels.tasks`); the measures are then the
+residual and the Jacobian rows (:mod:`ccik._kernels.solve.tasks`); the measures are then the
 task's own errors and ``e_V`` the weighted residual's norm. With ``PARAM_BEST``, lm's
 last ``PARAM_LM_POLISH`` steps of a run that has not succeeded are monotone steps from
-its closest iterate (:mod:`ccik._kernels.polish`).
+its closest iterate (:mod:`ccik._kernels.solve.polish`).
 
 Output: the returned configuration is the last iterate, or, when ``PARAM_BEST``
 is set and the run did not succeed, the iterate closest to success. With
 ``PARAM_CANONICAL`` set it is returned in canonical form
-(:mod:`ccik._kernels.canonical`). The measures returned are those of the
+(:mod:`ccik._kernels.geometry.canonical`). The measures returned are those of the
 returned configuration.
 """
 
@@ -42,10 +42,11 @@ import math
 import numpy as np
 from numba import njit
 
-from ccik._kernels.canonical import canonicalize
-from ccik._kernels.chain import chain_frames, chain_jacobian
-from ccik._kernels.convergence import distance_to_success, record_hits, succeeds, tip_measures
-from ccik._kernels.limits import (
+from ccik._kernels.geometry.canonical import canonicalize
+from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
+from ccik._kernels.geometry.se3 import error_twist
+from ccik._kernels.solve.convergence import distance_to_success, record_hits, succeeds, tip_measures
+from ccik._kernels.solve.limits import (
     SEG_FREE,
     bending_coordinates,
     descent_direction,
@@ -56,8 +57,8 @@ from ccik._kernels.limits import (
     reset_actuator_set,
     straight_anchor,
 )
-from ccik._kernels.methods import restarts_on_stall, varies_lengths
-from ccik._kernels.params import (
+from ccik._kernels.solve.methods import restarts_on_stall, varies_lengths
+from ccik._kernels.solve.params import (
     PARAM_BEST,
     PARAM_CANONICAL,
     PARAM_FREE_LENGTHS,
@@ -68,7 +69,7 @@ from ccik._kernels.params import (
     PARAM_MAX_ITER,
     PARAM_RCOND,
 )
-from ccik._kernels.polish import (
+from ccik._kernels.solve.polish import (
     POLISH_ACTIVE,
     POLISH_DAMPING2,
     judge_step,
@@ -76,17 +77,16 @@ from ccik._kernels.polish import (
     reset_polish,
     start_polish,
 )
-from ccik._kernels.restarts import reset_stall, restart, stalled
-from ccik._kernels.se3 import error_twist
-from ccik._kernels.steps import (
+from ccik._kernels.solve.restarts import reset_stall, restart, stalled
+from ccik._kernels.solve.steps import (
     advance,
     augmented_pinv_step,
     step_rule,
     tall_step,
     wide_step,
 )
-from ccik._kernels.tasks import task_jacobian, task_measures, task_settings
-from ccik._kernels.workspace import carve_workspace
+from ccik._kernels.solve.tasks import task_jacobian, task_measures, task_settings
+from ccik._kernels.solve.workspace import carve_workspace
 
 STATUS_CONVERGED = 0
 STATUS_MAX_ITERATIONS = 1
@@ -98,14 +98,14 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     """Solve one target; returns ``(status, iterations, e_V, length error, position
     error, rotation error)`` of the returned configuration.
 
-    ``settings`` (:class:`ccik._kernels.params.Settings`): method, options, bounds.
+    ``settings`` (:class:`ccik._kernels.solve.params.Settings`): method, options, bounds.
     ``L`` (n,) nominal lengths, ``target`` (4, 4) pose T_D, ``x0`` (3n,) start, all
     in the caller's units. Outputs: ``x`` (3n,) the configuration; ``first_hit``,
     ``pose_first_hit`` (T,) the first iteration meeting tolerance k fully (resp. by
     the pose alone), -1 if never; ``history`` (max_iter + 1, 3n + 1) rows
     ``[x, e_V]`` per iteration (NaN after the last), or shape (0, *) for none.
-    ``scratch`` holds the solve's workspace (:func:`ccik._kernels.workspace.carve_workspace`;
-    at least :func:`~ccik._kernels.workspace.workspace_size` long).
+    ``scratch`` holds the solve's workspace (:func:`ccik._kernels.solve.workspace.carve_workspace`;
+    at least :func:`~ccik._kernels.solve.workspace.workspace_size` long).
     """
     method, params, thresholds, seg, act_matrix, act_bounds, act_gram = settings
     limits = (seg, act_matrix, act_bounds, act_gram)

@@ -26,8 +26,8 @@ import math
 
 from numba import njit
 
-from ccik._kernels.se3 import exp_with_coefficients
-from ccik._kernels.series import exp_coefficients
+from ccik._kernels.geometry.se3 import exp_with_coefficients
+from ccik._kernels.geometry.series import exp_coefficients
 
 # Per-segment cached quantities written by ``segment_exp`` and read by
 # ``segment_columns``: A, B, C, sin(phi), cos(phi).

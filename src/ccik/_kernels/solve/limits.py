@@ -201,7 +201,7 @@ def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp, cache):
 def _constraint_gradient(matrix, k, x, n, m, cache, c):
     """Gradient of displacement k with respect to the step's unknowns: ``(kappa, phi)``
     (m = 2n), or ``(theta, phi, l)`` with free lengths (m = 3n); ``cache`` holds the
-    sines and cosines of the planes of ``x`` (:func:`ccik._kernels.chain.chain_frames`)."""
+    sines and cosines of the planes of ``x`` (:func:`ccik._kernels.geometry.chain.chain_frames`)."""
     for i in range(n):
         ell = x[2 * n + i]
         theta = x[i] * ell

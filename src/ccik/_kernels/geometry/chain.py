@@ -4,14 +4,14 @@ spatial Jacobian ``J_new = [J_kappa J_phi J_l]``.
 A configuration is ``x = [kappa_1..kappa_n, phi_1..phi_n, l_1..l_n]``.
 Frames are ``T_0 = I`` and ``T_i = T_{i-1} exp(V_i)``; ``T_n`` is the end
 effector. Column ``a`` of segment i of the spatial Jacobian is
-``Ad(T_{i-1}) dexp(V_i) dV_i/da`` (see :mod:`ccik._kernels.segment`).
+``Ad(T_{i-1}) dexp(V_i) dV_i/da`` (see :mod:`ccik._kernels.geometry.segment`).
 """
 
 import numpy as np
 from numba import njit
 
-from ccik._kernels.se3 import adjoint_apply
-from ccik._kernels.segment import N_CACHE, segment_columns, segment_exp
+from ccik._kernels.geometry.se3 import adjoint_apply
+from ccik._kernels.geometry.segment import N_CACHE, segment_columns, segment_exp
 
 
 @njit(cache=True)

@@ -1,7 +1,7 @@
 """The scratch arrays of one IK solve: views of one buffer, carved by :func:`carve_workspace`.
 
 Every array a solve touches lives here, grouped by what uses it, so the loop in
-:mod:`ccik._kernels.solver` allocates nothing; the batch drivers allocate one buffer
+:mod:`ccik._kernels.solve.loop` allocates nothing; the batch drivers allocate one buffer
 per target (one allocation, not fifty) and :class:`ccik.Solver` keeps one. Shapes
 depend on n and on whether the method varies the lengths (VVL); parts a method does not
 use are allocated at size 1.
@@ -16,13 +16,13 @@ from collections import namedtuple
 
 from numba import njit
 
-from ccik._kernels.methods import varies_lengths
+from ccik._kernels.geometry.segment import N_CACHE
 from ccik._kernels.pointers import address, view
-from ccik._kernels.polish import N_POLISH
-from ccik._kernels.segment import N_CACHE
+from ccik._kernels.solve.methods import varies_lengths
+from ccik._kernels.solve.polish import N_POLISH
 
 Frames = namedtuple("Frames", "Rs ps cache Rseg pseg")
-"""Frames of the chain (:func:`ccik._kernels.chain.chain_frames`)."""
+"""Frames of the chain (:func:`ccik._kernels.geometry.chain.chain_frames`)."""
 Pose = namedtuple("Pose", "RD pD M3 V")
 """The target in kernel units (``RD`` (3, 3), ``pD`` (3,)), scratch ``M3`` and the
 error twist ``V`` (6,)."""
@@ -33,19 +33,19 @@ Tall = namedtuple("Tall", "Q W norms U s Vt")
 Augmented = namedtuple("Augmented", "J Q W norms U s Vt rhs dx")
 """Scratch of the thin SVD of VVL's ``J_a`` when 2n < 6."""
 StepScratch = namedtuple("StepScratch", "ws6 wsv tall aug")
-"""Scratch of the steps (:mod:`ccik._kernels.steps`): ``ws6``, ``wsv`` of
-:func:`~ccik._kernels.steps.wide_step` (2n >= 6), ``tall``, ``aug`` of
-:func:`~ccik._kernels.steps.tall_step` (2n < 6)."""
+"""Scratch of the steps (:mod:`ccik._kernels.solve.steps`): ``ws6``, ``wsv`` of
+:func:`~ccik._kernels.solve.steps.wide_step` (2n >= 6), ``tall``, ``aug`` of
+:func:`~ccik._kernels.solve.steps.tall_step` (2n < 6)."""
 State = namedtuple("State", "L x x_new x_best x_keep dy dl d best stall polish")
 """Lengths ``L`` and iterate ``x`` in kernel units, the next iterate, the closest
 iterate to success and its record ``best`` = [distance, e_V, position, rotation,
 lengths], the step ``dy`` (2n, or 3n with free lengths), ``dl`` (n,), ``d = L - l``,
 lm's stall record, the iterate kept by its polish and the polish record
-(:mod:`ccik._kernels.polish`)."""
+(:mod:`ccik._kernels.solve.polish`)."""
 LimitScratch = namedtuple("LimitScratch", "z za zt xt anchor disp slack reach c q active")
-"""Scratch (3n,) each of :func:`ccik._kernels.limits.enforce_limits`, the displacements
+"""Scratch (3n,) each of :func:`ccik._kernels.solve.limits.enforce_limits`, the displacements
 ``disp`` (K,) of K actuator limits it leaves, their ``slack`` (K,), its ``reach``
-(n + 1,), and the scratch of :func:`ccik._kernels.limits.hold_actuators`: ``c`` (3n,),
+(n + 1,), and the scratch of :func:`ccik._kernels.solve.limits.hold_actuators`: ``c`` (3n,),
 ``q`` (K, 3n), ``active`` (K,)."""
 Workspace = namedtuple("Workspace", "frames pose jac step state lim")
 

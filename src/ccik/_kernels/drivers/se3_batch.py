@@ -3,7 +3,7 @@
 import numpy as np
 from numba import njit, prange
 
-from ccik._kernels.se3 import (
+from ccik._kernels.geometry.se3 import (
     ad_matrix,
     adjoint_matrix,
     dexp_matrix,

@@ -23,7 +23,7 @@ N_BOUNDS = 4
 @njit(cache=True)
 def tip_measures(V, pD, ps, n):
     """``(e_V, position error, rotation error)`` from the error twist ``V`` (see
-    :func:`ccik._kernels.se3.error_twist`), the target position ``pD`` and the tip
+    :func:`ccik._kernels.geometry.se3.error_twist`), the target position ``pD`` and the tip
     ``ps[n]`` of the frames."""
     rot2 = V[0] * V[0] + V[1] * V[1] + V[2] * V[2]
     err = math.sqrt(rot2 + V[3] * V[3] + V[4] * V[4] + V[5] * V[5])

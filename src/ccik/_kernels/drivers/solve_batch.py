@@ -1,4 +1,4 @@
-"""Drivers of :func:`ccik._kernels.solver.solve_one` over a batch of targets.
+"""Drivers of :func:`ccik._kernels.solve.loop.solve_one` over a batch of targets.
 
 ``solve_parallel`` spreads targets over numba's threads; ``solve_serial`` runs them
 in order on the calling thread (used for a single target, where a parallel launch
@@ -12,9 +12,9 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from ccik._kernels.params import PARAM_FREE_LENGTHS
-from ccik._kernels.solver import solve_one
-from ccik._kernels.workspace import workspace_size
+from ccik._kernels.solve.loop import solve_one
+from ccik._kernels.solve.params import PARAM_FREE_LENGTHS
+from ccik._kernels.solve.workspace import workspace_size
 
 Problem = namedtuple("Problem", "lengths targets starts")
 """``lengths`` (n,), ``targets`` (N, 4, 4), ``starts`` (N, 3n), in the robot's units."""

@@ -21,7 +21,7 @@ Otherwise the rank is decided by a Jacobi SVD of a 6 x 6 matrix:
 
 * benchmark Jacobian: ``R^T``, which has the singular values of A since
   ``A = R^T Q^T``, so ``A^+ V = Q (R^T)^+ V`` (computed from a one-sided
-  Jacobi of R itself, see :func:`ccik._kernels.jacobi_svd.transpose_pinv_apply`);
+  Jacobi of R itself, see :func:`ccik._kernels.linalg.jacobi_svd.transpose_pinv_apply`);
 * VVL: ``J_a = G diag(Q^T, I)`` with ``G = [[S, C], [0, I]]``, ``S = R^T``,
   ``C = B``, so ``J_a^+ = diag(Q, I) G^+`` and J_a has G's singular values.
   Eliminating the lengths in closed form (``min_l |S u + C l - w|^2 +
@@ -39,7 +39,7 @@ Otherwise the rank is decided by a Jacobi SVD of a 6 x 6 matrix:
 
 DLS with lambda > 0 needs no rank decision: its step comes from the normal equations
 ``(A A^T + lambda^2 I) z = V`` where a bound certifies them, else from a QR of
-``[A^T; lambda I]`` (:mod:`ccik._kernels.damped`).
+``[A^T; lambda I]`` (:mod:`ccik._kernels.linalg.damped`).
 
 Tall Jacobians (n <= 2): a thin SVD of A (or of J_a for VVL) directly.
 
@@ -54,23 +54,29 @@ import math
 
 from numba import njit
 
-from ccik._kernels.damped import damped_step
-from ccik._kernels.householder import (
+from ccik._kernels.linalg.damped import damped_step
+from ccik._kernels.linalg.householder import (
     apply_q,
     inverse_upper,
     qr_of_transpose,
     solve_upper,
     solve_upper_transpose,
 )
-from ccik._kernels.jacobi_svd import (
+from ccik._kernels.linalg.jacobi_svd import (
     factor_rows,
     largest_singular_value,
     set_identity,
     thin_svd,
     transpose_pinv_apply,
 )
-from ccik._kernels.methods import METHOD_DLS, METHOD_LM, bounds_bending, full_steps, varies_lengths
-from ccik._kernels.params import (
+from ccik._kernels.solve.methods import (
+    METHOD_DLS,
+    METHOD_LM,
+    bounds_bending,
+    full_steps,
+    varies_lengths,
+)
+from ccik._kernels.solve.params import (
     PARAM_BETA,
     PARAM_DAMPING,
     PARAM_FREE_LENGTHS,
@@ -336,7 +342,7 @@ def reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, u, dl):
 @njit(cache=True)
 def augmented_pinv_step(J, n, V, d, rcond, Ja, Q, W, norms, U, s, Vt, rhs, dx, dy, dl):
     """VVL step ``J_a^+ [V; d]`` from a thin SVD of ``J_a = [J_new; 0 I]`` (n <= 2);
-    ``Ja`` ... ``dx``: the parts of a :class:`ccik._kernels.workspace.Augmented`."""
+    ``Ja`` ... ``dx``: the parts of a :class:`ccik._kernels.solve.workspace.Augmented`."""
     m = 2 * n
     pa = 6 + n
     ma = 3 * n
@@ -360,7 +366,7 @@ def augmented_pinv_step(J, n, V, d, rcond, Ja, Q, W, norms, U, s, Vt, rhs, dx, d
 @njit(cache=True)
 def tall_step(use_damping, J, m, V, damping, rcond, Q, W, norms, U, s, Vt, dy):
     """Step of the benchmark Jacobian, DLS or lm for a tall Jacobian (m = 2n < 6) from a
-    thin SVD of J; ``Q`` ... ``Vt``: the parts of a :class:`ccik._kernels.workspace.Tall`.
+    thin SVD of J; ``Q`` ... ``Vt``: the parts of a :class:`ccik._kernels.solve.workspace.Tall`.
     (VVL's tall step is :func:`augmented_pinv_step`.)"""
     set_identity(Q, m)
     r = thin_svd(J, 6, m, Q, W, norms, U, s, Vt)
@@ -395,7 +401,7 @@ def advance(method, params, x, x_new, dy, dl, L):
     """The next iterate ``x_new = x + beta dx`` (lm: full steps, bending clamped to
     ``|kappa_i l_i| <= limit``); returns False if it is not finite. VVL's virtual
     lengths move by ``beta dl``; with free lengths (``PARAM_FREE_LENGTHS``) ``dy`` is in
-    ``(theta, phi, l)`` (bending angles; :func:`ccik._kernels.limits.bending_coordinates`)."""
+    ``(theta, phi, l)`` (bending angles; :func:`ccik._kernels.solve.limits.bending_coordinates`)."""
     n = L.shape[0]
     m = 2 * n
     finite = True

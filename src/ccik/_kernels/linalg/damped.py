@@ -17,7 +17,7 @@ lambda^2 |dy|^2``. Two ways:
 * Otherwise (or if a pivot is not positive anyway), the backward-stable route: the QR
   ``A^T = Q R``; ``dy = Q y`` with ``y`` the least-squares solution of ``[R^T; lambda
   I] y = [V; 0]`` by a second, banded QR
-  (:func:`ccik._kernels.householder.qr_of_damped_transpose`), accurate to
+  (:func:`ccik._kernels.linalg.householder.qr_of_damped_transpose`), accurate to
   ``cond([A; lambda I]) eps``.
 
 At lm's damping floor (``lambda^2 >= 1e-12``, kernel units) the bound holds for
@@ -33,7 +33,7 @@ import math
 
 from numba import njit
 
-from ccik._kernels.householder import (
+from ccik._kernels.linalg.householder import (
     apply_q,
     apply_qt_damped,
     qr_of_damped_transpose,

@@ -9,7 +9,7 @@ import math
 
 from numba import njit
 
-from ccik._kernels.series import (
+from ccik._kernels.geometry.series import (
     dexp_coefficients,
     exp_coefficients,
     log_coefficient,

@@ -6,8 +6,8 @@ Configurations arrive as ``x`` (N, 3n) = [kappa, phi, lengths] rows.
 import numpy as np
 from numba import njit, prange
 
-from ccik._kernels.chain import chain_frames, chain_jacobian, frames_workspace
-from ccik._kernels.segment import segment_exp
+from ccik._kernels.geometry.chain import chain_frames, chain_jacobian, frames_workspace
+from ccik._kernels.geometry.segment import segment_exp
 
 
 @njit(cache=True, parallel=True)

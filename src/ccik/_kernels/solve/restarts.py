@@ -3,7 +3,7 @@
 The run restarts when ``e_V`` has not halved for ``patience`` iterations. Restart
 number r of a seed draws bending angles uniform in ``[-range, range]`` (``range`` the
 smaller of the restart range and the bending limit) and planes uniform in
-``[-pi, pi)`` from :func:`ccik._kernels.counter_rng.uniform`, so a target's restarts
+``[-pi, pi)`` from :func:`ccik._kernels.solve.counter_rng.uniform`, so a target's restarts
 depend only on the target and the seed, never on the batch or thread. Restarts lie
 within the segment limits: angles within each segment's bounds, and the lengths of
 extensible segments uniform in their ranges.
@@ -13,9 +13,9 @@ import math
 
 from numba import njit
 
-from ccik._kernels.counter_rng import uniform
-from ccik._kernels.limits import SEG_BENDING, SEG_CURVATURE, SEG_FREE, SEG_LMAX, SEG_LMIN
-from ccik._kernels.params import (
+from ccik._kernels.solve.counter_rng import uniform
+from ccik._kernels.solve.limits import SEG_BENDING, SEG_CURVATURE, SEG_FREE, SEG_LMAX, SEG_LMIN
+from ccik._kernels.solve.params import (
     PARAM_FREE_LENGTHS,
     PARAM_LM_BENDING_LIMIT,
     PARAM_LM_PATIENCE,

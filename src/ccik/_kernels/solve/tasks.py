@@ -18,7 +18,7 @@ every method, driver and step supports every task unchanged:
   rotation about ``z_e`` leaves alone, so the rotation rows become
   ``(I - z_e z_e^T) J_omega``. Rotation about the tip axis is free (5 DoF).
 
-The measures (:func:`ccik._kernels.convergence.tip_measures`) are taken on the
+The measures (:func:`ccik._kernels.solve.convergence.tip_measures`) are taken on the
 unweighted residual, so they are the task's own errors: the rotation measure is the
 rotation angle (pose), the pointing angle (pointing) or 0 (position, no rotation).
 """
@@ -27,8 +27,8 @@ import math
 
 from numba import njit
 
-from ccik._kernels.convergence import tip_measures
-from ccik._kernels.params import PARAM_TASK, PARAM_WEIGHT_POSITION, PARAM_WEIGHT_ROTATION
+from ccik._kernels.solve.convergence import tip_measures
+from ccik._kernels.solve.params import PARAM_TASK, PARAM_WEIGHT_POSITION, PARAM_WEIGHT_ROTATION
 
 TASK_POSE = 0
 TASK_POSITION = 1

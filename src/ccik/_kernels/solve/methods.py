@@ -1,7 +1,7 @@
 """The IK methods' ids in the kernel, and the behaviours that differ between them.
 
 Each method is an integer id. What a method does in a step is chosen in one place,
-:func:`ccik._kernels.steps.step_rule`; the few structural differences are these
+:func:`ccik._kernels.solve.steps.step_rule`; the few structural differences are these
 predicates. Adding a method means: an id and, if needed, a predicate here, its rule
 in ``step_rule`` (a new kind of step beside ``wide_step`` / ``tall_step`` in
 ``steps.py``), a registry entry (:mod:`ccik.solvers.methods`) and, if it has
@@ -11,7 +11,7 @@ options, an options part of :class:`ccik.SolveOptions` written into the
 
 from numba import njit
 
-from ccik._kernels.params import PARAM_LM_PATIENCE
+from ccik._kernels.solve.params import PARAM_LM_PATIENCE
 
 METHOD_JACOBIAN = 0
 METHOD_DLS = 1

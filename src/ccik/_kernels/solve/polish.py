@@ -18,11 +18,11 @@ import math
 import numpy as np
 from numba import njit
 
-from ccik._kernels.chain import chain_frames, chain_jacobian
-from ccik._kernels.limits import descent_direction
-from ccik._kernels.params import PARAM_LM_FLOOR, PARAM_LM_SCALE
-from ccik._kernels.se3 import error_twist
-from ccik._kernels.tasks import task_jacobian, task_measures
+from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
+from ccik._kernels.geometry.se3 import error_twist
+from ccik._kernels.solve.limits import descent_direction
+from ccik._kernels.solve.params import PARAM_LM_FLOOR, PARAM_LM_SCALE
+from ccik._kernels.solve.tasks import task_jacobian, task_measures
 
 # Layout of the polish record (4,).
 POLISH_ACTIVE = 0

@@ -7,7 +7,7 @@ stored as 6 Householder reflectors, R: 6 x 6 upper triangular). Then
     A^+ V = Q R^-T V                       (minimum-norm solution)
 
 and :func:`qr_of_damped_transpose` gives the QR of a stacked ``[A^T; lambda I]``, for the
-damped step when its normal equations cannot be trusted (:mod:`ccik._kernels.damped`).
+damped step when its normal equations cannot be trusted (:mod:`ccik._kernels.linalg.damped`).
 
 ``inverse_upper`` also gives the rigorous bound
 ``sigma_min(A) = sigma_min(R) >= 1 / |R^-1|_F`` used to certify that NumPy's

@@ -3,8 +3,8 @@
 :class:`Settings` is built once per call by :meth:`ccik.SolveOptions.kernel_settings`
 and passed to every target's solve. ``params`` holds every numeric option at the
 ``PARAM_*`` index below (integers stored exactly as floats); ``thresholds`` is the
-(T, 4) table of :mod:`ccik._kernels.convergence`; ``limits`` the robot's limits
-(:mod:`ccik._kernels.limits`), enforced when ``PARAM_LIMITED`` is set; with
+(T, 4) table of :mod:`ccik._kernels.solve.convergence`; ``limits`` the robot's limits
+(:mod:`ccik._kernels.solve.limits`), enforced when ``PARAM_LIMITED`` is set; with
 ``PARAM_FREE_LENGTHS`` set the lengths of extensible segments are unknowns.
 """
 
@@ -12,7 +12,7 @@ from collections import namedtuple
 
 Settings = namedtuple("Settings", "method params thresholds segments matrix bounds gram")
 """``method`` (a ``METHOD_*`` id), ``params`` (N_PARAMS,), ``thresholds`` (T, 4),
-and the fields of a :class:`ccik._kernels.limits.LimitArrays` (flat: numba's
+and the fields of a :class:`ccik._kernels.solve.limits.LimitArrays` (flat: numba's
 parallel driver cannot take nested tuples of arrays)."""
 
 PARAM_MAX_ITER = 0
@@ -31,7 +31,7 @@ PARAM_LM_FLOOR = 12
 PARAM_LM_RESTART_RANGE = 13
 PARAM_LIMITED = 14
 PARAM_FREE_LENGTHS = 15
-PARAM_TASK = 16  # a TASK_* of ccik._kernels.tasks
+PARAM_TASK = 16  # a TASK_* of ccik._kernels.solve.tasks
 PARAM_WEIGHT_ROTATION = 17
 PARAM_WEIGHT_POSITION = 18
 PARAM_LM_POLISH = 19
