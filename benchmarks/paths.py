@@ -36,8 +36,8 @@ import numpy as np
 
 import ccik
 from ccik.bench.measure import study_targets
+from ccik.solvers.bending import bending_vectors
 from ccik.solvers.options import Task
-from ccik.solvers.tracking import bending_vectors
 
 PASSES = 5
 

@@ -12,7 +12,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -203,6 +202,32 @@ def _solved(output: str) -> int:
 
 
 @pytest.mark.slow
+def _read_until(proc: subprocess.Popen[str], text: str, timeout: float) -> str:
+    """The lines ``proc`` prints up to the first holding ``text`` (or its end), read on a
+    thread so that a child that never prints fails after ``timeout`` seconds, not hangs."""
+    import queue
+    import threading
+
+    lines: queue.Queue[str] = queue.Queue()
+    assert proc.stdout is not None
+    stream = proc.stdout
+
+    def read() -> None:
+        for line in iter(stream.readline, ""):
+            lines.put(line)
+            if text in line:
+                return
+        lines.put("")
+
+    threading.Thread(target=read, daemon=True).start()
+    seen = ""
+    while True:
+        line = lines.get(timeout=timeout)
+        seen += line
+        if not line or text in line:
+            return seen
+
+
 def test_a_second_run_waits_for_the_lock_then_reuses(tmp_path: Path) -> None:
     from filelock import FileLock
 
@@ -212,13 +237,14 @@ def test_a_second_run_waits_for_the_lock_then_reuses(tmp_path: Path) -> None:
     with FileLock(str(root / ".lock")):  # a run in progress
         waiting = subprocess.Popen(_study(root), stdout=subprocess.PIPE,
                                    stderr=subprocess.STDOUT, text=True, env=env)
-        time.sleep(4.0)
+        # wait for the child to say it waits (however long its import takes), not a time
+        seen = _read_until(waiting, "another run is writing", timeout=600)
+        assert "another run is writing" in seen, seen
         assert waiting.poll() is None  # still waiting
         assert not list(root.rglob("*.parquet"))
         assert not (root / "protocol.json").exists()
-    output = waiting.communicate(timeout=300)[0]
+    output = seen + waiting.communicate(timeout=600)[0]
     assert waiting.returncode == 0, output
-    assert "another run is writing" in output, output
     assert _solved(output) == 8, output
     # two at once: one solves everything, the other nothing, and the rows are one run's
     both = [subprocess.Popen(_study(tmp_path / "both"), stdout=subprocess.PIPE,

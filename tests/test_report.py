@@ -10,7 +10,8 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 import ccik
-from ccik.experiments.report_runs import ReportRuns, compute
+from ccik.experiments.report_runs import ReportRuns
+from ccik.experiments.stored import load_runs, store_experiments
 from ccik.experiments.validation_case import traced_run
 from ccik.report.claims import FAILS, HOLDS, NA, PARTLY, all_claims, paired
 from ccik.report.figures.failures import criteria_comparison, failure_split
@@ -33,6 +34,7 @@ SMALL = Protocol(segments=(2, 3, 4), groups=1, trials=60)
 def study(tmp_path_factory: pytest.TempPathFactory) -> StudyData:
     root = tmp_path_factory.mktemp("study")
     run_study(SMALL, root, LocalExecutor(), 60, show_progress=False)
+    store_experiments(StudyData(root))
     return StudyData(root)
 
 
@@ -67,7 +69,9 @@ def test_success_curves_axes(study: StudyData) -> None:
 
 @pytest.fixture(scope="module")
 def runs(study: StudyData) -> ReportRuns:
-    return compute(study)
+    stored = load_runs(study)
+    assert not stored.absent
+    return stored
 
 
 def test_other_figures_axes(study: StudyData, runs: ReportRuns) -> None:
@@ -80,6 +84,7 @@ def test_other_figures_axes(study: StudyData, runs: ReportRuns) -> None:
     ws = workspace_failures(study)
     assert len(ws.axes) == len(SMALL.methods) * len(SMALL.segments)
     assert all(ax.get_zlabel() == "z [L]" for ax in ws.axes)  # type: ignore[attr-defined]
+    assert runs.validation is not None
     mech = mechanism(runs.validation)
     assert any(ax.get_ylabel() == "pose error e_V" for ax in mech.axes)
     assert sum(getattr(ax, "name", "") == "3d" for ax in mech.axes) == 5

@@ -11,10 +11,10 @@ import pytest
 
 import ccik
 from ccik._kernels.solve.workspace import carve_workspace, workspace_size
+from ccik.solvers.bending import bending_vectors
 from ccik.solvers.options import Task
 from ccik.solvers.redundancy import objective
-from ccik.solvers.solver import Step
-from ccik.solvers.tracking import bending_vectors
+from ccik.solvers.result import Step
 
 
 def _random_targets(robot: ccik.Robot, count: int, seed: int) -> np.ndarray:

@@ -16,7 +16,9 @@ from scipy.stats import binomtest
 import ccik
 from ccik.cli.main import main as ccik_main
 from ccik.errors import InvalidOptionError, ProtocolMismatchError
+from ccik.experiments.stored import store_experiments
 from ccik.report.sweep import HEATMAP_FILE, measure, write_sweep_report
+from ccik.study.data import StudyData
 from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import Protocol
 from ccik.study.stats import mcnemar_detectable, mcnemar_power
@@ -42,6 +44,8 @@ def _run(root: Path, grid: SweepGrid = GRID, chunk: int = 20,
 def swept(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("sweep")
     _run(root)
+    for point in GRID.points:  # as ccik sweep does: each point's validation case, stored
+        store_experiments(StudyData(root / "points" / point.name))
     return root
 
 

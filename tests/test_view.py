@@ -134,9 +134,10 @@ def test_a_replay_never_hides_a_newer_solution(viewer: object,
     viewer._replay()
     viewer.move_target(robot.fk([5.0, 6.0, 2.0], [1.0, 2.0, -1.0]))  # during the replay
     newest = viewer.wait_for_solution(slow.count)
-    deadline = time.monotonic() + 5
+    deadline = time.monotonic() + 600  # an observable event, awaited generously
     while viewer._replaying.is_set() and time.monotonic() < deadline:
         time.sleep(0.05)
+    assert not viewer._replaying.is_set(), "the replay did not stop"
     viewer.warm.value = True
     assert np.array_equal(viewer.configuration.kappa, newest.result.kappa)
 

@@ -40,10 +40,9 @@ from ccik.robot import Robot
 from ccik.solvers.methods import METHODS, Method, get_method, method_names
 from ccik.solvers.options import DLSOptions, LMOptions, SolveOptions, VVLOptions
 from ccik.solvers.redundancy import LeastBending, NearestTo
-from ccik.solvers.result import BatchHistory, BatchResult, IKHistory, IKResult
-from ccik.solvers.solutions import solve_all
-from ccik.solvers.solve import solve, solve_batch
-from ccik.solvers.solver import Solver, Step
+from ccik.solvers.result import BatchHistory, BatchResult, IKHistory, IKResult, Step
+from ccik.solvers.solve import solve, solve_all, solve_batch
+from ccik.solvers.solver import Solver
 from ccik.solvers.status import Status
 from ccik.solvers.targets import pointing_target
 from ccik.solvers.tracking import TrackResult

@@ -17,8 +17,9 @@ from ccik._validation import (
     segment_array,
 )
 from ccik.actuators.routing import BoundRouting, Routing, as_routing, routing_from_dict
-from ccik.errors import InvalidOptionError, ShapeError
+from ccik.errors import CcikError, InvalidOptionError, RobotFileError, ShapeError
 from ccik.limits import SegmentLimits, kernel_arrays
+from ccik.robot_file import read_robot_data, write_robot_data
 
 FloatArray = NDArray[np.float64]
 
@@ -167,15 +168,15 @@ class Robot:
     @classmethod
     def from_file(cls, path: Any) -> Robot:
         """The robot described by a TOML robot file (see :mod:`ccik.robot_file`)."""
-        from ccik.robot_file import read_robot
-
-        return read_robot(path)
+        data = read_robot_data(path)
+        try:
+            return cls.from_dict(data)
+        except CcikError as exc:
+            raise RobotFileError(f"{path}: {exc}") from exc
 
     def to_file(self, path: Any) -> None:
         """Write this robot as a TOML robot file."""
-        from ccik.robot_file import write_robot
-
-        write_robot(self, path)
+        write_robot_data(self.to_dict(), path)
 
     def __repr__(self) -> str:
         extra = {k: v for k, v in self.to_dict().items() if k != "lengths"}

@@ -16,7 +16,9 @@ most one actuator table::
     count = 3                        # actuators per segment
     limits = [-0.02, 0.02]           # optional displacement range [unit]
 
-Errors name the file and the key.
+Errors name the file and the key. This module reads and writes the plain description
+(:meth:`ccik.Robot.to_dict`); :meth:`ccik.Robot.from_file` and :meth:`~ccik.Robot.to_file`
+turn it into a robot and back, so the file format knows nothing of :class:`ccik.Robot`.
 """
 
 from __future__ import annotations
@@ -27,16 +29,16 @@ from typing import Any
 
 import tomli_w
 
-from ccik.errors import CcikError, RobotFileError
-from ccik.robot import Robot
+from ccik.errors import RobotFileError
 
 ROBOT_KEYS = ("name", "unit", "lengths", "max_bending", "max_curvature", "length_limits")
 ACTUATOR_TABLES = ("tendons", "bellows")
 ACTUATOR_KEYS = ("radius", "offsets", "count", "limits")
 
 
-def read_robot(path: str | Path) -> Robot:
-    """The robot described by the TOML file ``path``."""
+def read_robot_data(path: str | Path) -> dict[str, Any]:
+    """The robot description (:meth:`ccik.Robot.from_dict`'s input) in the TOML file
+    ``path``, its keys checked."""
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -44,11 +46,12 @@ def read_robot(path: str | Path) -> Robot:
         raise RobotFileError(f"cannot read robot file {p}: {exc.strerror or exc}") from exc
     except tomllib.TOMLDecodeError as exc:
         raise RobotFileError(f"robot file {p} is not valid TOML: {exc}") from exc
-    return robot_from_data(data, str(p))
+    check_robot_data(data, str(p))
+    return data
 
 
-def robot_from_data(data: dict[str, Any], source: str) -> Robot:
-    """The robot of a parsed file (``source`` names it in errors)."""
+def check_robot_data(data: dict[str, Any], source: str) -> None:
+    """Refuse unknown or missing keys of a parsed file (``source`` names it in errors)."""
     unknown = sorted(set(data) - set(ROBOT_KEYS) - set(ACTUATOR_TABLES))
     if unknown:
         raise RobotFileError(f"{source}: unknown key(s) {unknown}; valid keys are "
@@ -65,12 +68,9 @@ def robot_from_data(data: dict[str, Any], source: str) -> Robot:
                                      f"keys are {list(ACTUATOR_KEYS)}")
             if "radius" not in data[table]:
                 raise RobotFileError(f"{source}: missing key 'radius' in [{table}]")
-    try:
-        return Robot.from_dict(data)
-    except CcikError as exc:
-        raise RobotFileError(f"{source}: {exc}") from exc
 
 
-def write_robot(robot: Robot, path: str | Path) -> None:
-    """Write ``robot`` as a TOML robot file (read back equal by :func:`read_robot`)."""
-    Path(path).write_text(tomli_w.dumps(robot.to_dict()), encoding="utf-8")
+def write_robot_data(data: dict[str, Any], path: str | Path) -> None:
+    """Write a robot description (:meth:`ccik.Robot.to_dict`) as a TOML robot file (read
+    back equal by :func:`read_robot_data`)."""
+    Path(path).write_text(tomli_w.dumps(data), encoding="utf-8")

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 import tyro
 
 from ccik.errors import InvalidOptionError
+from ccik.solvers.options import TASK_NAMES, Task
 from ccik.study.executors import DaskExecutor, LocalExecutor
 
 
@@ -26,8 +27,10 @@ File = Annotated[Path | None, optional("FILE")]
 Dir = Annotated[Path | None, optional("DIR")]
 Address = Annotated[str | None, optional("ADDRESS")]
 Range = Annotated[tuple[float, float] | None, optional("LOW HIGH")]
-TaskName = Annotated[Literal["pose", "position", "pointing"] | None,
-                     optional("{pose,position,pointing}")]
+ChunkTrials = Annotated[int, tyro.conf.arg(aliases=("--chunk-size",))]
+"""Trials per chunk (``--chunk-trials``, the stores' ``chunk_trials``; ``--chunk-size`` is
+its older name)."""
+TaskName = Annotated[Task | None, optional("{" + ",".join(TASK_NAMES) + "}")]
 
 
 def executor_from(dask: str | None, workers: int | None,

@@ -60,14 +60,16 @@ def solve_table(console: Console) -> None:
     robot, target = paper_case.robot(), paper_case.target()
     starts = (("straight", None, None),
               ("opposite", paper_case.OPPOSITE_KAPPA0, paper_case.OPPOSITE_PHI0))
-    table = Table(title="\nIK of the validation target (the paper's criterion e_V < 1e-8, beta "
-                        "0.5, at most 500 iterations; vvl lengths start at L/3)")
+    paper = ccik.SolveOptions.paper()
+    table = Table(title=f"\nIK of the validation target (the paper's criterion e_V < "
+                        f"{paper.tol:g}, beta {paper.beta:g}, at most {paper.max_iter} "
+                        f"iterations; vvl lengths start at {paper.vvl.length_ratio:.3g} L)")
     for col in ("start", "method", "status", "iterations", "final e_V",
                 "max |l-L|", "max |kappa l|", "coiled"):
         table.add_column(col, justify="left" if col in ("start", "method", "status") else "right")
     for label, kappa0, phi0 in starts:
         for name in ccik.method_names():
-            res = ccik.solve(robot, target, name, ccik.SolveOptions.paper(), kappa0=kappa0,
+            res = ccik.solve(robot, target, name, paper, kappa0=kappa0,
                              phi0=phi0)
             table.add_row(label, name, res.status.name, str(res.iterations), f"{res.error:.3g}",
                           f"{res.length_error:.3g}", f"{res.max_bending:.3g}",
@@ -99,7 +101,7 @@ def robot_demo(path: Path, gif: Path | None, console: Console) -> None:
                 "within limits"):
         table.add_column(col, justify="left" if col in ("method", "status") else "right")
     for name in ccik.method_names():
-        if name == "vvl" and robot.extensible.any():
+        if not ccik.get_method(name).supports(robot):
             continue
         res = ccik.solve(robot, target, name)
         inside = bool(robot.within_limits(res.kappa, res.phi, res.lengths))

@@ -16,7 +16,8 @@ from scipy.spatial.transform import Rotation
 import ccik
 from ccik._console import wide_console
 from ccik.errors import InvalidOptionError
-from ccik.solvers.options import Task
+from ccik.solvers.methods import DEFAULT_METHOD
+from ccik.solvers.options import DEFAULT_OPTIONS, Task
 
 
 def target_and_task(position: tuple[float, float, float],
@@ -72,7 +73,8 @@ def solve_command(robot: Annotated[Path, tyro.conf.Positional],
                   quaternion: tuple[float, float, float, float] | None = None,
                   rotation_vector: tuple[float, float, float] | None = None,
                   direction: tuple[float, float, float] | None = None,
-                  method: str = "auto", max_iter: int = 500, tol: float = 1e-8,
+                  method: str = DEFAULT_METHOD, max_iter: int = DEFAULT_OPTIONS.max_iter,
+                  tol: float = DEFAULT_OPTIONS.tol,
                   json_output: Annotated[bool, tyro.conf.arg(name="json")] = False) -> int:
     """Solve the IK of one target for the robot of a TOML robot file: a pose (position
     and a rotation), a point and a direction for the tip's z axis (pointing), or a
@@ -85,7 +87,7 @@ def solve_command(robot: Annotated[Path, tyro.conf.Positional],
         quaternion: target rotation as a unit quaternion W X Y Z (scalar first).
         rotation_vector: target rotation as a rotation vector RX RY RZ [rad].
         direction: target direction DX DY DZ of the tip's z axis (pointing task).
-        method: IK method (auto = lm, jacobian, dls, vvl).
+        method: IK method (auto = lm, or the paper's jacobian, dls, vvl).
         max_iter: maximum number of iterations.
         tol: relative tolerance (position: tol x the robot's total length; rotation: tol rad).
         json_output: print the result as JSON.

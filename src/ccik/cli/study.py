@@ -6,7 +6,7 @@ import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import tyro
 from rich.console import Console
@@ -14,6 +14,7 @@ from rich.console import Console
 from ccik._console import wide_console
 from ccik.cli.arguments import (
     Address,
+    ChunkTrials,
     Dir,
     File,
     Float,
@@ -27,10 +28,14 @@ from ccik.cli.arguments import (
 )
 from ccik.errors import InvalidOptionError, StudyError
 from ccik.robot import Robot
+from ccik.solvers.methods import get_method
 from ccik.study.protocol import PRESETS, Protocol
 from ccik.study.runner import DEFAULT_CHUNK_TRIALS, StudyRun, run_study
 from ccik.study.summary import summarize_store
 from ccik.study.tables import print_summary
+
+if TYPE_CHECKING:
+    from ccik.experiments.report_runs import Experiment
 
 SUMMARY_FILE = "summary.csv"
 
@@ -39,9 +44,11 @@ SUMMARY_FILE = "summary.csv"
 class StudyCommand:
     """Run the paper's study (a preset, with overrides) into a results directory.
 
-    A rerun with the same options resumes: finished chunks are kept, missing
-    or corrupt ones recomputed. The summary (success rates with 95% Wilson
-    intervals) is printed and saved as summary.csv in the results directory.
+    A rerun with the same options (or --resume DIR) resumes: finished chunks are
+    kept, missing or corrupt ones recomputed. The summary (success rates with 95%
+    Wilson intervals) is printed and saved as summary.csv in the results directory;
+    then the report's experiments are computed once (stored in DIR/experiments/,
+    reused while intact) and report.md is written from the stored files.
     """
 
     preset: Literal["quick", "paper"] = "quick"
@@ -72,7 +79,11 @@ class StudyCommand:
     """Root seed of the random targets."""
     out: Dir = None
     """Results directory (default results/<preset>)."""
-    chunk_size: int = DEFAULT_CHUNK_TRIALS
+    resume: Dir = None
+    """Continue the study stored in this results directory with its protocol and chunk
+    size (read from its protocol.json; give no other protocol option): solve what is
+    missing, compute missing experiments, write the report."""
+    chunk_trials: ChunkTrials = DEFAULT_CHUNK_TRIALS
     """Trials per chunk (one Parquet file; the unit of work)."""
     dask: Address = None
     """Address of a running Dask scheduler to send the chunks to (e.g. tcp://host:8786)."""
@@ -81,7 +92,8 @@ class StudyCommand:
     threads: Int = None
     """Threads of the local kernel (default: numba's)."""
     report: bool = True
-    """Write report.md and the figures after the run."""
+    """Compute the report's experiments (kept in DIR/experiments/) and write report.md
+    and the figures after the run."""
     progress: bool = True
     """Show the progress bar."""
 
@@ -104,23 +116,53 @@ class StudyCommand:
             robot = Robot.from_file(self.robot)
             changes["robot_description"] = robot.to_dict()
             changes.setdefault("segments", (robot.n_segments,))
-            if robot.extensible.any() and self.methods is None:
-                changes["methods"] = tuple(m for m in preset.methods if m != "vvl")
+            if self.methods is None:  # the preset's methods that can solve the robot
+                changes["methods"] = tuple(m for m in preset.methods
+                                           if get_method(m).supports(robot))
         return preset.replace(**changes)
+
+
+_PROTOCOL_OPTIONS = ("groups", "trials", "segments", "methods", "length", "robot", "beta",
+                     "task", "theta_range", "seed")
+"""The options that change the protocol (refused with --resume, which reads it)."""
+
+
+def _resumed(cmd: StudyCommand) -> tuple[Protocol, Path, int]:
+    """The protocol, directory and chunk size of ``--resume DIR``."""
+    from ccik.study.storage import open_existing
+
+    assert cmd.resume is not None
+    given = [f"--{name.replace('_', '-')}" for name in _PROTOCOL_OPTIONS
+             if getattr(cmd, name) is not None]
+    if given:
+        raise InvalidOptionError(f"--resume reads the protocol from {cmd.resume}; leave out "
+                                 f"{', '.join(given)}")
+    if cmd.out is not None and cmd.out != cmd.resume:
+        raise InvalidOptionError(f"--resume {cmd.resume} writes into that directory; leave "
+                                 f"out --out {cmd.out}")
+    store = open_existing(cmd.resume)
+    if cmd.chunk_trials not in (DEFAULT_CHUNK_TRIALS, store.chunk_trials):
+        raise InvalidOptionError(f"{cmd.resume} was written with --chunk-trials "
+                                 f"{store.chunk_trials}; leave out --chunk-trials "
+                                 f"{cmd.chunk_trials}")
+    return store.protocol, cmd.resume, store.chunk_trials
 
 
 def run(cmd: StudyCommand, console: Console) -> Path:
     """Run the study of ``cmd``; returns the results directory."""
-    protocol = cmd.protocol()
-    if cmd.chunk_size < 1:
-        raise InvalidOptionError(f"--chunk-size must be >= 1; got {cmd.chunk_size}")
+    if cmd.resume is not None:
+        protocol, out, chunk_trials = _resumed(cmd)
+    else:
+        protocol, chunk_trials = cmd.protocol(), cmd.chunk_trials
+        out = cmd.out or Path("results") / (cmd.preset if cmd.robot is None
+                                            else f"{cmd.preset}-{cmd.robot.stem}")
+    if chunk_trials < 1:
+        raise InvalidOptionError(f"--chunk-trials must be >= 1; got {chunk_trials}")
     executor = executor_from(cmd.dask, cmd.workers, cmd.threads)
-    out = cmd.out or Path("results") / (cmd.preset if cmd.robot is None
-                                        else f"{cmd.preset}-{cmd.robot.stem}")
     console.print(f"ccik study: {protocol.solves:,} solves ({protocol.groups} x "
                   f"{protocol.trials:,} trials x {len(protocol.segments)} n x "
                   f"{len(protocol.methods)} methods) into {out}", markup=False, highlight=False)
-    run_study(protocol, out, executor, cmd.chunk_size, show_progress=cmd.progress,
+    run_study(protocol, out, executor, chunk_trials, show_progress=cmd.progress,
               finish=lambda result: _finish(cmd, protocol, out, result, console))
     return out
 
@@ -142,9 +184,31 @@ def _finish(cmd: StudyCommand, protocol: Protocol, out: Path, result: StudyRun,
     if cmd.report:
         from ccik.report.writer import write_report
 
+        compute_experiments(out, console)
         with Console(stderr=True).status("writing the report and its figures..."):
             path = write_report(out)
         console.print(f"report: {path} (figures beside it)", markup=False, highlight=False)
+
+
+def compute_experiments(root: Path, console: Console) -> None:
+    """Compute the report's experiments of the complete study in ``root`` that are not
+    stored intact (the others are reused), saying which."""
+    from ccik.experiments.stored import store_experiments as compute_missing
+    from ccik.study.data import StudyData
+
+    data = StudyData(root)
+    if data.missing:  # not reached after a run; said by the report
+        return
+    status = Console(stderr=True).status("computing the report's experiments...")
+
+    def computing(experiment: Experiment) -> None:
+        status.update(f"computing the report's experiment {experiment.name}...")
+
+    with status:
+        done = compute_missing(data, computing)
+    if done:
+        console.print(f"experiments: {', '.join(done)} computed into {root}/experiments/",
+                      markup=False, highlight=False)
 
 
 def main(argv: Sequence[str], prog: str) -> int:

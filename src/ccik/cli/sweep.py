@@ -12,7 +12,7 @@ import tyro
 from rich.console import Console
 
 from ccik._console import wide_console
-from ccik.cli.arguments import Address, Dir, Floats, Int, Ints, executor_from, optional
+from ccik.cli.arguments import Address, ChunkTrials, Dir, Floats, Int, Ints, executor_from, optional
 from ccik.errors import InvalidOptionError
 from ccik.study.runner import DEFAULT_CHUNK_TRIALS, StudyRun
 from ccik.study.sweep import SWEEP_PRESETS, SweepGrid, SweepStore, run_sweep
@@ -53,7 +53,7 @@ class SweepCommand:
     """Root seed of the random targets."""
     out: Dir = None
     """Sweep directory (default results/sweep-<preset>)."""
-    chunk_size: int = DEFAULT_CHUNK_TRIALS
+    chunk_trials: ChunkTrials = DEFAULT_CHUNK_TRIALS
     """Trials per chunk (one Parquet file; the unit of work)."""
     dask: Address = None
     """Address of a running Dask scheduler to send the chunks to."""
@@ -62,7 +62,8 @@ class SweepCommand:
     threads: Int = None
     """Threads of the local kernel (default: numba's)."""
     report: bool = True
-    """Write report.md and the heat map after the run."""
+    """Compute each point's validation case (kept in its experiments/) and write
+    report.md and the heat map after the run."""
     progress: bool = True
     """Show the progress bar."""
 
@@ -94,8 +95,8 @@ class SweepCommand:
 def run(cmd: SweepCommand, console: Console) -> Path:
     """Run the sweep of ``cmd``; returns its directory."""
     grid = cmd.grid()
-    if cmd.chunk_size < 1:
-        raise InvalidOptionError(f"--chunk-size must be >= 1; got {cmd.chunk_size}")
+    if cmd.chunk_trials < 1:
+        raise InvalidOptionError(f"--chunk-trials must be >= 1; got {cmd.chunk_trials}")
     executor = executor_from(cmd.dask, cmd.workers, cmd.threads)
     out = cmd.out or Path("results") / f"sweep-{cmd.preset}"
     base = grid.base
@@ -103,7 +104,7 @@ def run(cmd: SweepCommand, console: Console) -> Path:
                   f"({base.groups} x {base.trials:,} trials x {len(base.segments)} n x "
                   f"{len(base.methods)} methods) = {grid.solves:,} solves into {out}",
                   markup=False, highlight=False)
-    store = SweepStore(out, grid, cmd.chunk_size)
+    store = SweepStore(out, grid, cmd.chunk_trials)
     run_sweep(store, executor, show_progress=cmd.progress,
               finish=lambda runs: _finish(cmd, store, runs, console))
     return out
@@ -117,8 +118,11 @@ def _finish(cmd: SweepCommand, store: SweepStore, runs: list[StudyRun],
                   f"{runs[0].seconds:.1f} s; points: {store.root}/points/",
                   markup=False, highlight=False)
     if cmd.report:
+        from ccik.cli.study import compute_experiments
         from ccik.report.sweep import write_sweep_report
 
+        for run in runs:
+            compute_experiments(run.store.root, console)
         with Console(stderr=True).status("writing the sweep report..."):
             path = write_sweep_report(store.root)
         console.print(f"report: {path} (heat map beside it)", markup=False, highlight=False)

@@ -1,5 +1,6 @@
 """The report's "beyond the paper" section: lm's ablations, harder targets and units,
-written from :class:`ccik.experiments.report_runs.ReportRuns`."""
+written from :class:`ccik.experiments.report_runs.ReportRuns` (a part whose outputs are
+not stored is left out, with a line saying so)."""
 
 from __future__ import annotations
 
@@ -17,11 +18,9 @@ from ccik.study.data import StudyData
 def section(data: StudyData, runs: LMRuns) -> list[str]:
     """The markdown section of the report."""
     p = data.protocol
-    tol = min(p.tolerances)
     ns = list(p.segments)
     count = runs.targets_per_n
     abl, hard = runs.ablation, runs.harder
-    base = "lm (auto)"
     lm = p.options.lm
     lines = [
         "## Beyond the paper: an IK that practically never fails", "",
@@ -33,7 +32,33 @@ def section(data: StudyData, runs: LMRuns) -> list[str]:
         f"has not halved for {lm.patience} iterations the run restarts from a random "
         "configuration drawn from a seed (bending angles within "
         f"+-{min(lm.restart_range, lm.bending_limit):.4g} rad); restarts count as "
-        "iterations, and the result depends only on the target and the seed.", "",
+        "iterations, and the result depends only on the target and the seed.", ""]
+    lines += (_ablation_section(data, abl, count) if abl is not None
+              else _not_stored("Its ablations"))
+    lines += ["### Harder targets: theta ~ U(0, pi)", ""]
+    if hard is None:
+        lines += _not_stored("This experiment")
+    else:
+        lines += [f"{count} fresh targets per n with bending angles up to pi (same protocol "
+                  "otherwise); success within 100 / 500 iterations [%], median iterations, "
+                  "coiled solutions [%]:", "",
+                  *_grid(["method"], ns, [(m, m) for m in p.methods],
+                         lambda method, n: _cell(hard[(method, n)])), ""]
+    lines += _scale_section(data, runs.scales, count)
+    return lines
+
+
+def _not_stored(what: str) -> list[str]:
+    return [f"{what}: not in the stored results (see the top of the report).", ""]
+
+
+def _ablation_section(data: StudyData, abl: dict[tuple[str, int], Outcome],
+                      count: int) -> list[str]:
+    p = data.protocol
+    tol = min(p.tolerances)
+    ns = list(p.segments)
+    base = "lm (auto)"
+    lines = [
         f"Each variant below was tried while designing it, on the first {count} stored "
         f"targets of group 0 for every n (the study's targets), tol {tol:g}, ccik's "
         "criterion: success within 100 / 500 iterations [%], median iterations of the "
@@ -55,19 +80,14 @@ def section(data: StudyData, runs: LMRuns) -> list[str]:
               f"within {max(p.iteration_limits)} iterations over n of each variant: "
               + "; ".join(worst_case(v.label) for v in VARIANTS[1:]) + ". (lm takes full "
               "steps and ignores beta.)", ""]
-    lines += ["### Harder targets: theta ~ U(0, pi)", "",
-              f"{count} fresh targets per n with bending angles up to pi (same protocol "
-              "otherwise); success within 100 / 500 iterations [%], median iterations, coiled "
-              "solutions [%]:", "",
-              *_grid(["method"], ns, [(m, m) for m in p.methods],
-                     lambda method, n: _cell(hard[(method, n)])), ""]
-    lines += _scale_section(data, runs.scales, count)
     return lines
 
 
-def _scale_section(data: StudyData, table: dict[tuple[float, int], Outcome],
+def _scale_section(data: StudyData, table: dict[tuple[float, int], Outcome] | None,
                    count: int) -> list[str]:
     ns = list(data.protocol.segments)
+    if table is None:
+        return ["### Any length unit", "", *_not_stored("This experiment")]
     lines = ["### Any length unit", "",
              f"lm on the first {count} stored targets of group 0 per n, with the robot and "
              "its targets scaled by s (segment lengths s times the study's): the kernel works "

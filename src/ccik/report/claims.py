@@ -395,16 +395,17 @@ def _its(res: ccik.IKResult | None) -> str:
     return f"{res.iterations}" if res.success else f"fails (e_V {res.error:.2g})"
 
 
-def all_claims(data: StudyData, case: ValidationCase) -> list[Claim]:
+def all_claims(data: StudyData, case: ValidationCase | None) -> list[Claim]:
     """Every claim that the study's methods allow testing (the validation case's from
-    its runs ``case``)."""
+    its runs ``case``; none of them when it is None, its outputs not stored)."""
     m = ClaimMeasures(data)
+    validation = [] if case is None else claim_validation(case)
     absent = [f"{n} x {method}" for n in data.protocol.segments
               for method in data.protocol.methods if not data.has(n, method)]
     if absent:  # a partial study: comparisons would mix different trials
         return [Claim("study", "the paper's claims", f"no stored trials for {', '.join(absent)}"
                       " (a partial study, see the top of the report)", "-", NA),
-                *claim_validation(case)]
+                *validation]
     claims: list[Claim] = []
     if _has(data, "vvl", "jacobian"):
         claims += [claim_success_gain(m), claim_fewer_iterations(m), claim_boundary(m),
@@ -416,5 +417,5 @@ def all_claims(data: StudyData, case: ValidationCase) -> list[Claim]:
     claims += [claim_monotone_in_n(m)]
     if _has(data, "jacobian", "vvl", "dls"):
         claims.append(claim_two_segments(m))
-    claims += claim_validation(case)
+    claims += validation
     return claims

@@ -2,7 +2,8 @@
 vvl's gain, and the answer to "does some setting make the paper's claims hold?".
 
 Every verdict is the study report's (the fixed rules of :mod:`ccik.report.claims`),
-applied to each grid point's stored results; nothing here chooses a rule.
+applied to each grid point's stored results and stored validation case (``ccik sweep``
+computes it into each point's ``experiments/``); nothing here chooses a rule or solves.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ccik.errors import StudyError
-from ccik.experiments.validation_case import validation_case
+from ccik.experiments.stored import load_runs
 from ccik.report.claims import (
     FAILS,
     GAIN_CLAIM,
@@ -56,6 +57,9 @@ class PointOutcome:
     """n -> stored trials."""
     missing: tuple[str, ...]
     """Planned chunks absent or failing their checks."""
+    unstored: tuple[str, ...] = ()
+    """Experiments whose stored outputs are absent or fail their checks (their claims are
+    not judged)."""
 
     def verdict(self, claim: str) -> Claim | None:
         """The row of ``claim`` (its text), if judged here."""
@@ -76,7 +80,8 @@ def measure_point(point: SweepPoint, root: Path) -> PointOutcome:
     if missing:  # not judged: the methods' trials would not be the same
         return PointOutcome(point, (), {}, {}, {}, missing)
     p = data.protocol
-    claims = tuple(all_claims(data, validation_case(p.methods, p.options)))
+    runs = load_runs(data)
+    claims = tuple(all_claims(data, runs.validation))
     m = ClaimMeasures(data)
     gains, discordant, trials = {}, {}, {}
     for n in p.segments:
@@ -86,7 +91,7 @@ def measure_point(point: SweepPoint, root: Path) -> PointOutcome:
                 gains[n] = m.compare(n, "vvl", "jacobian", m.big, m.loose)
                 discordant[n] = float(np.mean(a != b))
                 trials[n] = int(a.size)
-    return PointOutcome(point, claims, gains, discordant, trials, missing)
+    return PointOutcome(point, claims, gains, discordant, trials, missing, tuple(runs.absent))
 
 
 def measure(store: SweepStore) -> list[PointOutcome]:
@@ -115,6 +120,13 @@ def _write(store: SweepStore, outcomes: list[PointOutcome], figures: bool) -> Pa
                   f"chunks (e.g. {incomplete[0].point.name}); their claims are not judged and "
                   f"their heat-map cells are blank. Rerun `ccik sweep` with the same options "
                   f"to complete them.", ""]
+    unstored = [o for o in outcomes if o.unstored]
+    if unstored:
+        lines += [f"**Missing experiments**: {len(unstored)} of {len(outcomes)} grid points "
+                  f"lack their stored {', '.join(unstored[0].unstored)} (e.g. "
+                  f"{unstored[0].point.name}); the claims of the validation case are not "
+                  f"judged there. Rerun `ccik sweep` with the same options to compute them "
+                  f"(the chunks are kept).", ""]
     lines += _setting(store)
     lines += ["## The answer", "", *_answer(outcomes), ""]
     lines += _best_per_claim(outcomes)

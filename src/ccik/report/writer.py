@@ -1,8 +1,10 @@
 """Write ``report.md`` and its figures into a results directory.
 
-The stored results are read once (:class:`ccik.study.data.StudyData`) and the live
-experiments run once (:func:`ccik.experiments.report_runs.compute`); every table,
-figure and claim below only reads them.
+The stored results are read once (:class:`ccik.study.data.StudyData`), and so are the
+experiments that ``ccik study`` stored beside them (:func:`ccik.experiments.stored.
+load_runs`); every table, figure and claim below only reads them: nothing here solves.
+The sections of an experiment whose file is missing or fails its checks are left out,
+and the report says which and the command that computes them.
 """
 
 from __future__ import annotations
@@ -15,10 +17,12 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ccik.errors import StudyError
-from ccik.experiments.report_runs import ReportRuns, compute
+from ccik.experiments.report_runs import EXPERIMENTS, ReportRuns
+from ccik.experiments.stored import experiment_path, load_runs
 from ccik.experiments.validation_case import BETAS, ValidationCase
 from ccik.report.beyond import section as beyond_section
 from ccik.report.claims import Claim, all_claims
+from ccik.report.figure_cache import FigureCache
 from ccik.report.figures.failures import criteria_comparison, failure_split
 from ccik.report.figures.iterations import iterations_ecdf
 from ccik.report.figures.mechanism import mechanism
@@ -42,23 +46,25 @@ class FigureSpec:
     caption: str
 
 
-def figure_specs(data: StudyData) -> list[FigureSpec]:
-    """Every figure of the report for this study."""
+def figure_specs(data: StudyData, validation: bool = True) -> list[FigureSpec]:
+    """Every figure of the report for this study (the mechanism figure only with the
+    ``validation`` case's runs)."""
     p = data.protocol
     loose = max(p.tolerances)
     strict = min(p.tolerances)
     limits = tuple(sorted({min(p.iteration_limits), max(p.iteration_limits)}))
     differ = criteria_differ(data)
     return [
-        FigureSpec("mechanism.png", "Mechanism (the paper's Fig. \"mechanism\")",
-                   lambda d, r: mechanism(r.validation),
-                   "The 4-segment validation case. Snapshots every 6 iterations (lighter = "
-                   "earlier), target in green, any segment bent past 2 pi in vermillion; "
-                   "every 3D panel has the same axes. (b) "
-                   "benchmark Jacobian from the straight start; (c) from a start bending away "
-                   "from the target (half the target curvatures in the opposite planes); (d) "
-                   "its first coiled configuration; (e) VVL from the straight start with "
-                   "lengths L/3; (f) pose error per iteration and VVL's mean virtual length."),
+        *([FigureSpec("mechanism.png", "Mechanism (the paper's Fig. \"mechanism\")",
+                      lambda d, r: mechanism(_case(r)),
+                      "The 4-segment validation case. Snapshots every 6 iterations (lighter = "
+                      "earlier), target in green, any segment bent past 2 pi in vermillion; "
+                      "every 3D panel has the same axes. (b) "
+                      "benchmark Jacobian from the straight start; (c) from a start bending away "
+                      "from the target (half the target curvatures in the opposite planes); (d) "
+                      "its first coiled configuration; (e) VVL from the straight start with "
+                      "lengths L/3; (f) pose error per iteration and VVL's mean virtual length.")]
+          if validation else []),
         FigureSpec("workspace.png", "Workspace failures (the paper's Figs. \"O\" and \"V\")",
                    lambda d, r: workspace_failures(d, max(p.iteration_limits), loose),
                    f"Tips of the targets of group 0 (blue) and the trials not solved within "
@@ -99,6 +105,14 @@ def figure_specs(data: StudyData) -> list[FigureSpec]:
 
 CRITERIA_FIGURES = ("success_curves_pose.png", "criteria.png")
 """The figures of the paper's criterion, left out where it agrees with ccik's."""
+OPTIONAL_FIGURES = ("mechanism.png", *CRITERIA_FIGURES)
+"""The figures a report may leave out (an earlier report's copy is then removed)."""
+
+
+def _case(runs: ReportRuns) -> ValidationCase:
+    if runs.validation is None:  # figure_specs leaves the figure out then
+        raise StudyError("the validation case is not stored")
+    return runs.validation
 
 
 def criteria_differ(data: StudyData) -> bool:
@@ -287,27 +301,50 @@ def partial_notice(data: StudyData) -> list[str]:
     shown = ", ".join(data.missing[:12]) + (", ..." if len(data.missing) > 12 else "")
     return [f"**Partial results: {len(data.missing)} of {total} chunks are missing or failed "
             f"their checksum** ({shown}). Every table, figure and verdict below uses only the "
-            f"{total - len(data.missing)} chunks stored; rerun `ccik study` with the same "
-            f"options and `--out` to complete them.", ""]
+            f"{total - len(data.missing)} chunks stored; `ccik study --resume {data.root}` "
+            f"(or `ccik study` with the same options and `--out`) completes them.", ""]
 
 
-def write_report(root: Path, *, figures: bool = True, data: StudyData | None = None) -> Path:
+def experiments_notice(data: StudyData, runs: ReportRuns) -> list[str]:
+    """The report's notice of the experiments whose outputs are not stored, naming the
+    sections left out and the command that computes them (none when all are stored)."""
+    if not runs.absent:
+        return []
+    by_name = {e.name: e for e in EXPERIMENTS}
+    files = "; ".join(f"`{experiment_path(data.root, name).relative_to(data.root)}` "
+                      f"({'not computed' if why == 'no file' else why})"
+                      for name, why in runs.absent.items())
+    left_out = "; ".join(by_name[name].sections for name in runs.absent)
+    command = f"`ccik study --resume {data.root}`"
+    how = (f"they are computed once every chunk is stored: {command} completes the chunks, "
+           "then computes them" if data.missing else
+           f"{command} computes them (the stored chunks are kept)")
+    return [f"**Missing sections: {len(runs.absent)} of the report's experiments are not "
+            f"stored** ({files}). Left out: {left_out}. The report only reads stored "
+            f"results; {how}, then writes this report again.", ""]
+
+
+def write_report(root: Path, *, figures: bool = True, data: StudyData | None = None,
+                 runs: ReportRuns | None = None) -> Path:
     """Write ``root/report.md`` (and the PNG figures beside it) from ``data`` (default: the
-    directory, loaded); returns its path. A directory that cannot be written is a
-    :class:`ccik.StudyError` saying so."""
+    directory, loaded) and the experiments' ``runs`` (default: those stored in it, see
+    :func:`ccik.experiments.stored.load_runs`); returns its path. A directory that cannot
+    be written is a :class:`ccik.StudyError` saying so."""
+    data = StudyData(root) if data is None else data
     try:
-        return _write_report(Path(root), figures, StudyData(root) if data is None else data)
+        return _write_report(Path(root), figures, data, load_runs(data) if runs is None
+                             else runs)
     except OSError as exc:
         raise StudyError(f"cannot write the report into {root} ({exc.strerror or exc}); "
                          f"make the directory writable, or copy the results elsewhere") from exc
 
 
-def _write_report(root: Path, figures: bool, data: StudyData) -> Path:
+def _write_report(root: Path, figures: bool, data: StudyData, runs: ReportRuns) -> Path:
     p = data.protocol
-    runs = compute(data)
     claims = all_claims(data, runs.validation) if p.options.task == "pose" else []
     lines = [f"# ccik study report: {root.name}", ""]
     lines += partial_notice(data)
+    lines += experiments_notice(data, runs)
     lines += [f"{data.table.num_rows:,} IK solves stored in `{root}` (chunks of Parquet, "
               "`protocol.json`); this report is generated by `ccik report` from those files.",
               ""]
@@ -322,15 +359,21 @@ def _write_report(root: Path, figures: bool, data: StudyData) -> Path:
                       "only) agree on every stored trial (no method here has virtual lengths "
                       "away from L at a pose hit), so the figures of the paper's criterion "
                       "would repeat those below and are left out.", ""]
-        specs = figure_specs(data)
-        for stale in set(CRITERIA_FIGURES) - {spec.file for spec in specs}:
+        specs = figure_specs(data, runs.validation is not None)
+        cache = FigureCache(root, data)
+        for stale in set(OPTIONAL_FIGURES) - {spec.file for spec in specs}:
             (root / stale).unlink(missing_ok=True)  # left by an earlier report
+            cache.forget(stale)
         for spec in specs:
-            fig = spec.draw(data, runs)
-            fig.savefig(root / spec.file, dpi=150)
+            if not cache.current(spec.file):  # drawn again only if its inputs changed
+                fig = spec.draw(data, runs)
+                fig.savefig(root / spec.file, dpi=150)
+                cache.record(spec.file)
             lines += [f"### {spec.title}", "", f"![{spec.title}]({spec.file})", "",
                       spec.caption, ""]
-    lines += _validation_section(data, runs.validation)
+        cache.save()
+    if runs.validation is not None:
+        lines += _validation_section(data, runs.validation)
     if runs.lm is not None:
         lines += beyond_section(data, runs.lm)
     lines += ["## Notes", "",

@@ -17,9 +17,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 from ccik._kernels.solve import methods as _kernel
-from ccik.errors import UnknownMethodError
+from ccik.errors import InvalidOptionError, UnknownMethodError
+
+if TYPE_CHECKING:
+    from ccik.robot import Robot
+
+DEFAULT_METHOD = "auto"
+"""The method every entry point uses unless told otherwise (an alias of the recommended
+method, :func:`get_method` resolves it)."""
 
 
 @dataclass(frozen=True)
@@ -32,6 +40,20 @@ class Method:
     """Branch of the compiled kernel that implements it."""
     uses_virtual_lengths: bool
     """Whether the lengths vary during the solve (they start at ``vvl.length_ratio * L``)."""
+
+    def supports(self, robot: Robot) -> bool:
+        """Whether this method can solve ``robot`` (every method solves every task; one
+        with virtual lengths cannot solve extensible segments, whose lengths are unknowns
+        of their own)."""
+        return not (self.uses_virtual_lengths and bool(robot.extensible.any()))
+
+    def check(self, robot: Robot) -> None:
+        """Raise :class:`ccik.InvalidOptionError` if this method cannot solve ``robot``."""
+        if not self.supports(robot):
+            raise InvalidOptionError(
+                f"method {self.name!r} varies virtual lengths and cannot solve a robot with "
+                f"extensible segments (length_limits); use "
+                f"{', '.join(repr(m) for m in names_for(robot))}")
 
 
 _REGISTRY: dict[str, Method] = {}
@@ -69,6 +91,11 @@ def method_names() -> tuple[str, ...]:
     return tuple(_REGISTRY)
 
 
+def names_for(robot: Robot) -> tuple[str, ...]:
+    """Names of the registered methods that can solve ``robot``, in registration order."""
+    return tuple(name for name, m in _REGISTRY.items() if m.supports(robot))
+
+
 METHODS = MappingProxyType(_REGISTRY)
 """Read-only view of the registry: name -> :class:`Method`."""
 
@@ -81,5 +108,5 @@ register(Method("vvl", _kernel.METHOD_VVL, True))
 register(Method("lm", _kernel.METHOD_LM, False))
 """Beyond the paper: Levenberg-Marquardt with error-scaled damping, bounded bending and
 seeded restarts."""
-alias("auto", "lm")
+alias(DEFAULT_METHOD, "lm")
 """``auto`` names the recommended method."""

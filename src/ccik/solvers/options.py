@@ -4,8 +4,8 @@
 success criterion, the form of the answer) and one part per method with options of
 its own (``dls``, ``vvl``, ``lm``). It is checked when it is built, so ``solve``
 and ``solve_batch`` never re-check it, and it serialises to plain JSON (the study
-stores it in ``protocol.json``). :meth:`SolveOptions.kernel_settings` writes it into
-the kernel's ``PARAM_*`` layout for one robot and method.
+stores it in ``protocol.json``). The solve engine (:mod:`ccik.solvers.engine`) writes
+it into the kernel's ``PARAM_*`` layout for one robot and method.
 """
 
 from __future__ import annotations
@@ -13,33 +13,33 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
 from ccik._json import dataclass_fields, plain
 from ccik._kernels.solve import convergence as _bounds
-from ccik._kernels.solve import params as _layout
 from ccik._kernels.solve import tasks as _tasks
 from ccik._validation import bool_option, int_option, real_option
 from ccik.errors import InputTypeError, InvalidOptionError
 from ccik.robot import Robot
-from ccik.solvers.methods import Method
 
 CRITERIA = ("tip", "twist")
-Task = Literal["pose", "position", "pointing"]
-"""A task type's name (see ``SolveOptions.task``)."""
-TASKS = {"pose": _tasks.TASK_POSE, "position": _tasks.TASK_POSITION,
-         "pointing": _tasks.TASK_POINTING}
-"""The task types (:mod:`ccik._kernels.solve.tasks`) by name."""
 """Success criteria: ``"tip"``, the tip's position and rotation errors within
 ``position_tol`` [length] and ``rotation_tol`` [rad]; ``"twist"``, the paper's
 ``e_V < tol`` with lengths in units of the robot's length unit."""
+Task = Literal["pose", "position", "pointing"]
+"""A task type's name (see ``SolveOptions.task``)."""
+TASK_NAMES: tuple[Task, ...] = get_args(Task)
+"""The task types' names, in the order of :data:`Task`."""
+TASKS = dict(zip(TASK_NAMES, (_tasks.TASK_POSE, _tasks.TASK_POSITION, _tasks.TASK_POINTING),
+                 strict=True))
+"""The task types' kernel ids (:mod:`ccik._kernels.solve.tasks`) by name."""
 
 MAX_SEED = 2**53
+"""Seeds are stored exactly in the kernel's float64 options array below this."""
 MAX_ITER = 1_000_000
 """Largest ``max_iter``: a solve cannot be interrupted inside the compiled kernel."""
-"""Seeds are stored exactly in the kernel's float64 options array below this."""
 
 
 def _set(obj: object, name: str, value: Any) -> None:
@@ -209,8 +209,8 @@ class SolveOptions:
         _set(self, "beta", real_option(self.beta, "beta", low=0.0, high=2.0))
         _set(self, "rcond", real_option(self.rcond, "rcond", low=0.0, low_open=False,
                                         high=1.0, high_open=True))
-        if self.task not in TASKS:
-            raise InvalidOptionError(f"task must be one of {', '.join(map(repr, TASKS))}; "
+        if self.task not in TASK_NAMES:
+            raise InvalidOptionError(f"task must be one of {', '.join(map(repr, TASK_NAMES))}; "
                                      f"got {self.task!r}")
         for name in ("position_weight", "rotation_weight"):
             _set(self, name, real_option(getattr(self, name), name, low=0.0))
@@ -272,40 +272,6 @@ class SolveOptions:
             out[k, _bounds.BOUND_ROTATION] = rtol if ratio == 1.0 else rtol * ratio
             out[k, _bounds.BOUND_LENGTHS] = out[k, _bounds.BOUND_POSITION]
         return out
-
-    def kernel_params(self, robot: Robot) -> np.ndarray:
-        """Every numeric option in the kernel's ``PARAM_*`` layout, for ``robot``."""
-        out = np.zeros(_layout.N_PARAMS)
-        out[_layout.PARAM_MAX_ITER] = self.max_iter
-        out[_layout.PARAM_BETA] = self.beta
-        out[_layout.PARAM_RCOND] = self.rcond
-        out[_layout.PARAM_DAMPING] = self.dls.damping
-        out[_layout.PARAM_LENGTH_UNIT] = robot.length_unit
-        out[_layout.PARAM_MAIN_TOL] = self.recorded_tols.index(self.tol)
-        out[_layout.PARAM_BEST] = float(self.best_iterate)
-        out[_layout.PARAM_CANONICAL] = float(self.canonical)
-        out[_layout.PARAM_LM_SEED] = self.lm.seed
-        out[_layout.PARAM_LM_PATIENCE] = self.lm.patience
-        out[_layout.PARAM_LM_BENDING_LIMIT] = self.lm.bending_limit
-        out[_layout.PARAM_LM_SCALE] = self.lm.scale
-        out[_layout.PARAM_LM_FLOOR] = self.lm.floor
-        out[_layout.PARAM_LM_RESTART_RANGE] = self.lm.restart_range
-        out[_layout.PARAM_LM_POLISH] = self.lm.polish
-        out[_layout.PARAM_LIMITED] = float(robot.has_limits)
-        out[_layout.PARAM_TASK] = TASKS[self.task]
-        out[_layout.PARAM_WEIGHT_ROTATION] = self.rotation_weight
-        out[_layout.PARAM_WEIGHT_POSITION] = self.position_weight
-        out[_layout.PARAM_FREE_LENGTHS] = float(bool(robot.extensible.any()))
-        return out
-
-    def kernel_settings(self, robot: Robot, method: Method) -> _layout.Settings:
-        """What the kernel is told: method id, options array and bounds."""
-        if method.uses_virtual_lengths and robot.extensible.any():
-            raise InvalidOptionError(
-                f"method {method.name!r} varies virtual lengths and cannot solve a robot with "
-                f"extensible segments (length_limits); use 'lm', 'jacobian' or 'dls'")
-        return _layout.Settings(method.kernel_id, self.kernel_params(robot),
-                                self.thresholds(robot), *robot.kernel_limits)
 
     def to_json(self) -> dict[str, Any]:
         """Plain-JSON form (nested parts as objects, tuples as lists)."""

@@ -11,7 +11,7 @@ the squared distance of the bending vectors from a reference's: :class:`LeastBen
 bending vectors h is smooth everywhere (a straight segment has no plane angle to wrap).
 
 Each iteration takes the gradient step ``-alpha (I - J^+ J) grad h`` (J the task's
-Jacobian over (kappa, phi), by central differences of the forward kinematics), then
+Jacobian over (kappa, phi), from the robot's analytic spatial Jacobian), then
 re-solves the task from there with the solver's kernel (the step leaves the solution
 manifold at second order); it is kept if that solve succeeds and h decreased, else alpha
 is halved. The returned configuration therefore meets the task's success criterion like
@@ -31,14 +31,12 @@ from numpy.typing import ArrayLike
 from ccik._validation import int_option, segment_array
 from ccik.errors import InputTypeError, ShapeError
 from ccik.robot import Robot
-from ccik.se3 import log as se3_log
+from ccik.solvers.bending import bending_vectors
 from ccik.solvers.result import COIL_ANGLE, BatchResult, IKResult
 
 if TYPE_CHECKING:
-    from ccik.solvers.solver import Solver
+    from ccik.solvers.engine import Engine
 
-FD_STEP = 1e-6
-"""Central-difference step of the task Jacobian [rad, and 1/length x length]."""
 MIN_GAIN = 1e-9
 """Stop when an accepted iteration reduces h by less than this fraction."""
 
@@ -77,10 +75,7 @@ class NearestTo:
 
     def reference(self, lengths: np.ndarray) -> np.ndarray:
         """The reference bending vectors (n, 2) at the nominal ``lengths`` (n,)."""
-        k = np.asarray(self.kappa)
-        p = np.asarray(self.phi)
-        theta = k * lengths
-        return np.stack([theta * np.cos(p), theta * np.sin(p)], axis=1)
+        return bending_vectors(self.kappa, self.phi, lengths)
 
 
 Secondary = LeastBending | NearestTo
@@ -105,9 +100,7 @@ def check_secondary(secondary: object, robot: Robot) -> Secondary | None:
 def objective(kappa: np.ndarray, phi: np.ndarray, lengths: np.ndarray,
               reference: np.ndarray) -> float:
     """h: the squared distance of the bending vectors from ``reference`` (n, 2)."""
-    theta = kappa * lengths
-    w = np.stack([theta * np.cos(phi), theta * np.sin(phi)], axis=-1)
-    return float(((w - reference) ** 2).sum())
+    return float(((bending_vectors(kappa, phi, lengths) - reference) ** 2).sum())
 
 
 def _gradient(kappa: np.ndarray, phi: np.ndarray, lengths: np.ndarray,
@@ -121,36 +114,20 @@ def _gradient(kappa: np.ndarray, phi: np.ndarray, lengths: np.ndarray,
                            2 * theta * (-dx * s + dy * c)])
 
 
-def task_jacobian(robot: Robot, task: str, kappa: np.ndarray, phi: np.ndarray,
-                  lengths: np.ndarray) -> np.ndarray:
-    """The task's Jacobian over (kappa, phi), by central differences of the forward
-    kinematics: rows of the tip position [length] and, for poses, its rotation vector,
-    for pointing its z axis."""
-    n = kappa.size
-    x = np.concatenate([kappa, phi])
-    scale = np.concatenate([1.0 / lengths, np.ones(n)])  # curvature steps as angles
-    h = FD_STEP * scale
-    X = np.repeat(x[None], 4 * n, axis=0)
-    idx = np.arange(2 * n)
-    X[2 * idx, idx] += h
-    X[2 * idx + 1, idx] -= h
-    T = robot.fk(X[:, :n], X[:, n:], lengths)
-    plus, minus = T[0::2], T[1::2]
-    rows = [(plus[:, :3, 3] - minus[:, :3, 3]).T]
+def task_rows(robot: Robot, task: str, kappa: np.ndarray, phi: np.ndarray,
+              lengths: np.ndarray) -> np.ndarray:
+    """The task's Jacobian over (kappa, phi) (rows, 2n), from the robot's spatial
+    Jacobian ``[J_omega; J_v]``: the tip's velocity ``J_v - [p]x J_omega`` [length] and,
+    for poses, ``J_omega``; for pointing, the z axis's ``-[z]x J_omega``."""
+    J = robot.jacobian(kappa, phi, lengths)
+    T = robot.fk(kappa, phi, lengths)
+    J_omega, J_v = J[:3], J[3:]
+    rows = [J_v - np.cross(T[:3, 3], J_omega, axis=0)]
     if task == "pose":
-        rel = np.einsum("kij,klj->kil", plus[:, :3, :3], minus[:, :3, :3])
-        twists = np.array([se3_log(_rigid(r))[:3] for r in rel])
-        rows.append(twists.T)
+        rows.append(J_omega)
     elif task == "pointing":
-        rows.append((plus[:, :3, 2] - minus[:, :3, 2]).T)
-    J: np.ndarray = np.vstack(rows) / (2 * h)
-    return J
-
-
-def _rigid(R: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = R
-    return T
+        rows.append(-np.cross(T[:3, 2], J_omega, axis=0))
+    return np.vstack(rows)
 
 
 def null_space(J: np.ndarray) -> np.ndarray:
@@ -161,13 +138,13 @@ def null_space(J: np.ndarray) -> np.ndarray:
     return basis
 
 
-def resolve(solver: Solver, result: IKResult) -> IKResult:
-    """Move the successful ``result`` of ``solver`` (its target in the solver's buffer)
-    along the solution set towards the solver's secondary objective."""
-    secondary = solver.secondary
+def resolve(engine: Engine, secondary: Secondary | None, result: IKResult) -> IKResult:
+    """Move the successful ``result`` of ``engine`` (its target in the engine's buffer)
+    along the solution set towards ``secondary``; the engine's next warm start is the
+    answer returned."""
     if secondary is None or not result.success:
         return result
-    robot = solver.robot
+    robot = engine.robot
     lengths = np.array(result.lengths)
     reference = secondary.reference(robot.lengths)
     best = result
@@ -175,7 +152,7 @@ def resolve(solver: Solver, result: IKResult) -> IKResult:
     alpha = 0.5
     for _ in range(secondary.iterations):
         kappa, phi = np.array(best.kappa), np.array(best.phi)
-        N = null_space(task_jacobian(robot, solver.task, kappa, phi, lengths))
+        N = null_space(task_rows(robot, engine.options.task, kappa, phi, lengths))
         if N.shape[1] == 0:
             break
         g = _gradient(kappa, phi, lengths, reference)
@@ -185,7 +162,7 @@ def resolve(solver: Solver, result: IKResult) -> IKResult:
         accepted = False
         while alpha > 1e-4:
             x = np.concatenate([kappa, phi]) + alpha * step
-            trial = solver._solve_from(x[:kappa.size], x[kappa.size:])
+            trial = engine.solve_from(x[:kappa.size], x[kappa.size:])
             h = objective(trial.kappa, trial.phi, lengths, reference)
             if trial.success and h < h_best:
                 accepted = True
@@ -196,11 +173,12 @@ def resolve(solver: Solver, result: IKResult) -> IKResult:
             alpha *= 0.5
         if not accepted or gain < MIN_GAIN:
             break
-    solver._remember(best)
+    engine.remember(np.concatenate([best.kappa, best.phi, best.lengths]))
     return best
 
 
-def resolve_batch(solver: Solver, batch: BatchResult, targets: np.ndarray) -> BatchResult:
+def resolve_batch(engine: Engine, secondary: Secondary, batch: BatchResult,
+                  targets: np.ndarray) -> BatchResult:
     """:func:`resolve` for every successful target of ``batch`` (of ``targets``
     (N, 4, 4))."""
     arrays: dict[str, Any] = {name: np.array(getattr(batch, name)) for name in (
@@ -208,9 +186,9 @@ def resolve_batch(solver: Solver, batch: BatchResult, targets: np.ndarray) -> Ba
         "rotation_error", "max_bending")}
     actuators = None if batch.actuators is None else np.array(batch.actuators)
     for i in np.flatnonzero(batch.success):
-        solver._put_target(targets[i])
+        engine.put_target(targets[i])
         item = batch[int(i)]
-        resolved = resolve(solver, item)
+        resolved = resolve(engine, secondary, item)
         for name in arrays:
             arrays[name][i] = getattr(resolved, name)
         if actuators is not None and resolved.actuators is not None:

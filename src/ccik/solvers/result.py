@@ -7,7 +7,7 @@ import operator
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, SupportsIndex
+from typing import Any, NamedTuple, SupportsIndex
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,6 +26,26 @@ def frozen(arr: np.ndarray) -> np.ndarray:
     """``arr`` made read-only (results never alias the solver's buffers)."""
     arr.flags.writeable = False
     return arr
+
+
+class Step(NamedTuple):
+    """The lean result of :meth:`ccik.Solver.step`: the answer and what a controller
+    checks."""
+
+    kappa: FloatArray
+    """(n,) curvatures [1/length] (read-only)."""
+    phi: FloatArray
+    """(n,) bending-plane angles [rad] (read-only)."""
+    lengths: FloatArray
+    """(n,) segment lengths [length] (read-only)."""
+    success: bool
+    """The answer meets the success criterion."""
+    iterations: int
+    """Steps the solve took."""
+    position_error: float
+    """Tip position error [length]."""
+    rotation_error: float
+    """Rotation (or pointing) error [rad]; 0 for the position task."""
 
 
 @dataclass(frozen=True)

@@ -18,44 +18,33 @@ answers), not a list of isolated solutions. Use a secondary objective
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
-from numpy.typing import ArrayLike
 
-from ccik._validation import int_option
-from ccik.robot import Robot
-from ccik.solvers.options import SolveOptions, Task
+from ccik.solvers.bending import bending_vectors
+from ccik.solvers.engine import Engine
+from ccik.solvers.redundancy import Secondary, resolve_batch
 from ccik.solvers.result import IKResult
-from ccik.solvers.tracking import bending_vectors
-
-if TYPE_CHECKING:
-    from ccik.solvers.solver import Solver
 
 SAME_SOLUTION = 1e-6
 """Answers whose bending vectors differ by less than this [rad] (and lengths by less
 than this x the segment length) are one solution."""
 
 
-def solve_all(robot: Robot | Solver, target: ArrayLike, seeds: int = 64, seed: int = 0, *,
-              method: str = "auto", options: SolveOptions | None = None,
-              task: Task | None = None) -> tuple[IKResult, ...]:
-    """Distinct solutions of ``target`` for ``robot`` (or a :class:`ccik.Solver`),
-    least bending first; empty if no start succeeded. ``method``, ``options`` and
-    ``task`` as in :func:`ccik.solve` (for a robot)."""
-    from ccik.solvers.solver import Solver
-
-    solver = robot if isinstance(robot, Solver) else Solver(robot, method, options, task=task)
-    seeds = int_option(seeds, "seeds", low=1)
-    seed = int_option(seed, "seed", low=0)
-    rob = solver.robot
+def distinct_solutions(engine: Engine, secondary: Secondary | None, TD: np.ndarray,
+                       seeds: int, seed: int) -> tuple[IKResult, ...]:
+    """Distinct solutions of the target ``TD`` (4, 4) with ``engine`` (pursuing
+    ``secondary``) from the straight start and ``seeds - 1`` random starts drawn from
+    ``seed``, least bending first; empty if no start succeeded."""
+    rob = engine.robot
     n = rob.n_segments
-    TD = solver._one_target(target)
     rng = np.random.default_rng(seed)
     kappa0 = rng.uniform(0.0, np.pi / 2, (seeds, n)) / rob.lengths
     phi0 = rng.uniform(-np.pi, np.pi, (seeds, n))
     kappa0[0] = phi0[0] = 0.0
-    batch = solver.solve_batch(np.repeat(TD[None], seeds, axis=0), kappa0, phi0)
+    targets = np.repeat(TD[None], seeds, axis=0)
+    batch = engine.solve_batch(targets, kappa0, phi0, history=False, threads=None)
+    if secondary is not None:
+        batch = resolve_batch(engine, secondary, batch, targets)
     w = bending_vectors(batch.kappa, batch.phi, batch.lengths)
     order = np.argsort((w ** 2).sum(axis=(1, 2)), kind="stable")
     kept: list[int] = []

@@ -13,20 +13,17 @@ over the segments [rad], reported per step and as a maximum.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ccik.errors import ShapeError
+from ccik.solvers.bending import bending_vectors
+from ccik.solvers.engine import START_GIVEN, START_WARM, Engine
 from ccik.solvers.options import LMOptions, SolveOptions
+from ccik.solvers.redundancy import Secondary, resolve, resolve_batch
 from ccik.solvers.result import BatchResult, IKResult
 from ccik.solvers.status import Status
-from ccik.solvers.targets import as_targets
-
-if TYPE_CHECKING:
-    from ccik._kernels.drivers.solve_batch import Outputs
-    from ccik.solvers.solver import Solver
 
 FALLBACK_SEEDS = 16
 """Random starts tried (besides the previous answer) when a warm start fails."""
@@ -62,87 +59,47 @@ class TrackResult:
         return int((~self.warm).sum())
 
 
-def bending_vectors(kappa: ArrayLike, phi: ArrayLike, lengths: ArrayLike) -> np.ndarray:
-    """``w = kappa l (cos phi, sin phi)`` (..., n, 2) [rad]."""
-    theta = np.asarray(kappa) * np.asarray(lengths)
-    return np.stack([theta * np.cos(phi), theta * np.sin(phi)], axis=-1)
-
-
-def track(solver: Solver, targets: ArrayLike, kappa0: ArrayLike | None,
-          phi0: ArrayLike | None) -> TrackResult:
-    """Solve ``targets`` (N, 4, 4) (or (N, 3) points for the position task) in order;
-    the first from ``kappa0``, ``phi0`` (default straight)."""
-    from ccik._kernels.drivers import solve_flat as flat
-    from ccik._kernels.drivers.solve_batch import Outputs
-    from ccik.solvers.redundancy import resolve
-    from ccik.solvers.solve import batch_result
-    from ccik.solvers.solver import Solver
-
-    TD = as_targets(targets, "targets", solver.task, 3)
-    if TD.ndim != 3 or TD.shape[0] == 0:
+def track(engine: Engine, secondary: Secondary | None, targets: ArrayLike,
+          kappa0: ArrayLike | None, phi0: ArrayLike | None) -> TrackResult:
+    """Solve ``targets`` (N, 4, 4) (or (N, 3) points for the position task) in order
+    with ``engine``'s robot, method and options, pursuing ``secondary``; the first from
+    ``kappa0``, ``phi0`` (default straight)."""
+    TD = engine.targets(targets)
+    if TD.shape[0] == 0:
         raise ShapeError(f"targets must be a non-empty path of shape (N, 4, 4); got shape "
                          f"{TD.shape}")
-    opts = solver.options
-    warm = Solver(solver.robot, solver.method, opts.replace(lm=_no_restarts(opts)),
-                  secondary=solver.secondary)
-    robot = solver.robot
-    n = robot.n_segments
+    warm = Engine(engine.robot, engine.method,
+                  engine.options.replace(lm=_no_restarts(engine.options)))
+    n = engine.n
     N = TD.shape[0]
-    T = len(opts.recorded_tols)
-    out = Outputs(np.empty((N, 3 * n)), np.empty((N, T), dtype=np.int64),
-                  np.empty((N, T), dtype=np.int64), np.empty((1, 0, 3 * n + 1)),
-                  np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64), np.empty((N, 4)))
+    rows = warm.rows(N)
     warm_ok = np.empty(N, dtype=bool)
     rng = np.random.default_rng(0)
-    warm._set_start(kappa0, phi0)
-    start = warm._start.copy()  # the start as validated
+    warm.set_start(kappa0, phi0)
+    start = warm.start()  # the start as validated
     for k in range(N):
-        warm._put_target(TD[k])
-        code = warm._call(flat.START_WARM if k > 0 else flat.START_GIVEN)
-        warm._has_answer = True
+        warm.put_target(TD[k])
+        code = warm.run(START_WARM if k > 0 else START_GIVEN)
         warm_ok[k] = code == Status.CONVERGED
-        if warm_ok[k] and solver.secondary is None:
-            out.x[k] = warm._x
-            out.first_hit[k] = warm._hits[:T]
-            out.pose_first_hit[k] = warm._hits[T:2 * T]
-            out.status[k] = code
-            out.iterations[k] = warm._ibuf[flat.I_ITERATIONS]
-            out.measures[k] = warm._measures[:4]
+        if warm_ok[k] and secondary is None:
+            rows.take(k, code)
             continue
-        result = warm._result(code)
+        result = warm.result(code)
         if warm_ok[k]:
-            result = resolve(warm, result)
+            result = resolve(warm, secondary, result)
         else:
-            last = out.x[k - 1] if k > 0 else start
-            result = _nearest_solution(solver, TD[k], last, result, rng)
-            warm._remember(result)
-        _store(out, k, result, opts.recorded_tols)
-    solver._remember_configuration(out.x[-1])
-    x = out.x
+            last = rows.x[k - 1] if k > 0 else start
+            result = _nearest_solution(engine, secondary, TD[k], last, result, rng)
+            warm.remember(np.concatenate([result.kappa, result.phi, result.lengths]))
+        rows.put(k, result)
+    x = rows.x
     w = bending_vectors(x[:, :n], x[:, n:2 * n], x[:, 2 * n:])
     w0 = bending_vectors(start[:n], start[n:2 * n], start[2 * n:])
     steps = np.diff(np.concatenate([w0[None], w]), axis=0)
     step_change = np.linalg.norm(steps, axis=2).max(axis=1)
     step_change.flags.writeable = False
     warm_ok.flags.writeable = False
-    return TrackResult(batch_result(robot, solver.method, opts, out, False), warm_ok,
-                       step_change)
-
-
-def _store(out: Outputs, k: int, result: IKResult, tols: tuple[float, ...]) -> None:
-    """Row k of ``out`` from ``result``."""
-    n = result.kappa.shape[0]
-    out.x[k, :n] = result.kappa
-    out.x[k, n:2 * n] = result.phi
-    out.x[k, 2 * n:] = result.lengths
-    out.first_hit[k] = [-1 if result.first_hit[t] is None else result.first_hit[t]
-                        for t in tols]
-    out.pose_first_hit[k] = [-1 if result.pose_first_hit[t] is None
-                             else result.pose_first_hit[t] for t in tols]
-    out.status[k] = int(result.status)
-    out.iterations[k] = result.iterations
-    out.measures[k] = (result.error, result.length_error, result.position_error,
-                       result.rotation_error)
+    return TrackResult(rows.result(), warm_ok, step_change)
 
 
 def _no_restarts(opts: SolveOptions) -> LMOptions:
@@ -150,19 +107,22 @@ def _no_restarts(opts: SolveOptions) -> LMOptions:
     return replace(opts.lm, patience=opts.max_iter)
 
 
-def _nearest_solution(solver: Solver, target: np.ndarray, last: np.ndarray,
-                      failed: IKResult, rng: np.random.Generator) -> IKResult:
+def _nearest_solution(engine: Engine, secondary: Secondary | None, target: np.ndarray,
+                      last: np.ndarray, failed: IKResult,
+                      rng: np.random.Generator) -> IKResult:
     """The successful answer nearest the configuration ``last`` (3n,) (in bending
     vectors) among solves from it (with restarts) and random starts; ``failed`` if none."""
-    n = solver.robot.n_segments
-    L = solver.robot.lengths
+    n = engine.n
+    L = engine.robot.lengths
     start_k = np.empty((FALLBACK_SEEDS + 1, n))
     start_p = np.empty((FALLBACK_SEEDS + 1, n))
     start_k[0], start_p[0] = last[:n], last[n:2 * n]
     start_k[1:] = rng.uniform(0.0, np.pi / 2, (FALLBACK_SEEDS, n)) / L
     start_p[1:] = rng.uniform(-np.pi, np.pi, (FALLBACK_SEEDS, n))
-    batch = solver.solve_batch(np.repeat(target[None], FALLBACK_SEEDS + 1, axis=0),
-                               start_k, start_p, threads=1)
+    TD = np.repeat(target[None], FALLBACK_SEEDS + 1, axis=0)
+    batch = engine.solve_batch(TD, start_k, start_p, history=False, threads=1)
+    if secondary is not None:
+        batch = resolve_batch(engine, secondary, batch, TD)
     if not batch.success.any():
         return failed
     previous = bending_vectors(last[:n], last[n:2 * n], last[2 * n:])

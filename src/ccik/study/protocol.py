@@ -156,9 +156,10 @@ def _check(p: Protocol) -> None:
             raise InvalidOptionError(
                 f"a study of the robot {robot.name or '(unnamed)'} runs its n = "
                 f"{robot.n_segments} segments only; got segments {list(p.segments)}")
-        if robot.extensible.any() and "vvl" in [get_method(m).name for m in p.methods]:
-            raise InvalidOptionError("vvl cannot solve a robot with extensible segments; "
-                                     "leave it out of methods")
+        refused = [m for m in p.methods if not get_method(m).supports(robot)]
+        if refused:
+            raise InvalidOptionError(f"{', '.join(refused)} cannot solve this robot (extensible "
+                                     f"segments); leave it out of methods")
     if not p.segment_lengths:
         raise InvalidOptionError("segment_lengths must not be empty")
     for v in p.segment_lengths:

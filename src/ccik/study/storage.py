@@ -5,6 +5,8 @@ Layout::
     DIR/protocol.json            the protocol, the chunk size, the schema, ccik's version
     DIR/chunks/<chunk>.parquet   rows (trial, method) of one chunk
     DIR/chunks/<chunk>.sha256    the SHA-256 of that file, written after it
+    DIR/experiments/<name>.json  the report's experiments, once every chunk is stored
+    DIR/experiments/<name>.sha256  (see :mod:`ccik.experiments.stored`)
     DIR/.lock                    held by the run writing the directory
 
 Writes are atomic (a temporary file in the same directory, fsync, rename),
@@ -41,6 +43,8 @@ PROTOCOL_FILE = "protocol.json"
 CHUNK_DIR = "chunks"
 LOCK_FILE = ".lock"
 CHECKSUM_SUFFIX = ".sha256"
+EXPERIMENT_DIR = "experiments"
+"""The report's experiments, beside the chunks (see :mod:`ccik.experiments.stored`)."""
 _TMP_PREFIX = ".tmp-"
 _RECORD_KEYS = {"protocol": dict, "chunk_trials": int, "schema_version": int,
                 "ccik_version": str}
@@ -85,7 +89,7 @@ class ResultsStore:
                     f"this one, pass another --out directory.")
             if stored["chunk_trials"] != self.chunk_trials:
                 raise ProtocolMismatchError(
-                    f"{self.root} was written with --chunk-size {stored['chunk_trials']}; "
+                    f"{self.root} was written with --chunk-trials {stored['chunk_trials']}; "
                     f"rerun with that chunk size, or pass another --out directory.")
             self._make_chunk_dir()
             if stored["ccik_version"] != mine["ccik_version"]:
@@ -174,7 +178,7 @@ class ResultsStore:
         kv = meta.metadata or {}
         expected_rows = key.trials * len(self.protocol.methods)
         if (meta.num_rows != expected_rows or kv.get(b"ccik.chunk") != key.name.encode()
-                or kv.get(b"ccik.protocol") != _protocol_tag(self.protocol)):
+                or kv.get(b"ccik.protocol") != protocol_tag(self.protocol)):
             return None
         if expected is None:
             with contextlib.suppress(StudyError):  # a read-only directory: adopt in memory
@@ -194,7 +198,7 @@ class ResultsStore:
 
     def clean_temporaries(self) -> None:
         """Remove temporary files left by an interrupted run."""
-        for folder in (self.root, self.chunk_dir):
+        for folder in (self.root, self.chunk_dir, self.root / EXPERIMENT_DIR):
             if folder.is_dir():
                 for tmp in folder.glob(f"{_TMP_PREFIX}*"):
                     with contextlib.suppress(OSError):
@@ -208,20 +212,11 @@ class ResultsStore:
                              f"{expected_rows}")
         meta = dict(table.schema.metadata or {})
         meta[b"ccik.chunk"] = key.name.encode()
-        meta[b"ccik.protocol"] = _protocol_tag(self.protocol)
+        meta[b"ccik.protocol"] = protocol_tag(self.protocol)
         table = table.replace_schema_metadata(meta)
         sink = pa.BufferOutputStream()
         pq.write_table(table, sink, compression="zstd")
-        data = sink.getvalue().to_pybytes()
-        try:  # a stale checksum never vouches for the new chunk
-            self.checksum_path(key).unlink(missing_ok=True)
-        except OSError as exc:
-            raise StudyError(f"cannot replace {self.checksum_path(key)} "
-                             f"({exc.strerror or exc})") from exc
-        atomic_write(self.chunk_path(key), data)
-        atomic_write(self.checksum_path(key),
-                                 hashlib.sha256(data).hexdigest().encode())
-        _fsync_dir(self.chunk_dir)
+        write_checksummed(self.chunk_path(key), sink.getvalue().to_pybytes())
 
     def read(self, columns: list[str] | None = None) -> pa.Table:
         """All stored rows of the chunks that pass their checks (:meth:`missing` names the
@@ -256,6 +251,44 @@ def atomic_write(path: Path, data: bytes) -> None:
     finally:
         with contextlib.suppress(OSError):
             tmp.unlink()
+
+
+def checksum_path(path: Path) -> Path:
+    """The SHA-256 sidecar of a stored file: its name with the suffix ``.sha256``."""
+    return path.with_suffix(CHECKSUM_SUFFIX)
+
+
+def write_checksummed(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically, then its SHA-256 to :func:`checksum_path`
+    (a stale checksum is removed first, so it never vouches for the new file)."""
+    sidecar = checksum_path(path)
+    try:
+        sidecar.unlink(missing_ok=True)
+    except OSError as exc:
+        raise StudyError(f"cannot replace {sidecar} ({exc.strerror or exc})") from exc
+    atomic_write(path, data)
+    atomic_write(sidecar, hashlib.sha256(data).hexdigest().encode())
+    _fsync_dir(path.parent)
+
+
+def read_checksummed(path: Path) -> tuple[bytes | None, str]:
+    """``(bytes, "")`` of a stored file whose SHA-256 matches its sidecar, else ``(None,
+    why)``: "no file", "no checksum", "unreadable (...)" or "failed its checksum"."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        return None, "no file"
+    except OSError as exc:
+        return None, f"unreadable ({exc.strerror or exc})"
+    try:
+        expected = checksum_path(path).read_text().strip()
+    except FileNotFoundError:
+        return None, "no checksum"
+    except (OSError, UnicodeDecodeError) as exc:
+        return None, f"its checksum is unreadable ({exc})"
+    if hashlib.sha256(data).hexdigest() != expected:
+        return None, "failed its checksum"
+    return data, ""
 
 
 def prepare_directory(root: Path) -> None:
@@ -321,7 +354,8 @@ def open_existing(root: Path) -> ResultsStore:
     return ResultsStore(Path(root), protocol, stored["chunk_trials"])
 
 
-def _protocol_tag(protocol: Protocol) -> bytes:
+def protocol_tag(protocol: Protocol) -> bytes:
+    """The protocol as canonical JSON bytes (sorted keys): what every stored file names."""
     return json.dumps(protocol.to_json(), sort_keys=True).encode()
 
 

@@ -23,6 +23,8 @@ from scipy.spatial.transform import Rotation
 import ccik
 from ccik.errors import MissingExtraError
 from ccik.robot import Robot
+from ccik.solvers.methods import DEFAULT_METHOD, get_method
+from ccik.solvers.options import DEFAULT_OPTIONS, TASK_NAMES
 from ccik.view.geometry import (
     TARGET_COLOR,
     FloatArray,
@@ -35,8 +37,8 @@ from ccik.view.geometry import (
     tube_radius,
 )
 
-METHODS = ("auto", "jacobian", "dls", "vvl")
-TASKS = ("pose", "position", "pointing")
+METHODS = (DEFAULT_METHOD, "jacobian", "dls", "vvl")
+"""The methods offered (those that cannot solve the robot are left out)."""
 REPLAY_SECONDS = 3.0
 
 
@@ -239,11 +241,11 @@ class Viewer:
         gui.add_markdown(f"**{robot.name or 'robot'}**: {robot.n_segments} segments, "
                          f"{robot.total_length:g} {robot.unit or 'length units'} long")
         with gui.add_folder("Inverse kinematics"):
-            methods = [m for m in METHODS if not (m == "vvl" and robot.extensible.any())]
-            self.method = gui.add_dropdown("method", methods, initial_value="auto")
+            methods = [m for m in METHODS if get_method(m).supports(robot)]
+            self.method = gui.add_dropdown("method", methods, initial_value=DEFAULT_METHOD)
             self.beta = gui.add_slider("beta (paper's methods)", min=0.05, max=2.0, step=0.05,
-                                       initial_value=0.5)
-            self.task = gui.add_dropdown("task", TASKS, initial_value="pose")
+                                       initial_value=DEFAULT_OPTIONS.beta)
+            self.task = gui.add_dropdown("task", TASK_NAMES, initial_value=DEFAULT_OPTIONS.task)
             self.warm = gui.add_checkbox("start from the shown configuration",
                                          initial_value=True)
             self.trail = gui.add_checkbox("show the iterates' tip path", initial_value=True)

@@ -1,0 +1,420 @@
+"""The solve engine: the one place between Python and the compiled IK kernel.
+
+An :class:`Engine` is one robot, one method and one set of options, checked once. It
+builds what the kernel is told (:func:`kernel_settings`: the problem, the options and
+the method), owns the buffers of one solve (two flat buffers, so a call unboxes two
+arrays: :mod:`ccik._kernels.drivers.solve_flat`), runs the kernel on one target or on a
+batch (:mod:`ccik._kernels.drivers.solve_batch`, the same compiled per-target solve),
+and builds the frozen results from the kernel's outputs, whose measures are named once,
+in :data:`MEASURES`.
+
+:class:`ccik.Solver`, :func:`ccik.solve`, :func:`ccik.solve_batch`, tracking,
+redundancy resolution and :func:`ccik.solve_all` use this interface only; nothing else
+touches the kernel's buffers. An engine keeps one solve's buffers, so it serves one
+thread at a time.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ccik._jit import announce_compilation
+from ccik._kernels.drivers import solve_flat as _flat
+from ccik._kernels.drivers.solve_batch import Outputs, Problem, solve_parallel, solve_serial
+from ccik._kernels.solve import params as _layout
+from ccik._kernels.solve.workspace import workspace_size
+from ccik._validation import RIGID_TOLERANCE, int_option, segment_array, transforms
+from ccik.errors import InputTypeError, InvalidOptionError, ShapeError
+from ccik.robot import Robot
+from ccik.solvers.methods import Method
+from ccik.solvers.options import TASKS, SolveOptions
+from ccik.solvers.result import (
+    COIL_ANGLE,
+    BatchHistory,
+    BatchResult,
+    IKResult,
+    Step,
+    frozen,
+    hits_mapping,
+)
+from ccik.solvers.status import Status
+from ccik.solvers.targets import as_targets
+
+MEASURES = ("error", "length_error", "position_error", "rotation_error")
+"""The result measures in the kernel's order (a row of ``Outputs.measures``; the flat
+buffer's measures add the largest bending angle |kappa_i l_i| after them)."""
+_ERROR, _LENGTH, _POSITION, _ROTATION, _BENDING = range(5)
+
+START_GIVEN = _flat.START_GIVEN
+"""Start mode: from the start configuration set last (:meth:`Engine.set_start`)."""
+START_STRAIGHT = _flat.START_STRAIGHT
+"""Start mode: straight (zero curvatures and planes, the method's start lengths)."""
+START_WARM = _flat.START_WARM
+"""Start mode: from the previous answer (a path's warm start)."""
+
+ITEMS_PER_THREAD = 16
+"""Work items per thread of the parallel batch (load balancing)."""
+
+_STATUS = {int(s): s for s in Status}
+_IDENTITY = np.eye(4)
+_POINT_SHAPES = {"pose": ("", ""), "pointing": ("", ""), "position": (" or (3,)", " or (N, 3)")}
+
+
+def kernel_settings(robot: Robot, options: SolveOptions,
+                    method: Method) -> _layout.Settings:
+    """What the kernel is told about a solve: the method's id, the options and the
+    robot's facts (its length unit, whether it is limited, whether lengths are free) in
+    the ``PARAM_*`` layout, the convergence thresholds and the robot's limit arrays."""
+    method.check(robot)
+    p = np.zeros(_layout.N_PARAMS)
+    # the options
+    p[_layout.PARAM_MAX_ITER] = options.max_iter
+    p[_layout.PARAM_BETA] = options.beta
+    p[_layout.PARAM_RCOND] = options.rcond
+    p[_layout.PARAM_DAMPING] = options.dls.damping
+    p[_layout.PARAM_MAIN_TOL] = options.recorded_tols.index(options.tol)
+    p[_layout.PARAM_BEST] = float(options.best_iterate)
+    p[_layout.PARAM_CANONICAL] = float(options.canonical)
+    p[_layout.PARAM_LM_SEED] = options.lm.seed
+    p[_layout.PARAM_LM_PATIENCE] = options.lm.patience
+    p[_layout.PARAM_LM_BENDING_LIMIT] = options.lm.bending_limit
+    p[_layout.PARAM_LM_SCALE] = options.lm.scale
+    p[_layout.PARAM_LM_FLOOR] = options.lm.floor
+    p[_layout.PARAM_LM_RESTART_RANGE] = options.lm.restart_range
+    p[_layout.PARAM_LM_POLISH] = options.lm.polish
+    p[_layout.PARAM_TASK] = TASKS[options.task]
+    p[_layout.PARAM_WEIGHT_ROTATION] = options.rotation_weight
+    p[_layout.PARAM_WEIGHT_POSITION] = options.position_weight
+    # the problem: the robot's facts
+    p[_layout.PARAM_LENGTH_UNIT] = robot.length_unit
+    p[_layout.PARAM_LIMITED] = float(robot.has_limits)
+    p[_layout.PARAM_FREE_LENGTHS] = float(bool(robot.extensible.any()))
+    return _layout.Settings(method.kernel_id, p, options.thresholds(robot),
+                            *robot.kernel_limits)
+
+
+class Engine:
+    """The kernel's buffers, calls and results for one robot, method and options.
+
+    ``method`` is a registered :class:`~ccik.solvers.methods.Method`; ``options`` are
+    taken as given (their task set). Raises if the method cannot solve the robot.
+    """
+
+    def __init__(self, robot: Robot, method: Method, options: SolveOptions) -> None:
+        self.robot = robot
+        self.method = method
+        self.options = options
+        self.settings = kernel_settings(robot, options, method)
+        self.n = n = robot.n_segments
+        self.start_lengths = (options.vvl.length_ratio if method.uses_virtual_lengths
+                              else 1.0) * robot.lengths
+        """Lengths (n,) every straight start takes: ``vvl.length_ratio * L`` for methods
+        with virtual lengths, else L."""
+        self.tols = options.recorded_tols
+        self.position_tol, self.rotation_tol = options.success_tolerances(robot)
+        self._point = options.task == "position"
+        self._compiled = False
+        self._hit_maps: dict[tuple[int, ...], tuple[Mapping[float, int | None],
+                                                     Mapping[float, int | None]]] = {}
+        method_id, params, thresholds, seg, matrix, bounds, gram = self.settings
+        T = thresholds.shape[0]
+        K = matrix.shape[0]
+        th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, sl, ws = _flat.flat_offsets(n, T, K)
+        f = np.zeros(ws + workspace_size(method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]),
+                                         K))
+        for at, part in ((0, params), (th, thresholds), (sg, seg), (mx, matrix),
+                         (bd, bounds), (gr, gram), (ln, robot.lengths),
+                         (sl, self.start_lengths)):
+            f[at:at + part.size] = part.ravel()
+        f[ck] = RIGID_TOLERANCE
+        i = np.zeros(_flat.I_HITS + 2 * T, dtype=np.int64)
+        i[_flat.I_METHOD], i[_flat.I_N], i[_flat.I_T], i[_flat.I_K] = method_id, n, T, K
+        self._fbuf, self._ibuf = f, i
+        self._target = f[tg:st].reshape(4, 4)
+        self._start = f[st:xo]
+        self._x = f[xo:ms]
+        self._measures = f[ms:ms + 5]
+        self._hits = i[_flat.I_HITS:]
+        self._T = T
+        self.set_start(None, None)
+
+    # -- one target: the flat buffers --------------------------------------------------
+
+    def one_target(self, target: ArrayLike) -> np.ndarray:
+        """``target`` checked as one target of the task: a (4, 4) float array."""
+        TD = as_targets(target, "target", self.options.task, 2)
+        if TD.shape != (4, 4):
+            extra = " or (3,)" if self._point else ""
+            raise ShapeError(f"target must have shape (4, 4){extra}; got shape {TD.shape} "
+                             f"(use solve_batch for several targets)")
+        return TD
+
+    def put_target(self, target: ArrayLike) -> None:
+        """Copy one target into the buffer (a point (3,) for the position task)."""
+        if isinstance(target, np.ndarray) and target.dtype == np.float64:
+            if target.shape == (4, 4):
+                self._target[...] = target
+                return
+            if target.shape == (3,) and self._point:
+                self._target[...] = _IDENTITY
+                self._target[:3, 3] = target
+                return
+        self._target[...] = self.one_target(target)
+
+    def set_start(self, kappa0: ArrayLike | None, phi0: ArrayLike | None) -> None:
+        """The start of :data:`START_GIVEN`: ``kappa0``, ``phi0`` (n,) [1/length, rad]
+        (None: zeros), at the method's start lengths; checked."""
+        n = self.n
+        for name, value, col in (("kappa0", kappa0, 0), ("phi0", phi0, n)):
+            if value is None:
+                self._start[col:col + n] = 0.0
+                continue
+            arr = segment_array(value, name, n)
+            if arr.shape != (n,):
+                raise ShapeError(f"{name} must have shape ({n},); got shape {arr.shape}")
+            self._start[col:col + n] = arr
+        self._start[2 * n:] = self.start_lengths
+
+    def start(self) -> np.ndarray:
+        """A copy of the start configuration (3n,) of :data:`START_GIVEN`."""
+        return self._start.copy()
+
+    def remember(self, x: ArrayLike) -> None:
+        """Make the configuration ``x`` (3n,) the answer :data:`START_WARM` starts from."""
+        self._x[:] = x
+
+    def run(self, mode: int) -> int:
+        """Solve the target in the buffer from the start mode ``mode``
+        (:data:`START_GIVEN`, :data:`START_STRAIGHT`, :data:`START_WARM`); returns the
+        status code. A target that is not a rigid transform raises, saying why."""
+        ibuf = self._ibuf
+        ibuf[_flat.I_START] = mode
+        if not self._compiled:
+            announce_compilation(_flat.solve_flat, "the IK solver")
+            self._compiled = True
+        _flat.solve_flat(self._fbuf, ibuf)
+        code: int = ibuf.item(_flat.I_STATUS)
+        if code == _flat.NOT_RIGID:
+            transforms(self._target.copy(), "target")  # raises, saying what is wrong
+            raise ShapeError("target must be a finite rigid transform")  # pragma: no cover
+        return code
+
+    def solve_from(self, kappa: np.ndarray, phi: np.ndarray) -> IKResult:
+        """The target in the buffer solved from ``kappa``, ``phi`` (n,), unchecked."""
+        n = self.n
+        self._start[:n] = kappa
+        self._start[n:2 * n] = phi
+        self._start[2 * n:] = self.start_lengths
+        return self.result(self.run(START_GIVEN))
+
+    def answer(self) -> np.ndarray:
+        """A read-only copy of the last answer ``[kappa, phi, lengths]`` (3n,)."""
+        x = self._x.copy()
+        x.setflags(write=False)
+        return x
+
+    def step(self, code: int) -> Step:
+        """The lean :class:`~ccik.solvers.result.Step` of the last run (status ``code``)."""
+        x = self.answer()
+        n = self.n
+        m = self._measures.tolist()
+        return Step(x[:n], x[n:2 * n], x[2 * n:], code == Status.CONVERGED,
+                    self._ibuf.item(_flat.I_ITERATIONS), m[_POSITION], m[_ROTATION])
+
+    def result(self, code: int) -> IKResult:
+        """The frozen :class:`ccik.IKResult` of the last run (status ``code``)."""
+        x = self.answer()
+        n = self.n
+        kappa, phi, lengths = x[:n], x[n:2 * n], x[2 * n:]
+        error, length_error, position_error, rotation_error, bending = self._measures.tolist()
+        first_hit, pose_first_hit = self._hit_mappings()
+        routing = self.robot.routing
+        actuators = None
+        if routing is not None:
+            actuators = routing.lengths(kappa, phi, lengths)
+            actuators.flags.writeable = False
+        return IKResult.trusted({
+            "method": self.method.name, "kappa": kappa, "phi": phi, "lengths": lengths,
+            "success": code == Status.CONVERGED, "status": _STATUS[code],
+            "iterations": self._ibuf.item(_flat.I_ITERATIONS), "error": error,
+            "length_error": length_error, "position_error": position_error,
+            "rotation_error": rotation_error, "criterion": self.options.criterion,
+            "tol": self.options.tol, "position_tol": self.position_tol,
+            "rotation_tol": self.rotation_tol,
+            "first_hit": first_hit, "pose_first_hit": pose_first_hit,
+            "max_bending": bending, "coiled": bending > COIL_ANGLE, "history": None,
+            "actuators": actuators})
+
+    def _hit_mappings(self) -> tuple[Mapping[float, int | None], Mapping[float, int | None]]:
+        """The read-only first-hit mappings ``(first_hit, pose_first_hit)`` of the buffer,
+        shared between results (they are immutable; a control loop meets few distinct
+        rows)."""
+        key = tuple(self._hits.tolist())
+        found = self._hit_maps.get(key)
+        if found is None:
+            if len(self._hit_maps) > 4096:
+                self._hit_maps.clear()
+            T = self._T
+            found = self._hit_maps[key] = (hits_mapping(self.tols, list(key[:T])),
+                                           hits_mapping(self.tols, list(key[T:])))
+        return found
+
+    # -- many targets ------------------------------------------------------------------
+
+    def targets(self, targets: ArrayLike) -> np.ndarray:
+        """``targets`` checked as N targets of the task: (N, 4, 4) float."""
+        TD = as_targets(targets, "targets", self.options.task, 3)
+        if TD.ndim != 3:
+            raise ShapeError(f"targets must have shape (N, 4, 4)"
+                             f"{_POINT_SHAPES[self.options.task][1]}; got shape {TD.shape}")
+        return TD
+
+    def starts(self, n_targets: int, kappa0: ArrayLike | None,
+               phi0: ArrayLike | None) -> np.ndarray:
+        """Start configurations (N, 3n) from ``kappa0``, ``phi0`` ((n,) shared or (N, n);
+        None: zeros), at the method's start lengths; checked."""
+        n = self.n
+        x0 = np.zeros((n_targets, 3 * n))
+        for name, value, col in (("kappa0", kappa0, 0), ("phi0", phi0, n)):
+            if value is None:
+                continue
+            arr = segment_array(value, name, n)
+            if arr.shape not in ((n,), (n_targets, n)):
+                raise ShapeError(f"{name} must have shape ({n},) or ({n_targets}, {n}); "
+                                 f"got shape {arr.shape}")
+            x0[:, col:col + n] = arr
+        x0[:, 2 * n:] = self.start_lengths
+        return x0
+
+    def outputs(self, n_targets: int, history: bool = False) -> Outputs:
+        """Empty kernel outputs for ``n_targets`` targets."""
+        n, T = self.n, self._T
+        N = n_targets
+        return Outputs(np.empty((N, 3 * n)), np.empty((N, T), dtype=np.int64),
+                       np.empty((N, T), dtype=np.int64),
+                       np.empty((N, self.options.max_iter + 1, 3 * n + 1)) if history
+                       else np.empty((1, 0, 3 * n + 1)),
+                       np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64),
+                       np.empty((N, len(MEASURES))))
+
+    def solve_batch(self, TD: np.ndarray, kappa0: ArrayLike | None, phi0: ArrayLike | None,
+                    history: bool, threads: int | None) -> BatchResult:
+        """Solve every target of ``TD`` (:meth:`targets`) on numba's threads (at most
+        ``threads``; one target on the calling thread); the batch result."""
+        if threads is not None:
+            threads = int_option(threads, "threads", low=1)
+        if not isinstance(history, bool | np.bool_):
+            raise InputTypeError(f"history must be True or False; got {history!r}")
+        N = TD.shape[0]
+        if history:
+            _check_history_memory(N, self.options.max_iter, self.n)
+        problem = Problem(self.robot.lengths, np.ascontiguousarray(TD),
+                          self.starts(N, kappa0, phi0))
+        out = self.outputs(N, bool(history))
+        if N == 1:
+            announce_compilation(solve_serial, "the IK solver")
+            solve_serial(problem, self.settings, out)
+        elif N > 1:
+            announce_compilation(solve_parallel, "the parallel IK solver")
+            previous = numba.get_num_threads()
+            limit = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+            use = previous if threads is None else min(threads, limit)
+            numba.set_num_threads(use)
+            try:
+                solve_parallel(problem, self.settings, out, min(N, use * ITEMS_PER_THREAD))
+            finally:
+                numba.set_num_threads(previous)
+        return self.batch_result(out, bool(history))
+
+    def rows(self, n_targets: int) -> ResultRows:
+        """An empty batch of ``n_targets`` rows filled one by one (a path's answers)."""
+        return ResultRows(self, self.outputs(n_targets))
+
+    def batch_result(self, out: Outputs, history: bool = False) -> BatchResult:
+        """The frozen :class:`ccik.BatchResult` of the kernel's outputs ``out``."""
+        n = self.n
+        x = out.x
+        kappa, phi, lengths = x[:, :n], x[:, n:2 * n], x[:, 2 * n:]
+        max_bending = np.abs(kappa * lengths).max(axis=1) if len(x) else np.empty(0)
+        batch_history = None
+        if history:
+            h = out.history
+            batch_history = BatchHistory(frozen(h[:, :, :n]), frozen(h[:, :, n:2 * n]),
+                                         frozen(h[:, :, 2 * n:3 * n]), frozen(h[:, :, 3 * n]))
+        measures = {name: frozen(out.measures[:, k].copy()) for k, name in enumerate(MEASURES)}
+        opts = self.options
+        routing = self.robot.routing
+        return BatchResult(
+            method=self.method.name, criterion=opts.criterion, tol=opts.tol,
+            tols=self.tols, position_tol=self.position_tol, rotation_tol=self.rotation_tol,
+            kappa=frozen(kappa), phi=frozen(phi), lengths=frozen(lengths),
+            success=frozen(out.status == Status.CONVERGED), status=frozen(out.status),
+            iterations=frozen(out.iterations), **measures, max_bending=frozen(max_bending),
+            coiled=frozen(max_bending > COIL_ANGLE), first_hit=frozen(out.first_hit),
+            pose_first_hit=frozen(out.pose_first_hit), history=batch_history,
+            actuators=None if routing is None
+            else frozen(routing.lengths(kappa, phi, lengths)))
+
+
+class ResultRows:
+    """Rows of a batch result filled one at a time: from the engine's last run
+    (:meth:`take`) or from a result (:meth:`put`); :meth:`result` freezes them."""
+
+    def __init__(self, engine: Engine, out: Outputs) -> None:
+        self._engine = engine
+        self._out = out
+
+    @property
+    def x(self) -> np.ndarray:
+        """The configurations (N, 3n) filled so far (read-only view)."""
+        view: np.ndarray = self._out.x.view()
+        view.flags.writeable = False
+        return view
+
+    def take(self, k: int, code: int) -> None:
+        """Row k from the engine's last run (status ``code``), without building a result."""
+        e, out, T = self._engine, self._out, self._engine._T
+        out.x[k] = e._x
+        out.first_hit[k] = e._hits[:T]
+        out.pose_first_hit[k] = e._hits[T:2 * T]
+        out.status[k] = code
+        out.iterations[k] = e._ibuf[_flat.I_ITERATIONS]
+        out.measures[k] = e._measures[:len(MEASURES)]
+
+    def put(self, k: int, result: IKResult) -> None:
+        """Row k from ``result``."""
+        out, n = self._out, self._engine.n
+        out.x[k, :n] = result.kappa
+        out.x[k, n:2 * n] = result.phi
+        out.x[k, 2 * n:] = result.lengths
+        tols = self._engine.tols
+        out.first_hit[k] = [-1 if (h := result.first_hit[t]) is None else h for t in tols]
+        out.pose_first_hit[k] = [-1 if (h := result.pose_first_hit[t]) is None else h
+                                 for t in tols]
+        out.status[k] = int(result.status)
+        out.iterations[k] = result.iterations
+        out.measures[k] = [getattr(result, name) for name in MEASURES]
+
+    def result(self) -> BatchResult:
+        """The frozen batch result of the rows."""
+        return self._engine.batch_result(self._out)
+
+
+def _check_history_memory(N: int, max_iter: int, n: int) -> None:
+    """Refuse a history larger than the machine's memory, saying how large it would be."""
+    need = 8 * N * (max_iter + 1) * (3 * n + 1)
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - not POSIX
+        return
+    if need > total:
+        raise InvalidOptionError(
+            f"history=True for {N:,} target(s) of {n} segment(s) with max_iter {max_iter:,} "
+            f"needs {need / 2**30:,.1f} GiB (8 bytes x targets x (max_iter + 1) x (3n + 1)); "
+            f"this machine has {total / 2**30:,.1f} GiB. Lower max_iter, solve fewer targets "
+            f"at a time, or drop history")
