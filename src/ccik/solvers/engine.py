@@ -60,7 +60,13 @@ START_WARM = _flat.START_WARM
 ITEMS_PER_THREAD = 16
 """Work items per thread of the parallel batch (load balancing)."""
 
+# looked up once: a control loop's every tick passes here
+_solve_flat = _flat.solve_flat
+_I_START, _I_STATUS, _NOT_RIGID = _flat.I_START, _flat.I_STATUS, _flat.NOT_RIGID
+_FLOAT64 = np.dtype(np.float64)
 _STATUS = {int(s): s for s in Status}
+CONVERGED = int(Status.CONVERGED)
+"""The status code of a success, as a plain int (cheaper to compare than the enum)."""
 _IDENTITY = np.eye(4)
 _POINT_SHAPES = {"pose": ("", ""), "pointing": ("", ""), "position": (" or (3,)", " or (N, 3)")}
 
@@ -156,7 +162,7 @@ class Engine:
 
     def put_target(self, target: ArrayLike) -> None:
         """Copy one target into the buffer (a point (3,) for the position task)."""
-        if isinstance(target, np.ndarray) and target.dtype == np.float64:
+        if isinstance(target, np.ndarray) and target.dtype is _FLOAT64:
             if target.shape == (4, 4):
                 self._target[...] = target
                 return
@@ -193,13 +199,13 @@ class Engine:
         (:data:`START_GIVEN`, :data:`START_STRAIGHT`, :data:`START_WARM`); returns the
         status code. A target that is not a rigid transform raises, saying why."""
         ibuf = self._ibuf
-        ibuf[_flat.I_START] = mode
+        ibuf[_I_START] = mode
         if not self._compiled:
-            announce_compilation(_flat.solve_flat, "the IK solver")
+            announce_compilation(_solve_flat, "the IK solver")
             self._compiled = True
-        _flat.solve_flat(self._fbuf, ibuf)
-        code: int = ibuf.item(_flat.I_STATUS)
-        if code == _flat.NOT_RIGID:
+        _solve_flat(self._fbuf, ibuf)
+        code: int = ibuf.item(_I_STATUS)
+        if code == _NOT_RIGID:
             transforms(self._target.copy(), "target")  # raises, saying what is wrong
             raise ShapeError("target must be a finite rigid transform")  # pragma: no cover
         return code
@@ -220,10 +226,11 @@ class Engine:
 
     def step(self, code: int) -> Step:
         """The lean :class:`~ccik.solvers.result.Step` of the last run (status ``code``)."""
-        x = self.answer()
+        x = self._x.copy()  # as answer(), inlined: a control loop's every tick
+        x.setflags(write=False)
         n = self.n
         m = self._measures.tolist()
-        return Step(x[:n], x[n:2 * n], x[2 * n:], code == Status.CONVERGED,
+        return Step(x[:n], x[n:2 * n], x[2 * n:], code == CONVERGED,
                     self._ibuf.item(_flat.I_ITERATIONS), m[_POSITION], m[_ROTATION])
 
     def result(self, code: int) -> IKResult:
@@ -240,7 +247,7 @@ class Engine:
             actuators.flags.writeable = False
         return IKResult.trusted({
             "method": self.method.name, "kappa": kappa, "phi": phi, "lengths": lengths,
-            "success": code == Status.CONVERGED, "status": _STATUS[code],
+            "success": code == CONVERGED, "status": _STATUS[code],
             "iterations": self._ibuf.item(_flat.I_ITERATIONS), "error": error,
             "length_error": length_error, "position_error": position_error,
             "rotation_error": rotation_error, "criterion": self.options.criterion,

@@ -16,13 +16,12 @@ from numpy.typing import ArrayLike
 from ccik._validation import int_option
 from ccik.errors import InputTypeError
 from ccik.robot import Robot
-from ccik.solvers.engine import START_GIVEN, START_STRAIGHT, START_WARM, Engine
+from ccik.solvers.engine import CONVERGED, START_GIVEN, START_STRAIGHT, START_WARM, Engine
 from ccik.solvers.methods import DEFAULT_METHOD, get_method
 from ccik.solvers.options import DEFAULT_OPTIONS, SolveOptions, Task
 from ccik.solvers.redundancy import Secondary, check_secondary, resolve, resolve_batch
 from ccik.solvers.result import BatchResult, IKResult, Step
 from ccik.solvers.solutions import distinct_solutions
-from ccik.solvers.status import Status
 from ccik.solvers.tracking import TrackResult, track
 
 
@@ -125,7 +124,7 @@ class Solver:
         engine.put_target(target)
         code = engine.run(START_WARM if self._has_answer else START_GIVEN)
         self._has_answer = True
-        if self._secondary is not None and code == Status.CONVERGED:
+        if self._secondary is not None and code == CONVERGED:
             resolve(engine, self._secondary, engine.result(code))
         return engine.step(code)
 
