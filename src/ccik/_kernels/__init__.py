@@ -11,8 +11,9 @@ Folders, bottom up (each imports only those before it):
 - ``linalg/``: Householder QR, the one-sided Jacobi SVD, the damped least-squares step;
 - ``geometry/``: SO(3)/SE(3) series and maps, the CC segment, the chain's frames and
   Jacobian, the canonical form, the rigidity check;
-- ``solve/``: one IK solve: the loop (``loop.py``), the methods' steps, tasks,
-  convergence, limits, restarts, lm's polish, the settings layout and the workspace;
+- ``solve/``: one IK solve: the loop (``loop.py``), the methods' steps, lm's rule and
+  a map of its parts (``lm.py``), tasks, convergence, limits, restarts, lm's polish,
+  the settings layout and the workspace;
 - ``drivers/``: entries for Python: one target through flat buffers, batches over
   threads, batched FK/Jacobian and SE(3).
 
@@ -33,6 +34,7 @@ from ccik._kernels.solve import (
     convergence,
     counter_rng,
     limits,
+    lm,
     loop,
     methods,
     params,
@@ -44,7 +46,7 @@ from ccik._kernels.solve import (
 )
 
 KERNEL_MODULES = [canonical, chain, convergence, counter_rng, damped, householder, jacobi_svd,
-                  kinematics_batch, limits, loop, methods, params, pointers, polish, restarts,
+                  kinematics_batch, limits, lm, loop, methods, params, pointers, polish, restarts,
                   rigid_check, se3, se3_batch, segment, series, solve_batch, solve_flat,
                   steps, tasks, workspace]
 

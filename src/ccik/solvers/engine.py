@@ -130,21 +130,21 @@ class Engine:
         method_id, params, thresholds, seg, matrix, bounds, gram = self.settings
         T = thresholds.shape[0]
         K = matrix.shape[0]
-        th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, sl, ws = _flat.flat_offsets(n, T, K)
-        f = np.zeros(ws + workspace_size(method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]),
-                                         K))
-        for at, part in ((0, params), (th, thresholds), (sg, seg), (mx, matrix),
-                         (bd, bounds), (gr, gram), (ln, robot.lengths),
-                         (sl, self.start_lengths)):
-            f[at:at + part.size] = part.ravel()
-        f[ck] = RIGID_TOLERANCE
+        at = _flat.layout(n, T, K)
+        f = np.zeros(at.workspace + workspace_size(
+            method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]), K))
+        for start, part in ((0, params), (at.thresholds, thresholds), (at.segments, seg),
+                            (at.matrix, matrix), (at.bounds, bounds), (at.gram, gram),
+                            (at.lengths, robot.lengths), (at.straight, self.start_lengths)):
+            f[start:start + part.size] = part.ravel()
+        f[at.check] = RIGID_TOLERANCE
         i = np.zeros(_flat.I_HITS + 2 * T, dtype=np.int64)
         i[_flat.I_METHOD], i[_flat.I_N], i[_flat.I_T], i[_flat.I_K] = method_id, n, T, K
         self._fbuf, self._ibuf = f, i
-        self._target = f[tg:st].reshape(4, 4)
-        self._start = f[st:xo]
-        self._x = f[xo:ms]
-        self._measures = f[ms:ms + 5]
+        self._target = f[at.target:at.target + 16].reshape(4, 4)
+        self._start = f[at.start:at.start + 3 * n]
+        self._x = f[at.x:at.x + 3 * n]
+        self._measures = f[at.measures:at.measures + len(MEASURES) + 1]
         self._hits = i[_flat.I_HITS:]
         self._T = T
         self.set_start(None, None)

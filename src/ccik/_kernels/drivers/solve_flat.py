@@ -21,6 +21,8 @@ copy in Python). A target that is not a finite rigid transform within the tolera
 :data:`NOT_RIGID`, and the caller explains it.
 """
 
+from collections import namedtuple
+
 from numba import njit
 
 from ccik._kernels.geometry.rigid_check import rigid_deviation
@@ -67,6 +69,17 @@ def flat_offsets(n, T, K):
     straight = check + 5
     return (thresholds, segments, matrix, bounds, gram, lengths, target, start, x,
             measures, check, straight, straight + n)
+
+
+FlatLayout = namedtuple("FlatLayout", "thresholds segments matrix bounds gram lengths target "
+                                      "start x measures check straight workspace")
+"""The float buffer's offsets by name (:func:`layout`); params start at 0."""
+
+
+def layout(n, T, K):
+    """The :class:`FlatLayout` of :func:`flat_offsets` (for the Python side, which fills
+    the buffer by name)."""
+    return FlatLayout(*flat_offsets(n, T, K))
 
 
 @njit(cache=True)

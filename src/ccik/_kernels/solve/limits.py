@@ -143,15 +143,22 @@ def reset_actuator_set(active):
 
 
 @njit(cache=True)
-def hold_actuators(J, x, dy, n, m, matrix, bounds, active, c, q, disp, cache):
+def hold_actuators(J, x, dy, limits, scratch, cache):
     """Active set of the actuator limits: for every displacement on one of its bounds
     whose linearised change ``c . dy`` points outward, project its gradient ``c`` out
     of the Jacobian (``J <- J (I - q q^T)``, ``q`` the gradient orthonormalised against
     the frozen variables and the constraints already held), so the recomputed step
-    moves along that bound; returns whether one was newly held. ``disp`` holds the
-    displacements of ``x`` (as :func:`enforce_limits` leaves them), ``cache`` its
-    frames' cache; ``active`` (K,) (1.0: held) and ``q`` (K, 3n) persist over one iteration (reset
-    by :func:`reset_actuator_set`)."""
+    ``dy`` (m,) moves along that bound; returns whether one was newly held. ``limits``:
+    the :class:`LimitArrays`; of ``scratch`` (a
+    :class:`ccik._kernels.solve.workspace.LimitScratch`), ``disp`` holds the
+    displacements of ``x`` (as :func:`enforce_limits` leaves them), ``active`` (K,)
+    (1.0: held) and ``q`` (K, 3n) persist over one iteration (reset by
+    :func:`reset_actuator_set`), ``c`` (3n,) is scratch; ``cache`` is the frames' cache
+    of ``x``."""
+    matrix, bounds = limits.matrix, limits.bounds
+    active, c, q, disp = scratch.active, scratch.c, scratch.q, scratch.disp
+    n = x.shape[0] // 3
+    m = dy.shape[0]
     changed = False
     for k in range(matrix.shape[0]):
         if active[k] != 0.0:
@@ -349,15 +356,14 @@ def _within(x, n, L, seg, matrix, bounds, z, disp):
 
 
 @njit(cache=True, inline="always")
-def enforce_limits(x, anchor, n, L, seg, matrix, bounds, z, disp, slack, reach, limits,
-                   scratch):
-    """Move ``x`` (3n,) within every limit; ``anchor`` is a configuration within them
-    (the previous iterate). ``seg``, ``matrix``, ``bounds`` are the fields of
-    ``limits``, ``z`` (3n,), ``reach`` (n + 1,) and ``scratch`` (three (3n,)) scratch.
-    Returns whether an actuator displacement is on a bound (``disp`` (K,) then holds
-    the displacements of the final ``x`` on or near a bound, read by
-    :func:`hold_actuators`). Inlined into the solver's loop: its common path takes no
-    tuple apart.
+def enforce_limits(x, anchor, L, limits, scratch):
+    """Move ``x`` (3n,) within every limit (:class:`LimitArrays`); ``anchor`` is a
+    configuration within them (the previous iterate); ``L`` (n,) the nominal lengths.
+    ``scratch`` is a :class:`ccik._kernels.solve.workspace.LimitScratch`: ``z`` (3n,),
+    ``reach`` (n + 1,), ``za``, ``zt``, ``xt`` (3n,) scratch, ``disp``, ``slack`` (K,).
+    Returns whether an actuator displacement is on a bound (``disp`` then holds the
+    displacements of the final ``x`` on or near a bound, read by
+    :func:`hold_actuators`). Inlined into the solver's loop.
 
     ``slack`` (K,) saves evaluating displacements far from their bounds: it holds how
     far each is known to stay inside its on-bound band (<= 0: unknown or on its bound;
@@ -367,10 +373,15 @@ def enforce_limits(x, anchor, n, L, seg, matrix, bounds, z, disp, slack, reach, 
     ``SEG_ACT_W |dw_s| + SEG_ACT_L |dl_s|``, with
     ``|dw_s| <= |d theta_s| + |theta_s| |d phi_s|`` (:func:`movement_reach`); while that
     stays below its slack it is not evaluated."""
+    n = L.shape[0]
+    seg = limits.segments
     clamp_segments(x, n, seg)
+    matrix = limits.matrix
     K = matrix.shape[0]
     if K == 0:
         return False
+    bounds = limits.bounds
+    z, disp, slack, reach = scratch.z, scratch.disp, scratch.slack, scratch.reach
     movement_reach(x, anchor, n, seg, reach)
     known = 0  # z holds the segments below this one
     on_bound = False
@@ -387,18 +398,20 @@ def enforce_limits(x, anchor, n, L, seg, matrix, bounds, z, disp, slack, reach, 
         disp[k] = d
         if d < bounds[k, ACT_LO] or d > bounds[k, ACT_HI]:
             to_z_segments(x, n, L, z, known, n)
-            return restore_limits(x, anchor, n, L, limits, z, disp, slack, scratch)
+            return restore_limits(x, anchor, L, limits, scratch)
         slack[k] = _band_distance(d, bounds, k)
         on_bound = on_bound or slack[k] <= 0.0
     return on_bound
 
 
 @njit(cache=True)
-def restore_limits(x, anchor, n, L, limits, z, disp, slack, scratch):
-    """:func:`enforce_limits` for an ``x`` outside an actuator limit (``z`` its z):
-    project, else pull back towards ``anchor``."""
+def restore_limits(x, anchor, L, limits, scratch):
+    """:func:`enforce_limits` for an ``x`` outside an actuator limit (``scratch.z`` its
+    z): project, else pull back towards ``anchor``."""
+    n = L.shape[0]
     seg, matrix, bounds, gram = limits
-    za, zt, xt = scratch
+    z, za, zt, xt, disp, slack = (scratch.z, scratch.za, scratch.zt, scratch.xt,
+                                  scratch.disp, scratch.slack)
     actuators_within(z, matrix, bounds, ACT_LO, ACT_HI, disp)
     if _project(z, n, L, seg, matrix, bounds, gram, disp):
         # Inside the tightened limits: x, z's configuration, is inside the limits, as
@@ -437,14 +450,21 @@ def restore_limits(x, anchor, n, L, limits, z, disp, slack, scratch):
 
 
 @njit(cache=True)
-def enforce_limits_afresh(x, anchor, n, L, seg, matrix, bounds, z, disp, slack, reach,
-                          limits, scratch):
-    """:func:`enforce_limits` with every displacement evaluated: for a start, a restart
-    or a return to an earlier iterate, where ``anchor`` is not the last iterate."""
+def enforce_limits_afresh(x, anchor, L, limits, scratch):
+    """:func:`enforce_limits` with every displacement evaluated: for a return to an
+    earlier iterate, where ``anchor`` is not the last iterate."""
+    slack = scratch.slack
     for k in range(slack.shape[0]):
         slack[k] = -1.0
-    return enforce_limits(x, anchor, n, L, seg, matrix, bounds, z, disp, slack, reach,
-                          limits, scratch)
+    return enforce_limits(x, anchor, L, limits, scratch)
+
+
+@njit(cache=True)
+def enforce_limits_from_straight(x, L, limits, scratch):
+    """:func:`enforce_limits_afresh` anchored at the straight robot
+    (:func:`straight_anchor`, in ``scratch.anchor``): for a start or a restart."""
+    straight_anchor(x, L.shape[0], L, scratch.anchor)
+    return enforce_limits_afresh(x, scratch.anchor, L, limits, scratch)
 
 
 @njit(cache=True, inline="always")

@@ -4,8 +4,9 @@ Configuration ``x = [kappa (n), phi (n), l (n)]``. Each iteration evaluates the
 frames at ``x``, the error twist ``V_D = log(T_D T_e^-1)`` and the convergence
 measures (:mod:`ccik._kernels.solve.convergence`), records the first iteration at which
 each tolerance is met, and, unless finished, takes one step of the method (the
-rule chosen by :func:`ccik._kernels.solve.steps.step_rule`, applied by ``advance``);
-lm restarts when its error stalls (:mod:`ccik._kernels.solve.restarts`). Iteration k means "after k
+rule chosen by :func:`ccik._kernels.solve.steps.step_rule`, computed by ``take_step``
+and applied by ``advance``); lm (:mod:`ccik._kernels.solve.lm`) restarts when its error
+stalls (:mod:`ccik._kernels.solve.restarts`). Iteration k means "after k
 steps"; at most ``max_iter`` steps are taken, a restart counting as one.
 
 Units: the loop works in lengths divided by the robot's length unit ``u``
@@ -38,6 +39,7 @@ returned configuration.
 """
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -48,16 +50,17 @@ from ccik._kernels.geometry.se3 import error_twist
 from ccik._kernels.solve.convergence import distance_to_success, record_hits, succeeds, tip_measures
 from ccik._kernels.solve.limits import (
     SEG_FREE,
+    LimitArrays,
     bending_coordinates,
     descent_direction,
     enforce_limits,
     enforce_limits_afresh,
+    enforce_limits_from_straight,
     freeze_blocked,
     hold_actuators,
     reset_actuator_set,
-    straight_anchor,
 )
-from ccik._kernels.solve.methods import restarts_on_stall, varies_lengths
+from ccik._kernels.solve.methods import restarts_on_stall
 from ccik._kernels.solve.params import (
     PARAM_BEST,
     PARAM_CANONICAL,
@@ -67,30 +70,23 @@ from ccik._kernels.solve.params import (
     PARAM_LM_POLISH,
     PARAM_MAIN_TOL,
     PARAM_MAX_ITER,
-    PARAM_RCOND,
 )
-from ccik._kernels.solve.polish import (
-    POLISH_ACTIVE,
-    POLISH_DAMPING2,
-    judge_step,
-    newton_step,
-    reset_polish,
-    start_polish,
-)
+from ccik._kernels.solve.polish import POLISH_ACTIVE, newton_step, reset_polish, returns_to_earlier
 from ccik._kernels.solve.restarts import reset_stall, restart, stalled
-from ccik._kernels.solve.steps import (
-    advance,
-    augmented_pinv_step,
-    step_rule,
-    tall_step,
-    wide_step,
-)
+from ccik._kernels.solve.steps import advance, step_rule, take_step
 from ccik._kernels.solve.tasks import task_jacobian, task_measures, task_settings
 from ccik._kernels.solve.workspace import carve_workspace
 
 STATUS_CONVERGED = 0
 STATUS_MAX_ITERATIONS = 1
 STATUS_NON_FINITE = 2
+
+Run = namedtuple("Run", "u max_iter main keep_best canonical limited free task polish_from")
+"""The options of one run, read once from ``params`` (:func:`run_options`): the length
+unit, the iteration budget, the main tolerance's index, whether to keep the closest
+iterate and to return the canonical form, limits, free lengths, the
+:class:`ccik._kernels.solve.tasks.TaskSettings`, and the iteration at which lm's polish
+starts (-1: never)."""
 
 
 @njit(cache=True)
@@ -107,141 +103,135 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     ``scratch`` holds the solve's workspace (:func:`ccik._kernels.solve.workspace.carve_workspace`;
     at least :func:`~ccik._kernels.solve.workspace.workspace_size` long).
     """
-    method, params, thresholds, seg, act_matrix, act_bounds, act_gram = settings
-    limits = (seg, act_matrix, act_bounds, act_gram)
-    n = L.shape[0]
-    u = params[PARAM_LENGTH_UNIT]
-    max_iter = int(params[PARAM_MAX_ITER])
-    main = int(params[PARAM_MAIN_TOL])
-    keep_best = params[PARAM_BEST] != 0.0
-    limited = params[PARAM_LIMITED] != 0.0
-    free = params[PARAM_FREE_LENGTHS] != 0.0
-    task, w_rot, w_pos, tasked = task_settings(params)
-    vvl = varies_lengths(method)
-    workspace, _ = carve_workspace(method, n, free, act_matrix.shape[0], scratch)
-    frames, pose, jac, step, st, lim = workspace
-    Rs, ps, cache, Rseg, pseg = frames
-    RD, pD, M3, V = pose
-    J, local, glob = jac
-    ws6, wsv, tall, aug = step
-    Qt, Wt, norms_t, Ut, s_t, Vt_t = tall
-    Ja, Qa, Wa, norms_a, Ua, s_a, Vt_a, rhs_a, dx_a = aug
-    Ln, xn, x_new, x_best, x_keep, dy, dl, d, best, stall, pol = st
-    polish_steps = int(params[PARAM_LM_POLISH])
-    polish_from = max_iter - polish_steps
-    polishes = (keep_best and restarts_on_stall(method, params) and polish_steps > 0
-                and polish_from >= polish_steps)
-    z, za, zt, xt, anchor, disp, slack, reach, c_act, q_act, held = lim
-    lim_scratch = (za, zt, xt)
-    on_bound = False  # an actuator displacement of xn is on one of its bounds
-    m = dy.shape[0]  # unknowns per step: 2n, or 3n with free lengths
-    wide = m >= 6
-    enter_units(L, target, x0, u, Ln, xn, RD, pD)
-    reset_records(first_hit, pose_first_hit, history, stall, best)
-    reset_polish(pol)
-    if limited:  # a start outside the limits is moved inside
-        straight_anchor(xn, n, Ln, anchor)
-        on_bound = enforce_limits_afresh(xn, anchor, n, Ln, seg, act_matrix,
-                                                 act_bounds, z, disp, slack, reach, limits,
-                                                 lim_scratch)
+    method, params, thresholds = settings.method, settings.params, settings.thresholds
+    limits = LimitArrays(settings.segments, settings.matrix, settings.bounds, settings.gram)
+    seg = limits.segments  # taken out once: it has a reference count (see the workspace)
+    run = run_options(method, params)
+    ws, _ = carve_workspace(method, L.shape[0], run.free, limits.matrix.shape[0], scratch)
+    st = ws.state
+    enter_units(L, target, x0, run.u, st, ws.pose)
+    reset_records(first_hit, pose_first_hit, history, st)
+    on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
     status = STATUS_MAX_ITERATIONS
     it = 0
     while True:
-        chain_frames(xn, n, Rs, ps, cache, Rseg, pseg)
-        error_twist(RD, pD, Rs[n], ps[n], M3, V)
-        if tasked:
-            err, pos, rot = task_measures(task, w_rot, w_pos, RD, pD, Rs[n], ps, n, V)
-        else:
-            err, pos, rot = tip_measures(V, pD, ps, n)
-        pos = pos * u
-        lerr = length_error(Ln, xn, d, seg, free) * u
+        err, pos, rot = measure(st.x, run, ws.frames, ws.pose)
+        lerr = length_error(st, seg, run.free) * run.u
         if history.shape[0] > 0:
-            record_iterate(history, it, xn, n, u, err)
+            record_iterate(history, it, st.x, run.u, err)
         done = record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
-        if keep_best:
-            track_closest(thresholds, main, err, pos, rot, lerr, xn, best, x_best, tasked, u)
-        if done or it >= max_iter:
+        if run.keep_best:
+            track_closest(run, thresholds, (err, pos, rot, lerr), st)
+        if done or it >= run.max_iter:
             break
-        polishing = pol[POLISH_ACTIVE] != 0.0
-        jumped = False
-        if polishes and not polishing and it >= polish_from:
-            start_polish(pol, params, x_best, best[1], xn, x_keep)
-            jumped = True
-        elif polishing and not judge_step(pol, params, err, xn, x_keep):
-            jumped = True
-        if jumped:  # xn is an earlier iterate: its actuator displacements afresh
-            if limited:
-                on_bound = enforce_limits_afresh(xn, xn, n, Ln, seg, act_matrix,
-                                                         act_bounds, z, disp, slack, reach,
-                                                         limits, lim_scratch)
+        if returns_to_earlier(st.polish, params, run.polish_from, it, err, st):
+            # x is an earlier iterate: its actuator displacements afresh
+            on_bound = run.limited and enforce_limits_afresh(st.x, st.x, st.L, limits, ws.lim)
             it += 1
             continue
-        if not polishing and restarts_on_stall(method, params) and stalled(stall, err, params):
-            restart(stall, xn, n, Ln, params, seg)
-            if limited:
-                straight_anchor(xn, n, Ln, anchor)
-                on_bound = enforce_limits_afresh(xn, anchor, n, Ln, seg, act_matrix,
-                                                         act_bounds, z, disp, slack, reach,
-                                                         limits, lim_scratch)
+        polishing = st.polish[POLISH_ACTIVE] != 0.0
+        if not polishing and restarts_on_stall(method, params) and stalled(st.stall, err, params):
+            restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
+            on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
             it += 1
             continue
-        chain_jacobian(xn, n, Rs, ps, cache, J.shape[1], J, local, glob)
-        if tasked:
-            task_jacobian(task, w_rot, w_pos, Rs[n], ps[n], J, J.shape[1])
-        if free:
-            bending_coordinates(J, xn, n)
-            fix_lengths(J, n, seg)
-        damped, damping = step_rule(method, params, err)
-        if polishing:
-            damping = math.sqrt(pol[POLISH_DAMPING2])
-        rcond = params[PARAM_RCOND]
-        if on_bound:  # hold the bounds the steepest descent J^T V pushes against
-            reset_actuator_set(held)
-            descent_direction(J, V, m, dy)
-            hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds, held, c_act, q_act, disp,
-                           cache)
-        while True:  # once, or again without variables blocked by a limit
-            if polishing and not free:  # Newton steps (the frames are overwritten)
-                newton_step(pol, xn, n, tasked, task, w_rot, w_pos, RD, pD, frames, M3, V,
-                            jac, dy)
-                break
-            if wide:
-                wide_step(vvl, damped, J, m, n, V, d, damping, rcond, ws6, wsv, dy, dl)
-            elif vvl:
-                augmented_pinv_step(J, n, V, d, rcond, Ja, Qa, Wa, norms_a, Ua, s_a, Vt_a,
-                                    rhs_a, dx_a, dy, dl)
+        jacobian_at(st.x, run, ws.frames, ws.jac, seg)
+        if polishing and not run.free:  # Newton steps (the frames are overwritten)
+            newton_step(st.polish, st.x, run.task, ws.pose, ws.frames, ws.jac, ws.polish, st.dy)
+        else:
+            rule = step_rule(method, params, err, polishing, st.polish)
+            if run.limited:
+                step_within_limits(rule, on_bound, ws, limits)
             else:
-                tall_step(damped, J, m, V, damping, rcond, Qt, Wt, norms_t, Ut, s_t, Vt_t, dy)
-            if not limited:
-                break
-            blocked = freeze_blocked(J, xn, dy, n, m, seg)
-            if on_bound and hold_actuators(J, xn, dy, n, m, act_matrix, act_bounds, held,
-                                           c_act, q_act, disp, cache):
-                blocked = True
-            if not blocked:
-                break
-        if not advance(method, params, xn, x_new, dy, dl, Ln):
+                take_step(rule, ws.jac.J, ws.pose.V, st.d, ws.step, st.dy, st.dl)
+        if not advance(method, params, st.x, st.x_new, st.dy, st.dl, st.L):
             status = STATUS_NON_FINITE
             break
-        if limited:
-            on_bound = enforce_limits(x_new, xn, n, Ln, seg, act_matrix, act_bounds,
-                                              z, disp, slack, reach, limits, lim_scratch)
-        for j in range(3 * n):
-            xn[j] = x_new[j]
+        if run.limited:
+            on_bound = enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
+        for j in range(st.x.shape[0]):
+            st.x[j] = st.x_new[j]
         it += 1
-    success, err, pos, rot, lerr = finish(params, thresholds, u, err, pos, rot, lerr, xn,
-                                          x_best, x_new, best, Rs, ps, cache, Rseg, pseg, RD,
-                                          pD, M3, V)
-    leave_units(xn, n, u, x)
+    success, err, pos, rot, lerr = finish(run, thresholds, (err, pos, rot, lerr), st,
+                                          ws.frames, ws.pose)
+    leave_units(st.x, run.u, x)
     if success:
         status = STATUS_CONVERGED
     return status, it, err, lerr, pos, rot
 
 
+@njit(cache=True, inline="always")
+def run_options(method, params):
+    """The :class:`Run` of ``method`` with the options ``params``."""
+    max_iter = int(params[PARAM_MAX_ITER])
+    keep_best = params[PARAM_BEST] != 0.0
+    polish_steps = int(params[PARAM_LM_POLISH])
+    polish_from = max_iter - polish_steps
+    polishes = (keep_best and restarts_on_stall(method, params) and polish_steps > 0
+                and polish_from >= polish_steps)
+    return Run(params[PARAM_LENGTH_UNIT], max_iter, int(params[PARAM_MAIN_TOL]), keep_best,
+               params[PARAM_CANONICAL] != 0.0, params[PARAM_LIMITED] != 0.0,
+               params[PARAM_FREE_LENGTHS] != 0.0, task_settings(params),
+               polish_from if polishes else -1)
+
+
+@njit(cache=True, inline="always")
+def measure(x, run, frames, pose):
+    """The frames at ``x`` and its error twist (or task residual) in ``pose.V``; returns
+    ``(e_V, position error, rotation error)``, the position error in the caller's units."""
+    n = x.shape[0] // 3
+    Rs, ps = frames.Rs, frames.ps
+    chain_frames(x, n, Rs, ps, frames.cache, frames.Rseg, frames.pseg)
+    error_twist(pose.RD, pose.pD, Rs[n], ps[n], pose.M3, pose.V)
+    if run.task.tasked:
+        err, pos, rot = task_measures(run.task, pose, Rs[n], ps, n)
+    else:
+        err, pos, rot = tip_measures(pose.V, pose.pD, ps, n)
+    return err, pos * run.u, rot
+
+
+@njit(cache=True, inline="always")
+def jacobian_at(x, run, frames, jac, seg):
+    """The Jacobian of the task at ``x`` (frames evaluated) into ``jac.J``; with free
+    lengths in bending angles, inextensible segments' length columns zero."""
+    n = x.shape[0] // 3
+    J = jac.J
+    Rs, ps = frames.Rs, frames.ps
+    chain_jacobian(x, n, Rs, ps, frames.cache, J.shape[1], J, jac.local, jac.glob)
+    task = run.task
+    if task.tasked:
+        task_jacobian(task.kind, task.w_rot, task.w_pos, Rs[n], ps[n], J, J.shape[1])
+    if run.free:
+        bending_coordinates(J, x, n)
+        fix_lengths(J, n, seg)
+
+
+@njit(cache=True, inline="always")
+def step_within_limits(rule, on_bound, ws, limits):
+    """The step ``dy`` (and ``dl``) of ``rule`` (:func:`ccik._kernels.solve.steps.take_step`),
+    again without the variables and actuator displacements a limit blocks (active sets,
+    :mod:`ccik._kernels.solve.limits`) until none is newly blocked."""
+    st, J, V, lim, cache = ws.state, ws.jac.J, ws.pose.V, ws.lim, ws.frames.cache
+    n, m = st.L.shape[0], st.dy.shape[0]
+    if on_bound:  # hold the bounds the steepest descent J^T V pushes against
+        reset_actuator_set(lim.active)
+        descent_direction(J, V, m, st.dy)
+        hold_actuators(J, st.x, st.dy, limits, lim, cache)
+    while True:  # once, or again without variables blocked by a limit
+        take_step(rule, J, V, st.d, ws.step, st.dy, st.dl)
+        blocked = freeze_blocked(J, st.x, st.dy, n, m, limits.segments)
+        if on_bound and hold_actuators(J, st.x, st.dy, limits, lim, cache):
+            blocked = True
+        if not blocked:
+            break
+
+
 @njit(cache=True)
-def enter_units(L, target, x0, u, Ln, xn, RD, pD):
-    """The problem in kernel units: ``Ln = L / u``, ``xn`` from ``x0``, the target."""
+def enter_units(L, target, x0, u, state, pose):
+    """The problem in kernel units: ``state.L = L / u``, ``state.x`` from ``x0``, the
+    target into ``pose``."""
     n = L.shape[0]
+    Ln, xn, RD, pD = state.L, state.x, pose.RD, pose.pD
     for i in range(n):
         Ln[i] = L[i] / u
         xn[i] = x0[i] * u
@@ -254,8 +244,9 @@ def enter_units(L, target, x0, u, Ln, xn, RD, pD):
 
 
 @njit(cache=True)
-def leave_units(xn, n, u, x):
+def leave_units(xn, u, x):
     """``x`` in the caller's units from the kernel's ``xn``."""
+    n = xn.shape[0] // 3
     for i in range(n):
         x[i] = xn[i] / u
         x[n + i] = xn[n + i]
@@ -263,21 +254,23 @@ def leave_units(xn, n, u, x):
 
 
 @njit(cache=True)
-def reset_records(first_hit, pose_first_hit, history, stall, best):
+def reset_records(first_hit, pose_first_hit, history, state):
     for k in range(first_hit.shape[0]):
         first_hit[k] = -1
         pose_first_hit[k] = -1
     for i in range(history.shape[0]):
         for j in range(history.shape[1]):
             history[i, j] = np.nan
-    reset_stall(stall)
-    best[0] = math.inf
+    reset_stall(state.stall)
+    state.best[0] = math.inf
+    reset_polish(state.polish)
 
 
-@njit(cache=True)
-def length_error(Ln, xn, d, seg, free):
+@njit(cache=True, inline="always")
+def length_error(state, seg, free):
     """``max |L - l|`` over the inextensible segments, in kernel units; leaves
-    ``d = L - l`` (0 for extensible segments, whose lengths are unknowns)."""
+    ``state.d = L - l`` (0 for extensible segments, whose lengths are unknowns)."""
+    Ln, xn, d = state.L, state.x, state.d
     n = Ln.shape[0]
     lerr = 0.0
     for i in range(n):
@@ -297,7 +290,8 @@ def fix_lengths(J, n, seg):
 
 
 @njit(cache=True)
-def record_iterate(history, it, xn, n, u, err):
+def record_iterate(history, it, xn, u, err):
+    n = xn.shape[0] // 3
     for i in range(n):
         history[it, i] = xn[i] / u
         history[it, n + i] = xn[n + i]
@@ -306,62 +300,56 @@ def record_iterate(history, it, xn, n, u, err):
 
 
 @njit(cache=True)
-def closeness(thresholds, main, err, pos, rot, lerr, tasked, u):
-    """How far an iterate is from success: ``max measure / bound`` (main tolerance) for
-    the plain pose; for other tasks and weights the task's own measure, the weighted
-    residual (with the length error in kernel units)."""
-    if tasked:
-        return math.hypot(err, lerr / u)
-    return distance_to_success(thresholds, main, err, pos, rot, lerr)
+def closeness(run, thresholds, measures):
+    """How far an iterate of ``measures = (e_V, position, rotation, lengths)`` is from
+    success: ``max measure / bound`` (main tolerance) for the plain pose; for other
+    tasks and weights the task's own measure, the weighted residual (with the length
+    error in kernel units)."""
+    err, pos, rot, lerr = measures
+    if run.task.tasked:
+        return math.hypot(err, lerr / run.u)
+    return distance_to_success(thresholds, run.main, err, pos, rot, lerr)
 
 
-@njit(cache=True)
-def track_closest(thresholds, main, err, pos, rot, lerr, xn, best, x_best, tasked, u):
-    """Keep the iterate closest to success (:func:`closeness`) in ``x_best`` and its
-    record ``best`` = [closeness, e_V, position, rotation, lengths]."""
-    dist = closeness(thresholds, main, err, pos, rot, lerr, tasked, u)
+@njit(cache=True, inline="always")
+def track_closest(run, thresholds, measures, state):
+    """Keep the iterate ``state.x`` closest to success (:func:`closeness`) in
+    ``state.x_best`` and its record ``state.best`` = [closeness, e_V, position,
+    rotation, lengths]."""
+    dist = closeness(run, thresholds, measures)
+    best = state.best
     if dist < best[0]:
         best[0] = dist
-        best[1] = err
-        best[2] = pos
-        best[3] = rot
-        best[4] = lerr
+        best[1], best[2], best[3], best[4] = measures
+        xn, x_best = state.x, state.x_best
         for j in range(xn.shape[0]):
             x_best[j] = xn[j]
 
 
 @njit(cache=True)
-def finish(params, thresholds, u, err, pos, rot, lerr, xn, x_best, x_raw, best, Rs, ps, cache,
-           Rseg, pseg, RD, pD, M3, V):
-    """Choose the returned configuration in ``xn`` (the last iterate, else the closest
-    one; canonical form); returns ``(success, its measures)``. ``x_raw`` is scratch."""
+def finish(run, thresholds, measures, state, frames, pose):
+    """Choose the returned configuration in ``state.x`` (the last iterate, else the
+    closest one; canonical form); returns ``(success, its measures)``. ``state.x_new``
+    is scratch; ``frames``, ``pose`` are overwritten."""
+    xn, x_best, x_raw, best = state.x, state.x_best, state.x_new, state.best
     n = xn.shape[0] // 3
-    main = int(params[PARAM_MAIN_TOL])
-    success = succeeds(thresholds, main, err, pos, rot, lerr)
-    tasked = task_settings(params)[3]
-    if (params[PARAM_BEST] != 0.0 and not success
-            and best[0] < closeness(thresholds, main, err, pos, rot, lerr, tasked, u)):
+    err, pos, rot, lerr = measures
+    success = succeeds(thresholds, run.main, err, pos, rot, lerr)
+    if run.keep_best and not success and best[0] < closeness(run, thresholds, measures):
         for j in range(3 * n):
             xn[j] = x_best[j]
         err, pos, rot, lerr = best[1], best[2], best[3], best[4]
-        success = succeeds(thresholds, main, err, pos, rot, lerr)
-    if params[PARAM_CANONICAL] != 0.0:
-        for j in range(3 * n):
-            x_raw[j] = xn[j]
-        if canonicalize(xn, n):
-            chain_frames(xn, n, Rs, ps, cache, Rseg, pseg)
-            error_twist(RD, pD, Rs[n], ps[n], M3, V)
-            task, w_rot, w_pos, _ = task_settings(params)
-            if tasked:
-                c_err, c_pos, c_rot = task_measures(task, w_rot, w_pos, RD, pD, Rs[n], ps,
-                                                    n, V)
-            else:
-                c_err, c_pos, c_rot = tip_measures(V, pD, ps, n)
-            c_pos = c_pos * u
-            c_success = succeeds(thresholds, main, c_err, c_pos, c_rot, lerr)
-            if success and not c_success:  # rounding of the same arcs: keep the raw form
-                for j in range(3 * n):
-                    xn[j] = x_raw[j]
-            else:
-                err, pos, rot, success = c_err, c_pos, c_rot, c_success
+        success = succeeds(thresholds, run.main, err, pos, rot, lerr)
+    if not run.canonical:
+        return success, err, pos, rot, lerr
+    for j in range(3 * n):
+        x_raw[j] = xn[j]
+    if canonicalize(xn, n):
+        c_err, c_pos, c_rot = measure(xn, run, frames, pose)
+        c_success = succeeds(thresholds, run.main, c_err, c_pos, c_rot, lerr)
+        if success and not c_success:  # rounding of the same arcs: keep the raw form
+            for j in range(3 * n):
+                xn[j] = x_raw[j]
+        else:
+            err, pos, rot, success = c_err, c_pos, c_rot, c_success
     return success, err, pos, rot, lerr

@@ -1,6 +1,6 @@
 """What the kernel is told about a solve: the method, the options array and the bounds.
 
-:class:`Settings` is built once per call by :meth:`ccik.SolveOptions.kernel_settings`
+:class:`Settings` is built once per call by :func:`ccik.solvers.engine.kernel_settings`
 and passed to every target's solve. ``params`` holds every numeric option at the
 ``PARAM_*`` index below (integers stored exactly as floats); ``thresholds`` is the
 (T, 4) table of :mod:`ccik._kernels.solve.convergence`; ``limits`` the robot's limits

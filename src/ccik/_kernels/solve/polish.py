@@ -15,13 +15,13 @@ does not either.
 
 import math
 
-import numpy as np
 from numba import njit
 
 from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
 from ccik._kernels.geometry.se3 import error_twist
 from ccik._kernels.solve.limits import descent_direction
-from ccik._kernels.solve.params import PARAM_LM_FLOOR, PARAM_LM_SCALE
+from ccik._kernels.solve.lm import lm_damping2
+from ccik._kernels.solve.params import PARAM_LM_FLOOR
 from ccik._kernels.solve.tasks import task_jacobian, task_measures
 
 # Layout of the polish record (4,).
@@ -45,8 +45,7 @@ def start_polish(pol, params, x_best, best_err, xn, x_keep):
         xn[j] = x_best[j]
         x_keep[j] = x_best[j]
     pol[POLISH_ACTIVE] = 1.0
-    pol[POLISH_DAMPING2] = (params[PARAM_LM_SCALE] * 0.5 * best_err * best_err
-                            + params[PARAM_LM_FLOOR])
+    pol[POLISH_DAMPING2] = lm_damping2(params, best_err)
     pol[POLISH_ERROR] = best_err
     pol[POLISH_UNDONE] = 1.0  # xn is the kept iterate: step from it
 
@@ -71,44 +70,62 @@ def judge_step(pol, params, err, xn, x_keep):
     return True
 
 
-@njit(cache=True)
-def _gradient(x, n, m, tasked, task, w_rot, w_pos, RD, pD, frames, M3, V, jac, out):
-    """``out = J^T V`` at ``x`` (minus the gradient of |V|^2 / 2), weighted residual and
-    task rows; ``frames``, ``jac`` are the chain's scratch (overwritten)."""
-    Rs, ps, cache, Rseg, pseg = frames
-    J, local, glob = jac
-    chain_frames(x, n, Rs, ps, cache, Rseg, pseg)
-    error_twist(RD, pD, Rs[n], ps[n], M3, V)
-    if tasked:
-        task_measures(task, w_rot, w_pos, RD, pD, Rs[n], ps, n, V)
-    chain_jacobian(x, n, Rs, ps, cache, m, J, local, glob)
-    if tasked:
-        task_jacobian(task, w_rot, w_pos, Rs[n], ps[n], J, m)
-    descent_direction(J, V, m, out)
+@njit(cache=True, inline="always")
+def returns_to_earlier(pol, params, polish_from, it, err, state):
+    """Whether iteration ``it`` (error ``err``) returns to an earlier iterate instead of
+    stepping: the polish starts (at ``polish_from``; < 0: never) from the closest
+    iterate, or undoes its last step (:func:`judge_step`). ``state``: the solve's
+    :class:`ccik._kernels.solve.workspace.State`."""
+    if pol[POLISH_ACTIVE] == 0.0:
+        if 0 <= polish_from <= it:
+            start_polish(pol, params, state.x_best, state.best[1], state.x, state.x_keep)
+            return True
+        return False
+    return not judge_step(pol, params, err, state.x, state.x_keep)
 
 
 @njit(cache=True)
-def newton_step(pol, xn, n, tasked, task, w_rot, w_pos, RD, pD, frames, M3, V, jac, dy):
+def _gradient(x, task, pose, frames, jac, out):
+    """``out = J^T V`` (m,) at ``x`` (minus the gradient of |V|^2 / 2), weighted residual
+    and task rows; ``frames``, ``jac`` are the chain's scratch (overwritten)."""
+    n = x.shape[0] // 3
+    m = out.shape[0]
+    Rs, ps = frames.Rs, frames.ps
+    J = jac.J
+    chain_frames(x, n, Rs, ps, frames.cache, frames.Rseg, frames.pseg)
+    error_twist(pose.RD, pose.pD, Rs[n], ps[n], pose.M3, pose.V)
+    if task.tasked:
+        task_measures(task, pose, Rs[n], ps, n)
+    chain_jacobian(x, n, Rs, ps, frames.cache, m, J, jac.local, jac.glob)
+    if task.tasked:
+        task_jacobian(task.kind, task.w_rot, task.w_pos, Rs[n], ps[n], J, m)
+    descent_direction(J, pose.V, m, out)
+
+
+@njit(cache=True)
+def newton_step(pol, x, task, pose, frames, jac, scratch, dy):
     """A damped Newton step ``dy = (H + lambda I)^-1 J^T V`` on ``(kappa, phi)`` (2n
     unknowns), ``H`` the Hessian of ``|V|^2 / 2`` by central differences of ``J^T V``
     (Gauss-Newton's ``J^T J`` misses the residual's curvature, which rules the
     convergence to a minimum of large residual); lambda (``POLISH_DAMPING2``) is raised
-    until ``H + lambda I`` is positive definite. Overwrites the frames and Jacobian."""
+    until ``H + lambda I`` is positive definite. ``task``: the
+    :class:`ccik._kernels.solve.tasks.TaskSettings`; ``pose``, ``frames``, ``jac``,
+    ``scratch``: the workspace's :class:`~ccik._kernels.solve.workspace.Pose`,
+    ``Frames``, ``Jac`` and ``PolishScratch`` (``g0, gp, gm`` (2n,), ``H, A`` (2n, 2n),
+    ``xt`` (3n,)). Overwrites the frames and Jacobian; allocates nothing."""
+    n = x.shape[0] // 3
     m = 2 * n
-    g0 = np.empty(m)
-    gp = np.empty(m)
-    gm = np.empty(m)
-    H = np.empty((m, m))
-    A = np.empty((m, m))
-    xt = xn.copy()
-    _gradient(xn, n, m, tasked, task, w_rot, w_pos, RD, pD, frames, M3, V, jac, g0)
+    g0, gp, gm, H, A, xt = scratch
+    for j in range(3 * n):
+        xt[j] = x[j]
+    _gradient(x, task, pose, frames, jac, g0)
     for j in range(m):
-        h = 1e-6 * max(1.0, abs(xn[j]))
-        xt[j] = xn[j] + h
-        _gradient(xt, n, m, tasked, task, w_rot, w_pos, RD, pD, frames, M3, V, jac, gp)
-        xt[j] = xn[j] - h
-        _gradient(xt, n, m, tasked, task, w_rot, w_pos, RD, pD, frames, M3, V, jac, gm)
-        xt[j] = xn[j]
+        h = 1e-6 * max(1.0, abs(x[j]))
+        xt[j] = x[j] + h
+        _gradient(xt, task, pose, frames, jac, gp)
+        xt[j] = x[j] - h
+        _gradient(xt, task, pose, frames, jac, gm)
+        xt[j] = x[j]
         for i in range(m):
             H[i, j] = -(gp[i] - gm[i]) / (2.0 * h)
     for _ in range(60):

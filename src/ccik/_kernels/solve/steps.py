@@ -44,13 +44,15 @@ DLS with lambda > 0 needs no rank decision: its step comes from the normal equat
 Tall Jacobians (n <= 2): a thin SVD of A (or of J_a for VVL) directly.
 
 :func:`step_rule` is the one place where a method's update rule is chosen (lm is
-DLS with ``lambda^2 = lm_scale e_V^2 / 2 + lm_floor``, recomputed every step);
-:func:`wide_step` and :func:`tall_step` compute it; :func:`advance` applies it:
+DLS with Sugihara's ``lambda^2 = lm_scale e_V^2 / 2 + lm_floor``, recomputed every step:
+:mod:`ccik._kernels.solve.lm`); :func:`take_step` computes it (:func:`wide_step`,
+:func:`tall_step` or :func:`augmented_pinv_step`); :func:`advance` applies it:
 ``x += beta dx`` for the paper's methods, full steps with every bending angle clamped
 to the bending limit for lm.
 """
 
 import math
+from collections import namedtuple
 
 from numba import njit
 
@@ -69,6 +71,7 @@ from ccik._kernels.linalg.jacobi_svd import (
     thin_svd,
     transpose_pinv_apply,
 )
+from ccik._kernels.solve.lm import clamp_bending, lm_damping
 from ccik._kernels.solve.methods import (
     METHOD_DLS,
     METHOD_LM,
@@ -76,17 +79,15 @@ from ccik._kernels.solve.methods import (
     full_steps,
     varies_lengths,
 )
-from ccik._kernels.solve.params import (
-    PARAM_BETA,
-    PARAM_DAMPING,
-    PARAM_FREE_LENGTHS,
-    PARAM_LM_BENDING_LIMIT,
-    PARAM_LM_FLOOR,
-    PARAM_LM_SCALE,
-)
+from ccik._kernels.solve.params import PARAM_BETA, PARAM_DAMPING, PARAM_FREE_LENGTHS, PARAM_RCOND
+from ccik._kernels.solve.polish import POLISH_DAMPING2
 
 # Certified condition-number bound below which the QR solution is used.
 QR_COND_LIMIT = 1e10
+
+StepRule = namedtuple("StepRule", "vvl damped damping rcond")
+"""How a method steps at an iterate (:func:`step_rule`): VVL's augmented step or not,
+damped or pseudo-inverse, ``lambda`` and NumPy's ``rcond``."""
 
 
 @njit(cache=True)
@@ -132,21 +133,38 @@ def dls_apply(Ut, s, Vt, r, m, rhs, damping, out):
             out[j] += coef * Vt[k, j]
 
 
-@njit(cache=True)
-def wide_step(method_is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, wsv,
-              dy, dl):
-    """Step of a method for a wide Jacobian (m = 2n >= 6); see the module doc.
+@njit(cache=True, inline="always")
+def take_step(rule, J, V, d, scratch, dy, dl):
+    """The step of ``rule`` (:class:`StepRule`) for the Jacobian ``J`` and residual ``V``:
+    ``dy`` (m,) and, for VVL, ``dl`` (n,) towards ``d = L - l`` (n,); ``scratch`` a
+    :class:`ccik._kernels.solve.workspace.StepScratch`. :func:`wide_step` for m >= 6,
+    else :func:`augmented_pinv_step` (VVL) or :func:`tall_step`."""
+    if dy.shape[0] >= 6:
+        wide_step(rule, J, V, d, scratch.wide, scratch.reduced, dy, dl)
+    elif rule.vvl:
+        augmented_pinv_step(rule, J, V, d, scratch.aug, dy, dl)
+    else:
+        tall_step(rule, J, V, scratch.tall, dy)
 
-    ``J`` (6, 2n or 3n) holds ``[A B]``. ``ws6`` is a tuple of scratch
-    ``(H (6, m), R, Rinv, Rh (6, 6), tau, w, z (6,), C6 (6, 1), W6 (6, 6), D (6, 12),
-    b (12,))``;
-    ``wsv`` (VVL only) is scratch for :func:`reduced_vvl_step`. Writes ``dy``
-    (m,) and, for VVL, ``dl`` (n,).
+
+@njit(cache=True)
+def wide_step(rule, J, V, d, wide, reduced, dy, dl):
+    """Step of ``rule`` for a wide Jacobian (m = 2n >= 6, or 3n with free lengths); see
+    the module doc.
+
+    ``J`` (6, 2n or 3n) holds ``[A B]``; ``d`` (n,). ``wide`` is the scratch
+    :class:`ccik._kernels.solve.workspace.Wide` ``(H (6, m), R, Rinv, Rh (6, 6), tau, w,
+    z (6,), C6 (6, 1), W6 (6, 6), D (6, 12), b (12,))``; ``reduced`` (VVL only) the
+    scratch of :func:`reduced_vvl_step`. Writes ``dy`` (m,) and, for VVL, ``dl`` (n,).
     Returns True if the certified QR solution was used.
     """
-    H, R, Rinv, Rh, tau, w, z, C6, W6, D, b = ws6
-    if use_damping:
-        damped_step(J, m, V, damping, H, R, tau, D, Rh, w, b, z, dy)
+    H, R, Rinv, Rh, tau, w, z, C6, W6, D, b = wide
+    m = dy.shape[0]
+    n = d.shape[0]
+    method_is_vvl = rule.vvl
+    rcond = rule.rcond
+    if rule.damped:
+        damped_step(J, m, V, rule.damping, H, R, tau, D, Rh, w, b, z, dy)
         return True
     qr_of_transpose(J, m, H, R, tau)
     inv_f = inverse_upper(R, Rinv)
@@ -200,7 +218,7 @@ def wide_step(method_is_vvl, use_damping, J, m, n, V, d, damping, rcond, ws6, ws
                              w)
         apply_q(H, tau, m, w, dy)
         return False
-    reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, w, dl)
+    reduced_vvl_step(J, V, d, rcond, R, reduced, w, dl)
     apply_q(H, tau, m, w, dy)
     return False
 
@@ -272,14 +290,17 @@ def sigma_max_g(S, C, n, xu, xl, y1, y2):
 
 
 @njit(cache=True)
-def reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, u, dl):
+def reduced_vvl_step(J, V, d, rcond, R, reduced, u, dl):
     """``[u; dl] = G^+ [V; d]`` for ``G = [[R^T, B], [0, I]]`` through the 6 x 6
-    reduced problem (see the module doc). ``u`` (6,) is in the basis of Q.
+    reduced problem (see the module doc); ``J`` (6, 3n) holds ``[A B]``, ``d`` (n,).
+    ``u`` (6,) is in the basis of Q.
 
-    ``wsv`` = ``(AC (6, 6+n), H2 (6, 6+n), R2, S, Sh, W6, G6 (6, 6), tau2, w0, wh,
-    t, y1, xu, c6 (6,), xl, y2 (n,))``.
+    ``reduced`` (:class:`ccik._kernels.solve.workspace.Reduced`) = ``(AC (6, 6+n),
+    H2 (6, 6+n), R2, S, Sh, W6, G6 (6, 6), tau2, w0, wh, t, y1, xu, c6 (6,), xl, y2 (n,))``.
     """
-    AC, H2, R2, S, Sh, W6, G6, tau2, w0, wh, t, y1, xu, c6, xl, y2 = wsv
+    AC, H2, R2, S, Sh, W6, G6, tau2, w0, wh, t, y1, xu, c6, xl, y2 = reduced
+    n = d.shape[0]
+    m = 2 * n
     C = J[:, m:]
     for i in range(6):
         for k in range(6):
@@ -340,9 +361,11 @@ def reduced_vvl_step(J, m, n, V, d, rcond, R, wsv, u, dl):
 
 
 @njit(cache=True)
-def augmented_pinv_step(J, n, V, d, rcond, Ja, Q, W, norms, U, s, Vt, rhs, dx, dy, dl):
+def augmented_pinv_step(rule, J, V, d, aug, dy, dl):
     """VVL step ``J_a^+ [V; d]`` from a thin SVD of ``J_a = [J_new; 0 I]`` (n <= 2);
-    ``Ja`` ... ``dx``: the parts of a :class:`ccik._kernels.solve.workspace.Augmented`."""
+    ``aug``: the scratch :class:`ccik._kernels.solve.workspace.Augmented`."""
+    Ja, Q, W, norms, U, s, Vt, rhs, dx = aug
+    n = d.shape[0]
     m = 2 * n
     pa = 6 + n
     ma = 3 * n
@@ -356,7 +379,7 @@ def augmented_pinv_step(J, n, V, d, rcond, Ja, Q, W, norms, U, s, Vt, rhs, dx, d
             Ja[6 + i, j] = 1.0 if j == m + i else 0.0
     set_identity(Q, Q.shape[0])
     ra = thin_svd(Ja, pa, ma, Q, W, norms, U, s, Vt)
-    pinv_apply(U, s, Vt, ra, pa, ma, rhs, cutoff(s, ra, rcond), dx)
+    pinv_apply(U, s, Vt, ra, pa, ma, rhs, cutoff(s, ra, rule.rcond), dx)
     for j in range(m):
         dy[j] = dx[j]
     for i in range(n):
@@ -364,36 +387,40 @@ def augmented_pinv_step(J, n, V, d, rcond, Ja, Q, W, norms, U, s, Vt, rhs, dx, d
 
 
 @njit(cache=True)
-def tall_step(use_damping, J, m, V, damping, rcond, Q, W, norms, U, s, Vt, dy):
+def tall_step(rule, J, V, tall, dy):
     """Step of the benchmark Jacobian, DLS or lm for a tall Jacobian (m = 2n < 6) from a
-    thin SVD of J; ``Q`` ... ``Vt``: the parts of a :class:`ccik._kernels.solve.workspace.Tall`.
+    thin SVD of J; ``tall``: the scratch :class:`ccik._kernels.solve.workspace.Tall`.
     (VVL's tall step is :func:`augmented_pinv_step`.)"""
+    Q, W, norms, U, s, Vt = tall
+    m = dy.shape[0]
     set_identity(Q, m)
     r = thin_svd(J, 6, m, Q, W, norms, U, s, Vt)
-    if use_damping:
-        dls_apply(U, s, Vt, r, m, V, damping, dy)
+    if rule.damped:
+        dls_apply(U, s, Vt, r, m, V, rule.damping, dy)
     else:
-        pinv_apply(U, s, Vt, r, 6, m, V, cutoff(s, r, rcond), dy)
+        pinv_apply(U, s, Vt, r, 6, m, V, cutoff(s, r, rule.rcond), dy)
 
 
 @njit(cache=True, inline="always")
-def step_rule(method, params, err):
-    """``(damped, lambda)``: how ``method`` steps at an iterate of error ``err``.
+def step_rule(method, params, err, polishing, pol):
+    """The :class:`StepRule` of ``method`` at an iterate of error ``err``.
 
     The one place where a method's update rule is chosen: the benchmark Jacobian
     and VVL take pseudo-inverse steps (VVL on ``J_a``, see ``varies_lengths``),
     DLS damped steps with its fixed lambda (pseudo-inverse ones at lambda = 0), lm
-    damped steps with ``lambda = sqrt(scale e_V^2 / 2 + floor)`` (Sugihara's rule:
-    strong far from a solution, vanishing near one). The loop then calls
-    :func:`wide_step` (2n >= 6), :func:`tall_step` or, for VVL,
-    :func:`augmented_pinv_step` with them.
+    damped steps with ``lambda = sqrt(scale e_V^2 / 2 + floor)`` (Sugihara's rule,
+    :func:`ccik._kernels.solve.lm.lm_damping`); while ``polishing``, lm's damping is the
+    polish record's (``pol``, :mod:`ccik._kernels.solve.polish`). The loop then calls
+    :func:`take_step` with it.
     """
     damping = params[PARAM_DAMPING]
     damped = method == METHOD_DLS and damping > 0.0
     if method == METHOD_LM:
         damped = True
-        damping = math.sqrt(params[PARAM_LM_SCALE] * 0.5 * err * err + params[PARAM_LM_FLOOR])
-    return damped, damping
+        damping = lm_damping(params, err)
+    if polishing:
+        damping = math.sqrt(pol[POLISH_DAMPING2])
+    return StepRule(varies_lengths(method), damped, damping, params[PARAM_RCOND])
 
 
 @njit(cache=True)
@@ -424,11 +451,5 @@ def advance(method, params, x, x_new, dy, dl, L):
         if not math.isfinite(x_new[m + i]) or not math.isfinite(x_new[i]):
             finite = False
     if bounds_bending(method):
-        bending_limit = params[PARAM_LM_BENDING_LIMIT]
-        for i in range(n):
-            limit = bending_limit / abs(x_new[m + i])
-            if x_new[i] > limit:
-                x_new[i] = limit
-            elif x_new[i] < -limit:
-                x_new[i] = -limit
+        clamp_bending(x_new, n, params)
     return finite

@@ -24,6 +24,7 @@ rotation angle (pose), the pointing angle (pointing) or 0 (position, no rotation
 """
 
 import math
+from collections import namedtuple
 
 from numba import njit
 
@@ -34,15 +35,19 @@ TASK_POSE = 0
 TASK_POSITION = 1
 TASK_POINTING = 2
 
+TaskSettings = namedtuple("TaskSettings", "kind w_rot w_pos tasked")
+"""The task of a solve (:func:`task_settings`): its ``TASK_*`` kind, the weights, and
+whether it rewrites the plain pose's residual and Jacobian at all."""
+
 
 @njit(cache=True, inline="always")
 def task_settings(params):
-    """``(task, w_rot, w_pos, tasked)``; ``tasked`` is False for the plain pose, whose
-    residual and Jacobian are used as computed."""
+    """The :class:`TaskSettings` ``(task, w_rot, w_pos, tasked)``; ``tasked`` is False for
+    the plain pose, whose residual and Jacobian are used as computed."""
     task = int(params[PARAM_TASK])
     w_rot = params[PARAM_WEIGHT_ROTATION]
     w_pos = params[PARAM_WEIGHT_POSITION]
-    return task, w_rot, w_pos, task != TASK_POSE or w_rot != 1.0 or w_pos != 1.0
+    return TaskSettings(task, w_rot, w_pos, task != TASK_POSE or w_rot != 1.0 or w_pos != 1.0)
 
 
 @njit(cache=True)
@@ -113,13 +118,16 @@ def task_jacobian(task, w_rot, w_pos, Re, pe, J, cols):
 
 
 @njit(cache=True)
-def task_measures(task, w_rot, w_pos, RD, pD, Re, ps, n, V):
-    """Turn the error twist in ``V`` into the weighted residual of ``task``; returns
+def task_measures(task, pose, Re, ps, n):
+    """Turn the error twist in ``pose.V`` into the weighted residual of ``task`` (a
+    :class:`TaskSettings`) for the target ``pose.RD``, ``pose.pD`` (a
+    :class:`ccik._kernels.solve.workspace.Pose`) and the tip ``Re``, ``ps[n]``; returns
     ``(e_V, position error, rotation error)``: the norm of the weighted residual and
     the task's own (unweighted) errors."""
-    task_residual(task, RD, pD, Re, ps[n], V)
-    _, pos, rot = tip_measures(V, pD, ps, n)
-    weigh_residual(w_rot, w_pos, V)
+    V = pose.V
+    task_residual(task.kind, pose.RD, pose.pD, Re, ps[n], V)
+    _, pos, rot = tip_measures(V, pose.pD, ps, n)
+    weigh_residual(task.w_rot, task.w_pos, V)
     acc = 0.0
     for i in range(6):
         acc += V[i] * V[i]

@@ -6,14 +6,25 @@ per target (one allocation, not fifty) and :class:`ccik.Solver` keeps one. Shape
 depend on n and on whether the method varies the lengths (VVL); parts a method does not
 use are allocated at size 1.
 
-The loop unpacks these named tuples once per target and passes plain arrays to its
-per-iteration helpers: taking an array out of a tuple costs a reference-count
-update, which numba does not always remove inside a long loop (measured: twice the
-time per iteration when the helpers took the tuples).
+The shapes are written once, in :func:`_carve`: :func:`carve_workspace` runs it over a
+buffer's address and :func:`workspace_size` over address 0 (views never touched), taking
+only the length used, so the two cannot disagree.
+
+The views carry no reference count (:mod:`ccik._kernels.pointers`), so taking one out
+of these named tuples costs no reference update, and the loop's helpers take the tuples.
+Two costs remain, both measured: an array *with* a reference count (the settings'
+arrays) taken out of a tuple inside the loop costs a reference update that numba does
+not always remove (twice the time per iteration, once); and a tuple of many arrays
+passed to a helper that is not inlined is copied at every call (helpers taking
+:class:`State` per iteration cost 9-25 % per iteration). So the loop takes the
+segment limits out once, and its per-iteration helpers that take tuples are
+``inline="always"``; helpers called once per target or off the hot path take tuples
+freely.
 """
 
 from collections import namedtuple
 
+import numpy as np
 from numba import njit
 
 from ccik._kernels.geometry.segment import N_CACHE
@@ -28,14 +39,18 @@ Pose = namedtuple("Pose", "RD pD M3 V")
 error twist ``V`` (6,)."""
 Jac = namedtuple("Jac", "J local glob")
 """The Jacobian ``J`` (6, 2n or 3n) and the scratch of :func:`chain_jacobian`."""
+Wide = namedtuple("Wide", "H R Rinv Rh tau w z C6 W6 D b")
+"""Scratch of :func:`ccik._kernels.solve.steps.wide_step` (m >= 6): ``H`` (6, m), ``R``,
+``Rinv``, ``Rh`` (6, 6), ``tau``, ``w``, ``z`` (6,), ``C6`` (6, 1), ``W6`` (6, 6), ``D``
+(6, 12), ``b`` (12,)."""
+Reduced = namedtuple("Reduced", "AC H2 R2 S Sh W6 G6 tau2 w0 wh t y1 xu c6 xl y2")
+"""Scratch of VVL's :func:`ccik._kernels.solve.steps.reduced_vvl_step` (m >= 6)."""
 Tall = namedtuple("Tall", "Q W norms U s Vt")
 """Scratch of the thin SVD of a tall ``A`` (6 x 2n, 2n < 6)."""
 Augmented = namedtuple("Augmented", "J Q W norms U s Vt rhs dx")
 """Scratch of the thin SVD of VVL's ``J_a`` when 2n < 6."""
-StepScratch = namedtuple("StepScratch", "ws6 wsv tall aug")
-"""Scratch of the steps (:mod:`ccik._kernels.solve.steps`): ``ws6``, ``wsv`` of
-:func:`~ccik._kernels.solve.steps.wide_step` (2n >= 6), ``tall``, ``aug`` of
-:func:`~ccik._kernels.solve.steps.tall_step` (2n < 6)."""
+StepScratch = namedtuple("StepScratch", "wide reduced tall aug")
+"""Scratch of the steps (:func:`ccik._kernels.solve.steps.take_step`)."""
 State = namedtuple("State", "L x x_new x_best x_keep dy dl d best stall polish")
 """Lengths ``L`` and iterate ``x`` in kernel units, the next iterate, the closest
 iterate to success and its record ``best`` = [distance, e_V, position, rotation,
@@ -47,7 +62,11 @@ LimitScratch = namedtuple("LimitScratch", "z za zt xt anchor disp slack reach c 
 ``disp`` (K,) of K actuator limits it leaves, their ``slack`` (K,), its ``reach``
 (n + 1,), and the scratch of :func:`ccik._kernels.solve.limits.hold_actuators`: ``c`` (3n,),
 ``q`` (K, 3n), ``active`` (K,)."""
-Workspace = namedtuple("Workspace", "frames pose jac step state lim")
+PolishScratch = namedtuple("PolishScratch", "g0 gp gm H A xt")
+"""Scratch of lm's Newton steps (:func:`ccik._kernels.solve.polish.newton_step`): the
+gradients ``g0``, ``gp``, ``gm`` (2n,), the Hessian ``H`` and its damped copy ``A``
+(2n, 2n), the displaced configuration ``xt`` (3n,)."""
+Workspace = namedtuple("Workspace", "frames pose jac step state lim polish")
 
 
 @njit(cache=True, inline="always")
@@ -72,11 +91,23 @@ def carve_workspace(method, n, free_lengths, n_actuators, buf):
     :mod:`ccik._kernels.pointers`); with ``free_lengths`` the step has 3n unknowns
     (extensible segments); ``n_actuators`` actuator limits. Returns ``(workspace,
     used)``, ``used`` the length taken."""
+    return _carve(method, n, free_lengths, n_actuators, address(buf))
+
+
+@njit(cache=True)
+def workspace_size(method, n, free_lengths, n_actuators):
+    """The length of the buffer :func:`carve_workspace` takes: :func:`_carve` at address 0
+    (its views are never touched)."""
+    return _carve(method, n, free_lengths, n_actuators, np.uint64(0))[1]
+
+
+@njit(cache=True, inline="always")
+def _carve(method, n, free_lengths, n_actuators, buf):
+    """The workspace's one table of shapes: its views at address ``buf``, and the length."""
     vvl = varies_lengths(method)
     m = 3 * n if (free_lengths and not vvl) else 2 * n
     K = n_actuators
     at = 0
-    buf = address(buf)  # the views below take the base address
     Rs, at = _cube(buf, at, n + 1, 3, 3)
     ps, at = _mat(buf, at, n + 1, 3)
     cache, at = _mat(buf, at, n, N_CACHE)
@@ -106,7 +137,7 @@ def carve_workspace(method, n, free_lengths, n_actuators, buf):
     W6, at = _mat(buf, at, 6, 6)
     D6, at = _mat(buf, at, 6, 12)
     b12, at = _vec(buf, at, 12)
-    ws6 = (H, R6, Rinv6, Rh6, tau6, w6, z6, C6, W6, D6, b12)
+    ws6 = Wide(H, R6, Rinv6, Rh6, tau6, w6, z6, C6, W6, D6, b12)
     v0, at = _mat(buf, at, 6, 6 + nv)
     v1, at = _mat(buf, at, 6, 6 + nv)
     v2, at = _mat(buf, at, 6, 6)
@@ -123,7 +154,7 @@ def carve_workspace(method, n, free_lengths, n_actuators, buf):
     v13, at = _vec(buf, at, 6)
     v14, at = _vec(buf, at, nv)
     v15, at = _vec(buf, at, nv)
-    wsv = (v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, v15)
+    wsv = Reduced(v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, v15)
     mt = 6 if wide else m
     tQ, at = _mat(buf, at, mt, mt)
     tW, at = _mat(buf, at, mt, 6)
@@ -169,29 +200,12 @@ def carve_workspace(method, n, free_lengths, n_actuators, buf):
     lq, at = _mat(buf, at, K, 3 * n)
     lactive, at = _vec(buf, at, K)
     lim = LimitScratch(lz, lza, lzt, lxt, lanchor, ldisp, lslack, lreach, lc, lq, lactive)
-    return Workspace(frames, pose, jac, StepScratch(ws6, wsv, tall, aug), state, lim), at
-
-
-@njit(cache=True, inline="always")
-def workspace_size(method, n, free_lengths, n_actuators):
-    """The length of the buffer :func:`carve_workspace` takes (its sizes, summed)."""
-    vvl = varies_lengths(method)
-    m = 3 * n if (free_lengths and not vvl) else 2 * n
-    K = n_actuators
-    wide = m >= 6
-    mw = m if wide else 6
-    nv = n if vvl else 1
-    mt = 6 if wide else m
-    pa = 6 + n if (vvl and not wide) else 1
-    ma = 3 * n if (vvl and not wide) else 1
-    ra = min(pa, ma)
-    frames = 9 * (n + 1) + 3 * (n + 1) + n * N_CACHE + 9 + 3
-    pose = 9 + 3 + 9 + 6
-    jac = 6 * (3 * n if vvl else m) + 18 + 6
-    ws6 = 6 * mw + 3 * 36 + 3 * 6 + 6 + 36 + 72 + 12
-    wsv = 2 * 6 * (6 + nv) + 5 * 36 + 7 * 6 + 2 * nv
-    tall = mt * mt + mt * 6 + 6 + mt * 6 + mt + mt * mt
-    aug = pa * ma + ra * ra + ra * max(pa, ma) + ra + ra * pa + ra + ra * ma + pa + ma
-    state = n + 4 * 3 * n + m + 2 * n + 5 + 3 + N_POLISH
-    lim = 5 * 3 * n + 2 * K + (n + 1) + 3 * n + K * 3 * n + K
-    return frames + pose + jac + ws6 + wsv + tall + aug + state + lim
+    pg0, at = _vec(buf, at, 2 * n)
+    pgp, at = _vec(buf, at, 2 * n)
+    pgm, at = _vec(buf, at, 2 * n)
+    pH, at = _mat(buf, at, 2 * n, 2 * n)
+    pA, at = _mat(buf, at, 2 * n, 2 * n)
+    pxt, at = _vec(buf, at, 3 * n)
+    polish = PolishScratch(pg0, pgp, pgm, pH, pA, pxt)
+    step = StepScratch(ws6, wsv, tall, aug)
+    return Workspace(frames, pose, jac, step, state, lim, polish), at
