@@ -70,6 +70,26 @@ def test_study_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture[str],
     assert not out.exists()
 
 
+@pytest.mark.parametrize(("args", "message"), [  # issue 26, item 2
+    (["--targets", "-5"], "--targets must be >= 1; got -5"),
+    (["--targets", "0"], "--targets must be >= 1; got 0"),
+    (["--scaling-targets", "-1"], "--scaling-targets must be >= 2"),
+    (["--scaling-targets", "0"], "--scaling-targets must be >= 2"),
+    (["--scaling-targets", str(10**12)], "--scaling-targets must be <= 10000000"),
+    (["--segments", "-3"], "--segments entry must be >= 1"),
+    (["--baseline-targets", "-1"], "--baseline-targets must be >= 1"),
+    (["--targets", "50", "--baseline-targets", "60"], "--baseline-targets must be <= 50"),
+    (["--seed", "-1"], "--seed must be >= 0"),
+    (["--out", "/nonexistent-dir/b.json"], "--out /nonexistent-dir/b.json: cannot write"),
+])
+def test_bench_bad_options(capsys: pytest.CaptureFixture[str], args: list[str],
+                           message: str) -> None:
+    assert main(["bench", *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert "Traceback" not in err
+
+
 def test_study_unknown_preset(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exc:
         main(["study", "--preset", "huge"])

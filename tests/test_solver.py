@@ -250,3 +250,82 @@ def test_secondary_objectives_are_checked() -> None:
         ccik.Solver(robot, secondary="least")  # type: ignore[arg-type]
     with pytest.raises(ccik.ShapeError):
         ccik.NearestTo([1.0, 2.0], [0.0])
+
+
+def test_the_largest_step_change_leaves_out_the_jump_from_the_start() -> None:
+    # a smooth path tracked from the straight start: the first answer is far from the
+    # start, the path's steps are small (issue 26, item 6)
+    robot = ccik.Robot(np.full(3, 0.2))
+    path, K, P = _smooth_path(robot, 50, 3)
+    tracked = ccik.Solver(robot).track(path)
+    assert tracked.success_rate == 1.0
+    w = bending_vectors(K, P, robot.lengths)
+    joint_step = np.linalg.norm(np.diff(w, axis=0), axis=2).max()
+    assert tracked.step_change[0] > 10 * joint_step  # the jump from straight
+    assert tracked.max_step_change == tracked.step_change[1:].max()
+    assert tracked.max_step_change <= 10 * joint_step
+    assert ccik.Solver(robot).track(path[:1]).max_step_change == 0.0
+
+
+def test_a_solver_called_from_a_second_thread_while_solving_refuses() -> None:
+    # issue 26, item 11: the second call raises instead of answering the other's target
+    import threading
+    from dataclasses import dataclass
+
+    inside, proceed = threading.Event(), threading.Event()
+
+    @dataclass(frozen=True)
+    class Pausing(ccik.LeastBending):
+        def reference(self, lengths: np.ndarray) -> np.ndarray:
+            inside.set()  # the first thread is inside a solve
+            assert proceed.wait(timeout=600)
+            return super().reference(lengths)
+
+    robot = ccik.Robot([1.0, 1.0, 1.0, 1.0])
+    solver = ccik.Solver(robot, secondary=Pausing(iterations=1))
+    T = robot.fk([0.5, 0.4, 0.3, 0.2], [0.1, 0.2, 0.3, 0.4])
+    results: list[ccik.IKResult] = []
+    first = threading.Thread(target=lambda: results.append(solver.solve(T)))
+    first.start()
+    assert inside.wait(timeout=600)
+    for call in (lambda: solver.solve(T), lambda: solver.step(T),
+                 lambda: solver.solve_batch(T[None]), solver.reset):
+        with pytest.raises(ccik.ConcurrentUseError, match="one solver per thread"):
+            call()
+    proceed.set()
+    first.join(timeout=600)
+    assert results
+    assert results[0].success
+    assert solver.step(T).success  # free again once the first call returned
+
+
+def test_threads_sharing_a_solver_never_get_another_threads_answer() -> None:
+    import threading
+
+    robot = ccik.Robot([1.0, 1.0, 1.0])
+    solver = ccik.Solver(robot)
+    rng = np.random.default_rng(3)
+    wrong: list[float] = []
+    refused = [0]
+
+    def work(seed: int) -> None:
+        local = np.random.default_rng(seed)
+        for _ in range(300):
+            kappa, phi = local.uniform(0.1, 1.2, 3), local.uniform(-3, 3, 3)
+            T = robot.fk(kappa, phi)
+            try:
+                step = solver.step(T)
+            except ccik.ConcurrentUseError:
+                refused[0] += 1
+                continue
+            if step.success:
+                tip = robot.fk(step.kappa, step.phi, step.lengths)[:3, 3]
+                if np.linalg.norm(tip - T[:3, 3]) > 1e-6:
+                    wrong.append(float(np.linalg.norm(tip - T[:3, 3])))
+
+    threads = [threading.Thread(target=work, args=(int(s),)) for s in rng.integers(0, 99, 4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=600)
+    assert wrong == []

@@ -129,3 +129,11 @@ def test_batch_shapes() -> None:
     empty = ccik.solve_batch(ROBOT, np.empty((0, 4, 4)), "jacobian")
     assert len(empty) == 0
     assert empty.kappa.shape == (0, 3)
+
+
+def test_a_point_for_a_pose_task_suggests_the_position_task() -> None:
+    robot = ccik.Robot([1.0, 1.0])  # issue 26, item 17
+    with pytest.raises(ccik.ShapeError, match='task="position"'):
+        ccik.solve(robot, [0.1, 0.2, 1.5])
+    with pytest.raises(ccik.ShapeError, match=r'\(N, 3\) alone .* task="position"'):
+        ccik.solve_batch(robot, np.zeros((5, 3)))

@@ -24,6 +24,7 @@ from ccik.actuators import Bellows, Tendons
 from ccik.errors import (
     CcikError,
     ClusterConnectionError,
+    ConcurrentUseError,
     InputTypeError,
     InvalidLengthError,
     InvalidOptionError,
@@ -56,6 +57,7 @@ __all__ = [
     "Bellows",
     "CcikError",
     "ClusterConnectionError",
+    "ConcurrentUseError",
     "DLSOptions",
     "IKHistory",
     "IKResult",

@@ -58,3 +58,8 @@ class ClusterConnectionError(StudyError, ConnectionError):
 
 class MissingExtraError(CcikError, ImportError):
     """An optional part of ccik needs a package that is not installed (its extra)."""
+
+
+class ConcurrentUseError(CcikError, RuntimeError):
+    """A :class:`ccik.Solver` was called from a second thread while it was solving (it
+    keeps one solve's buffers: one solver per thread)."""

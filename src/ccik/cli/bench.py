@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated
@@ -14,7 +15,10 @@ from rich.table import Table
 
 import ccik
 from ccik._console import wide_console
+from ccik._validation import int_option
 from ccik.bench import measure
+from ccik.errors import InvalidOptionError
+from ccik.study.protocol import MAX_SEGMENTS
 
 
 def bench(segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7),
@@ -38,6 +42,7 @@ def bench(segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7),
         cold: also time a cold numba cache and a warm start in fresh processes.
         out: write every figure to this JSON file.
     """
+    _check_options(segments, targets, baseline_targets, scaling_targets, seed, out)
     console = wide_console(110)
     names = methods or ccik.method_names()
     for name in names:
@@ -115,6 +120,31 @@ def bench(segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7),
     if out is not None:
         out.write_text(json.dumps(record, indent=2))
         console.print(f"figures written to {out}", markup=False)
+
+
+MAX_TARGETS = 10_000_000
+"""Largest batch of a timing (a batch of n = 7 takes about 1 kB per target)."""
+
+
+def _check_options(segments: tuple[int, ...], targets: int, baseline_targets: int,
+                   scaling_targets: int, seed: int, out: Path | None) -> None:
+    """Every numeric flag in its range and --out writable, before anything runs."""
+    if not segments:
+        raise InvalidOptionError("--segments needs at least one segment count")
+    for n in segments:
+        int_option(n, "--segments entry", low=1, high=MAX_SEGMENTS)
+    int_option(targets, "--targets", low=1, high=MAX_TARGETS)
+    int_option(baseline_targets, "--baseline-targets", low=1, high=targets,
+               why=" (the first targets of the kernel's batch, --targets)")
+    int_option(scaling_targets, "--scaling-targets", low=2, high=MAX_TARGETS,
+               why=" (about 1 kB of memory per target)")
+    int_option(seed, "--seed", low=0)
+    if out is not None:
+        parent = out.parent if str(out.parent) else Path(".")
+        if out.is_dir() or not parent.is_dir() or not os.access(parent, os.W_OK) or (
+                out.exists() and not os.access(out, os.W_OK)):
+            raise InvalidOptionError(f"--out {out}: cannot write a file there (its folder "
+                                     f"must exist and be writable)")
 
 
 def main(argv: Sequence[str], prog: str) -> int:

@@ -10,11 +10,13 @@ as every batch, so the answers are bitwise those of :func:`ccik.solve_batch`.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ccik._validation import int_option
-from ccik.errors import InputTypeError
+from ccik.errors import ConcurrentUseError, InputTypeError
 from ccik.robot import Robot
 from ccik.solvers.engine import CONVERGED, START_GIVEN, START_STRAIGHT, START_WARM, Engine
 from ccik.solvers.methods import DEFAULT_METHOD, get_method
@@ -40,8 +42,9 @@ class Solver:
         successful solve, or None.
 
     Everything is validated here, once; a bad robot, method, option or objective raises
-    a :class:`ccik.CCIKError` subclass. The solver keeps the buffers of one solve, so
-    it is not safe to share between threads (one solver per thread).
+    a :class:`ccik.CcikError` subclass. The solver keeps the buffers of one solve, so
+    it serves one thread at a time: a call while another thread's call is solving raises
+    :class:`ccik.ConcurrentUseError` (one solver per thread).
     """
 
     def __init__(self, robot: Robot, method: str = DEFAULT_METHOD,
@@ -57,6 +60,7 @@ class Solver:
         self._engine = Engine(robot, get_method(method), opts)
         self._secondary = check_secondary(secondary, robot)
         self._has_answer: bool = False
+        self._busy = threading.Lock()  # held while solving: a second thread is refused
 
     @property
     def robot(self) -> Robot:
@@ -95,13 +99,21 @@ class Solver:
               phi0: ArrayLike | None = None, *, history: bool = False) -> IKResult:
         """Solve one target from ``kappa0``, ``phi0`` (n,) [1/length, rad] (default
         straight); as :func:`ccik.solve`, whose arguments and result it shares."""
+        busy = self._enter()
+        try:
+            return self._solve(target, kappa0, phi0, history)
+        finally:
+            busy.release()
+
+    def _solve(self, target: ArrayLike, kappa0: ArrayLike | None, phi0: ArrayLike | None,
+               history: bool) -> IKResult:
         engine = self._engine
         if history is not False:
             if not isinstance(history, bool | np.bool_):
                 raise InputTypeError(f"history must be True or False; got {history!r}")
             if history:
-                return self.solve_batch(engine.one_target(target)[None], kappa0, phi0,
-                                        history=True)[0]
+                return self._solve_batch(engine.one_target(target)[None], kappa0, phi0,
+                                         True, None)[0]
         engine.put_target(target)
         if kappa0 is None and phi0 is None:
             mode = START_STRAIGHT
@@ -120,18 +132,28 @@ class Solver:
         lean :class:`Step` (what a controller needs, in microseconds; :meth:`solve` gives
         the full :class:`ccik.IKResult`). lm restarts only if the warm start stalls;
         :meth:`track` solves a path known in advance without branch jumps."""
-        engine = self._engine
-        engine.put_target(target)
-        code = engine.run(START_WARM if self._has_answer else START_GIVEN)
-        self._has_answer = True
-        if self._secondary is not None and code == CONVERGED:
-            resolve(engine, self._secondary, engine.result(code))
-        return engine.step(code)
+        busy = self._busy
+        if not busy.acquire(False):
+            raise ConcurrentUseError(_CONCURRENT)
+        try:
+            engine = self._engine
+            engine.put_target(target)
+            code = engine.run(START_WARM if self._has_answer else START_GIVEN)
+            self._has_answer = True
+            if self._secondary is not None and code == CONVERGED:
+                resolve(engine, self._secondary, engine.result(code))
+            return engine.step(code)
+        finally:
+            busy.release()
 
     def reset(self) -> None:
         """Forget the previous answer: the next :meth:`step` starts straight."""
-        self._has_answer = False
-        self._engine.set_start(None, None)
+        busy = self._enter()
+        try:
+            self._has_answer = False
+            self._engine.set_start(None, None)
+        finally:
+            busy.release()
 
     # -- many targets -----------------------------------------------------------------
 
@@ -139,6 +161,15 @@ class Solver:
                     phi0: ArrayLike | None = None, *, history: bool = False,
                     threads: int | None = None) -> BatchResult:
         """Solve N independent targets in parallel; as :func:`ccik.solve_batch`."""
+        busy = self._enter()
+        try:
+            return self._solve_batch(targets, kappa0, phi0, history, threads)
+        finally:
+            busy.release()
+
+    def _solve_batch(self, targets: ArrayLike, kappa0: ArrayLike | None,
+                     phi0: ArrayLike | None, history: bool,
+                     threads: int | None) -> BatchResult:
         engine = self._engine
         TD = engine.targets(targets)
         result = engine.solve_batch(TD, kappa0, phi0, history, threads)
@@ -150,17 +181,36 @@ class Solver:
               phi0: ArrayLike | None = None) -> TrackResult:
         """Solve a path of targets in order, each warm-started from the previous answer
         (:mod:`ccik.solvers.tracking`); the next :meth:`step` starts from its last answer."""
-        result = track(self._engine, self._secondary, targets, kappa0, phi0)
-        batch = result.batch
-        self._engine.remember(np.concatenate([batch.kappa[-1], batch.phi[-1],
-                                              batch.lengths[-1]]))
-        self._has_answer = True
-        return result
+        busy = self._enter()
+        try:
+            result = track(self._engine, self._secondary, targets, kappa0, phi0)
+            batch = result.batch
+            self._engine.remember(np.concatenate([batch.kappa[-1], batch.phi[-1],
+                                                  batch.lengths[-1]]))
+            self._has_answer = True
+            return result
+        finally:
+            busy.release()
 
     def solve_all(self, target: ArrayLike, seeds: int = 64, *,
                   seed: int = 0) -> tuple[IKResult, ...]:
         """Distinct solutions of one target from ``seeds`` starts (the straight one and
         random ones drawn from ``seed``), least bending first: :mod:`ccik.solvers.solutions`."""
-        return distinct_solutions(self._engine, self._secondary, self.target(target),
-                                  int_option(seeds, "seeds", low=1),
-                                  int_option(seed, "seed", low=0))
+        busy = self._enter()
+        try:
+            return distinct_solutions(self._engine, self._secondary, self.target(target),
+                                      int_option(seeds, "seeds", low=1),
+                                      int_option(seed, "seed", low=0))
+        finally:
+            busy.release()
+
+    def _enter(self) -> threading.Lock:
+        """The solver's lock, taken; :class:`ccik.ConcurrentUseError` if another thread
+        holds it."""
+        if not self._busy.acquire(False):
+            raise ConcurrentUseError(_CONCURRENT)
+        return self._busy
+
+
+_CONCURRENT = ("this ccik.Solver is solving in another thread; a solver keeps one solve's "
+               "buffers, so use one solver per thread (they are cheap to build)")

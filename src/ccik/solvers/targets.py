@@ -24,6 +24,17 @@ def as_targets(value: ArrayLike, name: str, task: str, ndim: int) -> np.ndarray:
             shapes = "(4, 4) or (3,)" if ndim == 2 else "(N, 4, 4) or (N, 3)"
             raise ShapeError(f"{name} must have shape {shapes} for the position task; got "
                              f"shape {arr.shape}")
+    else:
+        try:
+            shape = np.shape(value)
+        except (ValueError, TypeError):  # ragged or odd input: transforms() says why
+            shape = ()
+        if len(shape) == ndim - 1 and shape[-1:] == (3,):
+            point = "(3,)" if ndim == 2 else "(N, 3)"
+            shapes = "(4, 4)" if ndim == 2 else "(N, 4, 4)"
+            raise ShapeError(f"{name} must have shape {shapes} for the {task} task; got shape "
+                             f"{shape}: for a point {point} alone (rotation free), solve "
+                             f"with task=\"position\"")
     return transforms(value, name)
 
 

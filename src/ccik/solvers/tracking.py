@@ -50,8 +50,10 @@ class TrackResult:
 
     @property
     def max_step_change(self) -> float:
-        """The largest per-step change of any bending vector [rad]."""
-        return float(self.step_change.max()) if len(self) else 0.0
+        """The largest change of any bending vector from one answer to the next [rad]
+        (``step_change[1:]``: the first answer's change from the start, which is as large
+        as the start is far, is not a step of the path); 0 for a path of one target."""
+        return float(self.step_change[1:].max()) if len(self) > 1 else 0.0
 
     @property
     def restarts(self) -> int:
