@@ -104,3 +104,16 @@ def test_ccik_solve_with_two_rotations_is_a_one_line_error(capsys):
                  "--quaternion", "1", "0", "0", "0", "--direction", "0", "0", "1"])
     assert code == 2
     assert "--quaternion and --direction" in capsys.readouterr().err
+
+
+def test_ccik_solve_numbers_tendons_from_one_as_the_viewer(capsys):
+    # issue 26, item 24: segments and tendons both counted from 1 (the viewer's #1..#3)
+    robot = ccik.Robot.from_file("examples/robots/tendon-3section.toml")
+    T = robot.fk(np.array([4.0, 6.0, 2.0]), np.array([0.3, -1.0, 2.0]))
+    rv = ccik.se3.log(T)[:3]
+    main(["solve", "examples/robots/tendon-3section.toml", "--position", *map(str, T[:3, 3]),
+          "--rotation-vector", *map(str, rv)])
+    out = capsys.readouterr().out
+    assert "#1 (" in out
+    assert "#3 (" in out
+    assert "#0 (" not in out

@@ -137,3 +137,10 @@ def test_a_point_for_a_pose_task_suggests_the_position_task() -> None:
         ccik.solve(robot, [0.1, 0.2, 1.5])
     with pytest.raises(ccik.ShapeError, match=r'\(N, 3\) alone .* task="position"'):
         ccik.solve_batch(robot, np.zeros((5, 3)))
+
+
+def test_an_empty_batch_prints_no_rate() -> None:
+    robot = ccik.Robot([1.0, 1.0])  # issue 26, item 24: "solved=0 (nan%)" before
+    text = repr(ccik.solve_batch(robot, np.zeros((0, 4, 4))))
+    assert "solved=0," in text
+    assert "nan" not in text

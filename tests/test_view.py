@@ -220,3 +220,13 @@ def test_a_real_browser_draws_the_robot(viewer: object, tmp_path: Path) -> None:
     far = np.min(np.linalg.norm(probes[:, None, :] - pixels[None, :, :], axis=2), axis=1) > 40
     background = image[probes[far, 1], probes[far, 0]]
     assert (background.max(axis=1) - background.min(axis=1) > 40).mean() < 0.05
+
+
+def test_the_first_status_line_says_it_loaded_the_solver() -> None:
+    # issue 26, item 24: "0 iterations in 168.62 ms" read as a slow solve
+    from ccik.view.app import _status_text
+
+    robot = ccik.Robot([1.0, 1.0])
+    result = ccik.solve(robot, robot.fk([0.3, 0.2], [0.1, 0.5]))
+    assert "loads the compiled solver" in _status_text(robot, result, 0.17, first=True)
+    assert "loads" not in _status_text(robot, result, 0.0001)

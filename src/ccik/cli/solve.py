@@ -123,7 +123,7 @@ def solve_command(robot: Annotated[Path, tyro.conf.Positional],
         act.add_column("segment", justify="right")
         for j in range(r.routing.count):
             deg = np.rad2deg(r.routing.angles[0, j] - r.routing.offsets[0])
-            act.add_column(f"#{j} (+{deg:.0f} deg)", justify="right")
+            act.add_column(f"#{j + 1} (+{deg:.0f} deg)", justify="right")  # as the viewer
         disp = data["actuator_displacements"]
         for i in range(r.n_segments):
             act.add_row(str(i + 1), *(f"{res.actuators[i, j]:.6g} / {disp[i][j]:+.4g}"

@@ -214,8 +214,9 @@ class BatchResult:
         n = self.kappa.shape[1] if self.kappa.ndim == 2 else 0
         median = (f"{np.median(self.iterations[self.success]):g}" if self.success.any()
                   else "-")
+        rate = f" ({self.success_rate:.2%})" if N else ""  # no rate of no targets
         return (f"BatchResult(method={self.method!r}, targets={N}, segments={n}, "
-                f"solved={int(self.success.sum())} ({self.success_rate:.2%}), "
+                f"solved={int(self.success.sum())}{rate}, "
                 f"median_iterations_solved={median}, criterion={self.criterion!r}, "
                 f"tol={self.tol:g}, history={self.history is not None})")
 

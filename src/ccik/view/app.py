@@ -107,6 +107,7 @@ class Viewer:
         self._pose_lock = threading.Lock()
         """Held while the gizmo's position and orientation are set or read together."""
         self._generation = 0
+        self._solved_once = False  # the first solve also loads the compiled solver
         """Bumped by every new solution: a replay of an older run stops."""
         self._build_scene()
         self._build_gui()
@@ -396,7 +397,9 @@ class Viewer:
             self._generation += 1
             self._draw_trail(tips)
             self.show(Configuration(result.kappa, result.phi, result.lengths))
-            self.status.content = _status_text(self.robot, result, seconds)
+            self.status.content = _status_text(self.robot, result, seconds,
+                                               first=not self._solved_once)
+            self._solved_once = True
             self._state.solution = Solution(target, result, seconds,
                                             1 if previous is None else previous.count + 1)
 
@@ -433,9 +436,12 @@ class Viewer:
         threading.Thread(target=run, name="ccik-view-replay", daemon=True).start()
 
 
-def _status_text(robot: Robot, r: ccik.IKResult, seconds: float | None) -> str:
+def _status_text(robot: Robot, r: ccik.IKResult, seconds: float | None,
+                 first: bool = False) -> str:
     unit = robot.unit or "length units"
     took = "" if seconds is None else f" in {1e3 * seconds:.2f} ms"
+    if first and seconds is not None:
+        took += " (the first solve also loads the compiled solver)"
     lines = [f"**{r.status}** ({r.method}): {r.iterations} iterations{took}",
              f"position error {r.position_error:.3g} {unit}, rotation error "
              f"{r.rotation_error:.3g} rad"]
