@@ -8,6 +8,7 @@ damaged directory must say which chunks it lacks.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -372,3 +373,62 @@ def test_a_report_that_cannot_be_written_is_a_one_line_error(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     assert "cannot write the report" in err[0], err
+
+
+# -- issue 26, items 12 and 13: files a user can hand ccik ------------------------------
+
+
+def test_a_robot_file_that_is_not_utf8_is_a_one_line_error(tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]
+                                                           ) -> None:
+    bad = tmp_path / "robot.toml"
+    bad.write_bytes(b'name = "\xff\xfe"\nlengths = [1.0]\n')
+    with pytest.raises(ccik.RobotFileError, match="is not UTF-8 text"):
+        ccik.Robot.from_file(bad)
+    for command in (["solve", str(bad), "--position", "0", "0", "1"],
+                    ["study", "--robot", str(bad), "--out", str(tmp_path / "s")]):
+        assert ccik_main(command) == 2
+        err = capsys.readouterr().err
+        assert "is not UTF-8 text" in err
+        assert "Traceback" not in err
+
+
+def test_a_deeply_nested_robot_file_is_a_robot_file_error(tmp_path: Path) -> None:
+    deep = tmp_path / "deep.toml"
+    deep.write_text("lengths = [1.0]\nx = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(ccik.RobotFileError, match=r"deep\.toml"):
+        ccik.Robot.from_file(deep)
+
+
+def test_a_fifo_as_a_robot_file_or_protocol_is_refused_not_read(tmp_path: Path) -> None:
+    fifo = tmp_path / "robot.toml"
+    os.mkfifo(fifo)  # reading it would block forever
+    with pytest.raises(ccik.RobotFileError, match="not a regular file"):
+        ccik.Robot.from_file(fifo)
+    root = tmp_path / "study"
+    root.mkdir()
+    os.mkfifo(root / "protocol.json")
+    with pytest.raises(ccik.StudyError, match="not a regular file"):
+        run_study(Protocol(segments=(2,), groups=1, trials=4, methods=("lm",)), root,
+                  LocalExecutor(), 4, show_progress=False)
+
+
+def test_a_deeply_nested_or_zero_chunk_protocol_is_a_study_error(tmp_path: Path) -> None:
+    root = tmp_path / "study"
+    protocol = Protocol(segments=(2,), groups=1, trials=4, methods=("lm",))
+    run_study(protocol, root, LocalExecutor(), 4, show_progress=False)
+    record = json.loads((root / "protocol.json").read_text())
+    record["chunk_trials"] = 0
+    (root / "protocol.json").write_text(json.dumps(record))
+    with pytest.raises(ccik.StudyError, match="'chunk_trials' is 0"):
+        write_report(root)
+    (root / "protocol.json").write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(ccik.StudyError, match="is unreadable"):
+        write_report(root)
+
+
+def test_bounds_on_robots_and_actuators() -> None:
+    with pytest.raises(ccik.InvalidOptionError, match="count must be <= 64"):
+        ccik.Robot([1.0, 1.0], actuators=ccik.Tendons(radius=0.1, count=10**7))
+    with pytest.raises(ccik.InvalidOptionError, match="at most 1000 segments"):
+        ccik.Robot(np.ones(10**6))

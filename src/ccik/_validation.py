@@ -38,6 +38,9 @@ def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
                                  f"({_preview(value)})")
         if kind == "c":
             raise InputTypeError(f"{name} must be real; got a complex array")
+        if kind not in "iufO":
+            raise InputTypeError(f"{name} must be an array of real numbers; got an array of "
+                                 f"dtype {src.dtype} ({_preview(value)})")
         arr = np.array(src, dtype=np.float64, copy=True)
     except InputTypeError:
         raise

@@ -12,16 +12,22 @@ from ccik._kernels.drivers import kinematics_batch
 from ccik._validation import (
     as_float_array,
     bool_option,
+    check_finite,
     int_option,
     positive_lengths,
     segment_array,
 )
 from ccik.actuators.routing import BoundRouting, Routing, as_routing, routing_from_dict
-from ccik.errors import CcikError, InvalidOptionError, RobotFileError, ShapeError
+from ccik.errors import CcikError, InputTypeError, InvalidOptionError, RobotFileError, ShapeError
 from ccik.limits import SegmentLimits, kernel_arrays
-from ccik.robot_file import read_robot_data, write_robot_data
+from ccik.robot_file import ACTUATOR_TABLES, ROBOT_KEYS, read_robot_data, write_robot_data
 
 FloatArray = NDArray[np.float64]
+
+
+MAX_SEGMENTS = 1000
+"""Most segments of a robot (continuum robots have a handful; the bound keeps a mistyped
+file from allocating for minutes)."""
 
 
 class Robot:
@@ -63,6 +69,9 @@ class Robot:
         if L.ndim != 1 or L.size == 0:
             raise ShapeError(
                 f"lengths must be a 1-D array of n >= 1 segment lengths; got shape {L.shape}")
+        if L.size > MAX_SEGMENTS:
+            raise InvalidOptionError(f"a robot has at most {MAX_SEGMENTS} segments (the "
+                                     f"kernel's buffers grow with n^2); got {L.size}")
         L.flags.writeable = False
         self._lengths = L
         self._total_length = float(L.sum())
@@ -157,6 +166,16 @@ class Robot:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Robot:
         """Inverse of :meth:`to_dict`."""
+        if not isinstance(data, dict):
+            raise InputTypeError(f"a robot description must be a dict (Robot.to_dict()); got "
+                                 f"{type(data).__name__}")
+        unknown = sorted(map(str, set(data) - set(ROBOT_KEYS) - set(ACTUATOR_TABLES)))
+        if unknown:
+            raise InvalidOptionError(f"unknown key(s) {unknown} in a robot description; valid "
+                                     f"keys are {list(ROBOT_KEYS)} and {list(ACTUATOR_TABLES)}")
+        if "lengths" not in data:
+            raise InvalidOptionError("a robot description needs 'lengths' (the nominal "
+                                     "segment lengths)")
         data = dict(data)
         kinds = [k for k in ("tendons", "bellows") if k in data]
         if len(kinds) > 1:
@@ -176,7 +195,11 @@ class Robot:
 
     def to_file(self, path: Any) -> None:
         """Write this robot as a TOML robot file."""
-        write_robot_data(self.to_dict(), path)
+        try:
+            write_robot_data(self.to_dict(), path)
+        except OSError as exc:
+            raise RobotFileError(f"cannot write robot file {path}: {exc.strerror or exc}") \
+                from exc
 
     def __repr__(self) -> str:
         extra = {k: v for k, v in self.to_dict().items() if k != "lengths"}
@@ -226,6 +249,7 @@ class Robot:
         if v.ndim < 2 or v.shape[-2:] != (self.n_segments, a.count):
             raise ShapeError(f"actuator lengths must have shape (..., {self.n_segments}, "
                              f"{a.count}); got shape {v.shape}")
+        check_finite(v, "actuator lengths")
         return a.configuration(v, self._lengths, self._limits.extensible)
 
     def _require_actuators(self) -> BoundRouting:

@@ -31,6 +31,8 @@ import tomli_w
 
 from ccik.errors import RobotFileError
 
+MAX_FILE_BYTES = 1 << 20
+"""Largest robot file read (1 MiB: thousands of segments)."""
 ROBOT_KEYS = ("name", "unit", "lengths", "max_bending", "max_curvature", "length_limits")
 ACTUATOR_TABLES = ("tendons", "bellows")
 ACTUATOR_KEYS = ("radius", "offsets", "count", "limits")
@@ -41,9 +43,19 @@ def read_robot_data(path: str | Path) -> dict[str, Any]:
     ``path``, its keys checked."""
     p = Path(path)
     try:
+        if p.exists() and not p.is_file():  # a directory, FIFO or device would hang or fail
+            raise RobotFileError(f"robot file {p} is not a regular file")
+        if p.exists() and p.stat().st_size > MAX_FILE_BYTES:
+            raise RobotFileError(f"robot file {p} has {p.stat().st_size:,} bytes; a robot "
+                                 f"file has at most {MAX_FILE_BYTES:,}")
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except OSError as exc:
         raise RobotFileError(f"cannot read robot file {p}: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise RobotFileError(f"robot file {p} is not UTF-8 text (byte {exc.start}); TOML "
+                             f"files are UTF-8") from exc
+    except RecursionError as exc:
+        raise RobotFileError(f"robot file {p} nests tables or arrays too deeply") from exc
     except tomllib.TOMLDecodeError as exc:
         raise RobotFileError(f"robot file {p} is not valid TOML: {exc}") from exc
     check_robot_data(data, str(p))

@@ -37,6 +37,10 @@ from ccik.errors import InvalidOptionError, ShapeError
 
 FloatArray = NDArray[np.float64]
 
+MAX_COUNT = 64
+"""Most actuators per segment (tendon robots carry 3 to 12; the limit keeps a mistyped
+count from building matrices of millions of rows)."""
+
 
 def _per_segment(value: Any, name: str, n: int, *, positive: bool) -> FloatArray:
     arr = as_float_array(value, name)
@@ -111,7 +115,8 @@ class BoundRouting:
         n = lengths.size
         self.spec = spec
         self.n = n
-        self.count = int_option(spec.count, f"{spec.kind}.count", low=2)
+        self.count = int_option(spec.count, f"{spec.kind}.count", low=2, high=MAX_COUNT,
+                                why=" (actuators per segment)")
         self.radius = _per_segment(spec.radius, f"{spec.kind}.radius", n, positive=True)
         self.offsets = _per_segment(spec.offsets, f"{spec.kind}.offsets", n, positive=False)
         k = self.count

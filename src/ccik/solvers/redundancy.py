@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ccik._validation import int_option, segment_array
+from ccik._validation import check_finite, int_option, segment_array
 from ccik.errors import InputTypeError, ShapeError
 from ccik.robot import Robot
 from ccik.solvers.bending import bending_vectors
@@ -69,6 +69,8 @@ class NearestTo:
         if k.ndim != 1 or k.shape != p.shape:
             raise ShapeError(f"NearestTo needs kappa and phi of the same shape (n,); got "
                              f"shapes {k.shape} and {p.shape}")
+        check_finite(k, "NearestTo.kappa")
+        check_finite(p, "NearestTo.phi")
         object.__setattr__(self, "kappa", tuple(float(v) for v in k))
         object.__setattr__(self, "phi", tuple(float(v) for v in p))
         object.__setattr__(self, "iterations", iterations)

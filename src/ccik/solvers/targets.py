@@ -49,10 +49,11 @@ def pointing_target(position: ArrayLike, direction: ArrayLike) -> np.ndarray:
     if p.shape[-1:] != (3,) or d.shape[-1:] != (3,):
         raise ShapeError(f"position and direction must have shape (..., 3); got shapes "
                          f"{p.shape} and {d.shape}")
-    norm = np.linalg.norm(d, axis=-1, keepdims=True)
-    if (norm == 0).any():
+    scale = np.abs(d).max(axis=-1, keepdims=True)  # any finite length: no over/underflow
+    if (scale == 0).any():
         raise InvalidTransformError("direction must not be zero")
-    z = d / norm
+    z = d / scale
+    z /= np.linalg.norm(z, axis=-1, keepdims=True)
     helper = np.where(np.abs(z[..., :1]) < 0.9, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     x = np.cross(helper, z)
     x /= np.linalg.norm(x, axis=-1, keepdims=True)

@@ -313,9 +313,11 @@ def load_record(path: Path) -> dict[str, Any]:
     """``protocol.json``'s record, checked: a JSON object with the protocol (an object),
     the chunk size, the schema version (integers; this ccik's schema) and ccik's version
     (a string)."""
+    if path.exists() and not path.is_file():  # a FIFO or device would hang or fail
+        raise StudyError(f"{path} is not a regular file; move it away or choose another --out")
     try:
         stored = json.loads(path.read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise StudyError(f"{path} is unreadable ({exc}); move it away or choose another "
                          f"--out") from exc
     problems = []
@@ -327,6 +329,9 @@ def load_record(path: Path) -> dict[str, Any]:
                 problems.append(f"no {name!r}")
             elif not isinstance(stored[name], kind) or isinstance(stored[name], bool):
                 problems.append(f"{name!r} is {stored[name]!r}")
+        chunk = stored.get("chunk_trials")
+        if isinstance(chunk, int) and not isinstance(chunk, bool) and chunk < 1:
+            problems.append(f"'chunk_trials' is {chunk} (at least 1)")
     if problems:
         raise StudyError(f"{path} is not a ccik protocol record (expected an object with "
                          f"{', '.join(_RECORD_KEYS)}; got {'; '.join(problems)}); move it "

@@ -208,9 +208,11 @@ class SweepStore:
 
 def load_sweep_record(path: Path) -> dict[str, Any]:
     """``sweep.json``'s record: ``grid`` (an object) and ``chunk_trials`` (an integer)."""
+    if path.exists() and not path.is_file():  # a FIFO or device would hang or fail
+        raise StudyError(f"{path} is not a regular file; move it away or choose another --out")
     try:
         stored = json.loads(path.read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise StudyError(f"{path} is unreadable ({exc}); move it away or choose another "
                          "--out") from exc
     if not (isinstance(stored, dict) and isinstance(stored.get("grid"), dict)
