@@ -432,3 +432,39 @@ def test_bounds_on_robots_and_actuators() -> None:
         ccik.Robot([1.0, 1.0], actuators=ccik.Tendons(radius=0.1, count=10**7))
     with pytest.raises(ccik.InvalidOptionError, match="at most 1000 segments"):
         ccik.Robot(np.ones(10**6))
+
+
+def test_a_chunk_without_its_checksum_file_is_adopted_only_if_its_pages_verify(
+        clean: Path, tmp_path: Path) -> None:
+    # issue 26, item 8: with the sidecar gone and one bit flipped, a chunk was adopted
+    # whenever it decoded (a method read back as 'jacocian'); now the pages' CRC-32 vouch
+    reference = stored_rows(clean)
+    rng = np.random.default_rng(8)
+    for trial in range(40):
+        root = copy_of(clean, tmp_path / str(trial))
+        target = chunk_files(root)[int(rng.integers(8))]
+        (root / "chunks" / f"{target.stem}.sha256").unlink()
+        data = bytearray(target.read_bytes())
+        at = int(rng.integers(4, len(data) - 8))  # anywhere but the magic bytes
+        data[at] ^= 1 << int(rng.integers(8))
+        target.write_bytes(bytes(data))
+        assert run(root) in (0, 1)  # adopted (a flip no page holds) or recomputed
+        assert_same_rows(stored_rows(root), reference)  # either way: the original rows
+
+
+def test_a_chunk_without_page_checksums_or_checksum_file_is_recomputed(
+        clean: Path, tmp_path: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    root = copy_of(clean, tmp_path)
+    target = chunk_files(root)[0]
+    table = pq.read_table(target)
+    meta = dict(table.schema.metadata)
+    del meta[b"ccik.page_checksums"]  # as an older ccik wrote it
+    sink = pa.BufferOutputStream()
+    pq.write_table(table.replace_schema_metadata(meta), sink, compression="zstd")
+    target.write_bytes(sink.getvalue().to_pybytes())
+    (root / "chunks" / f"{target.stem}.sha256").unlink()
+    assert run(root) == 1
+    assert_same_rows(stored_rows(root), stored_rows(clean))

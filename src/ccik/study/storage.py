@@ -154,9 +154,11 @@ class ResultsStore:
     def _verified(self, key: ChunkKey) -> bytes | None:
         """The chunk file's bytes if its SHA-256 matches its checksum file and its footer
         names this chunk, protocol and row count; else None. A chunk without a checksum
-        (written before checksums, or by a run killed between the chunk and its checksum,
-        both atomic) is adopted if it also decodes completely; its checksum is written
-        then."""
+        file (a run killed between the chunk and its checksum, both atomic) is adopted only
+        if something else vouches for its bytes: it was written with Parquet's page
+        checksums (CRC-32 of every page, :data:`PAGE_CHECKSUMS` in its footer) and every
+        page matches them; its checksum file is written then. Chunks without either (from
+        a ccik before page checksums) are recomputed."""
         try:
             data = self.chunk_path(key).read_bytes()
         except OSError:
@@ -171,11 +173,13 @@ class ResultsStore:
             return None
         try:
             meta = pq.read_metadata(pa.BufferReader(data))
+            kv = meta.metadata or {}
             if expected is None:
-                pq.read_table(pa.BufferReader(data))  # every page decodes
+                if kv.get(PAGE_CHECKSUMS) != b"crc32":
+                    return None  # nothing vouches for these bytes
+                pq.read_table(pa.BufferReader(data), page_checksum_verification=True)
         except (OSError, pa.ArrowException, ValueError):
             return None
-        kv = meta.metadata or {}
         expected_rows = key.trials * len(self.protocol.methods)
         if (meta.num_rows != expected_rows or kv.get(b"ccik.chunk") != key.name.encode()
                 or kv.get(b"ccik.protocol") != protocol_tag(self.protocol)):
@@ -213,9 +217,10 @@ class ResultsStore:
         meta = dict(table.schema.metadata or {})
         meta[b"ccik.chunk"] = key.name.encode()
         meta[b"ccik.protocol"] = protocol_tag(self.protocol)
+        meta[PAGE_CHECKSUMS] = b"crc32"
         table = table.replace_schema_metadata(meta)
         sink = pa.BufferOutputStream()
-        pq.write_table(table, sink, compression="zstd")
+        pq.write_table(table, sink, compression="zstd", write_page_checksum=True)
         write_checksummed(self.chunk_path(key), sink.getvalue().to_pybytes())
 
     def read(self, columns: list[str] | None = None) -> pa.Table:
@@ -235,6 +240,10 @@ class ResultsStore:
         if not tables:
             raise StudyError(f"{self.root} holds no complete chunk yet")
         return pa.concat_tables(tables)
+
+PAGE_CHECKSUMS = b"ccik.page_checksums"
+"""Footer key of chunks written with Parquet's page checksums (value ``crc32``)."""
+
 
 def atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (a temporary file beside it, fsync, rename)."""
