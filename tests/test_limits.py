@@ -117,7 +117,7 @@ def test_vvl_refuses_extensible_robots():
 def test_unlimited_results_are_unchanged_by_the_limit_machinery():
     """Limits that are never active (huge bounds) give the unlimited iterations."""
     free = ccik.Robot([1.0, 1.0, 1.0])
-    loose = ccik.Robot([1.0, 1.0, 1.0], max_bending=1e6)
+    loose = ccik.Robot([1.0, 1.0, 1.0], max_bending=4 * np.pi)  # the largest finite limit
     rng = np.random.default_rng(5)
     targets = free.fk(rng.uniform(0, 1.5, (50, 3)), rng.uniform(-3, 3, (50, 3)))
     a = ccik.solve_batch(free, targets)

@@ -26,6 +26,11 @@ MARGIN = 1e-12
 """Relative margin inside which the kernel keeps every limit."""
 
 
+MAX_BENDING = 4.0 * np.pi
+"""Largest finite bending limit [rad]: two turns (a segment past 2 pi has coiled onto
+itself; a larger value is almost surely degrees read as radians)."""
+
+
 def _bound(value: Any, name: str, n: int) -> FloatArray:
     if value is None:
         return np.full(n, np.inf)
@@ -61,6 +66,13 @@ class SegmentLimits:
         """Check the user's limits against the nominal lengths."""
         n = nominal.size
         bending = _bound(max_bending, "max_bending", n)
+        too_far = np.isfinite(bending) & (bending > MAX_BENDING)
+        if too_far.any():
+            worst = float(bending[too_far].max())
+            raise InvalidOptionError(
+                f"max_bending is in radians and at most {MAX_BENDING:.4g} (two turns); got "
+                f"{worst:g} rad ({worst / (2 * np.pi):.3g} turns). For degrees use "
+                f"max_bending_deg in a robot file, or np.deg2rad; inf for no limit")
         curvature = _bound(max_curvature, "max_curvature", n)
         if length_limits is None:
             ranges = np.stack([nominal, nominal], axis=1)

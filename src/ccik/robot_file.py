@@ -7,6 +7,7 @@ most one actuator table::
     unit = "m"                       # a label: every length in the file uses it
     lengths = [0.1, 0.1, 0.1]        # nominal segment lengths
     max_bending = 1.5707963267948966 # optional, rad, scalar or one per segment
+                                     # (or max_bending_deg = 90.0, in degrees)
     max_curvature = 20.0             # optional, 1/unit
     length_limits = [[0.05, 0.15], [0.05, 0.15], [0.05, 0.15]]  # optional: extensible
 
@@ -23,6 +24,7 @@ turn it into a robot and back, so the file format knows nothing of :class:`ccik.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -34,6 +36,8 @@ from ccik.errors import RobotFileError
 MAX_FILE_BYTES = 1 << 20
 """Largest robot file read (1 MiB: thousands of segments)."""
 ROBOT_KEYS = ("name", "unit", "lengths", "max_bending", "max_curvature", "length_limits")
+FILE_KEYS = ("max_bending_deg",)
+"""Keys of a file only: ``max_bending_deg`` is ``max_bending`` in degrees."""
 ACTUATOR_TABLES = ("tendons", "bellows")
 ACTUATOR_KEYS = ("radius", "offsets", "count", "limits")
 
@@ -59,15 +63,27 @@ def read_robot_data(path: str | Path) -> dict[str, Any]:
     except tomllib.TOMLDecodeError as exc:
         raise RobotFileError(f"robot file {p} is not valid TOML: {exc}") from exc
     check_robot_data(data, str(p))
+    if "max_bending_deg" in data:  # degrees in the file, radians in the robot
+        if "max_bending" in data:
+            raise RobotFileError(f"{p}: give max_bending [rad] or max_bending_deg [deg], "
+                                 f"not both")
+        degrees = data.pop("max_bending_deg")
+        try:
+            data["max_bending"] = [math.radians(v) for v in degrees] \
+                if isinstance(degrees, list) else math.radians(degrees)
+        except TypeError as exc:
+            raise RobotFileError(f"{p}: max_bending_deg must be a number or one number per "
+                                 f"segment; got {degrees!r}") from exc
     return data
 
 
 def check_robot_data(data: dict[str, Any], source: str) -> None:
     """Refuse unknown or missing keys of a parsed file (``source`` names it in errors)."""
-    unknown = sorted(set(data) - set(ROBOT_KEYS) - set(ACTUATOR_TABLES))
+    keys = (*ROBOT_KEYS, *FILE_KEYS)
+    unknown = sorted(set(data) - set(keys) - set(ACTUATOR_TABLES))
     if unknown:
         raise RobotFileError(f"{source}: unknown key(s) {unknown}; valid keys are "
-                             f"{list(ROBOT_KEYS)} and the tables {list(ACTUATOR_TABLES)}")
+                             f"{list(keys)} and the tables {list(ACTUATOR_TABLES)}")
     if "lengths" not in data:
         raise RobotFileError(f"{source}: missing key 'lengths' (the nominal segment lengths)")
     for table in ACTUATOR_TABLES:
