@@ -137,3 +137,28 @@ def test_demo_gif(tmp_path: Path) -> None:
         assert im.format == "GIF"
         assert getattr(im, "n_frames", 1) == 5
     assert res.iterations >= 4
+
+
+def test_the_boundary_claim_judges_removal_among_the_n_with_outer_failures() -> None:
+    # issue 26, item 20: an n without outer failures counted against "vvl removes"
+    from types import SimpleNamespace
+
+    from ccik.report.claims import claim_boundary
+
+    r = np.linspace(0.0, 1.0, 100)
+    tips = np.stack([r, np.zeros_like(r), np.zeros_like(r)], axis=1)
+    outer = r >= np.quantile(r, 0.8)
+    fails = {2: (np.zeros(100, bool), np.zeros(100, bool)),  # no failures at all
+             3: (outer, np.zeros(100, bool)), 4: (outer, np.zeros(100, bool)),  # removed
+             5: (outer, outer)}  # vvl removes none
+    m = SimpleNamespace(
+        loose=0, big=500, p=SimpleNamespace(segments=(2, 3, 4, 5)),
+        data=SimpleNamespace(target_tips=lambda n: tips),
+        ok=lambda n, method, lim, j: ~fails[n][0 if method == "jacobian" else 1])
+    claim = claim_boundary(m)  # type: ignore[arg-type]
+    assert claim.verdict == HOLDS, claim.measurement  # 3 of 4 cluster; 2 of the 3 removed
+    assert "n = 2: no outer failures" in claim.measurement
+    assert "n = 5: 100% vs 0%, vvl removes 0%" in claim.measurement
+    half = outer & (np.arange(100) % 2 == 0)  # jacobian fails half the outer targets
+    fails[3] = (half, outer)  # and vvl all of them: twice as many
+    assert "n = 3: 50% vs 0%, vvl adds 100% more" in claim_boundary(m).measurement  # type: ignore[arg-type]

@@ -74,7 +74,8 @@ def _ablation_section(data: StudyData, abl: dict[tuple[str, int], Outcome],
         rate = abl[(label, n_min)].within_long
         return f"{label}: {rate:.2f}%" + (f" (n = {n_min})" if rate < 100.0 else " for every n")
 
-    lines += ["", f"With its defaults lm solves at least {worst:.2f}% of these targets within "
+    solves = ("every one" if worst == 100.0 else f"at least {worst:.2f}%")
+    lines += ["", f"With its defaults lm solves {solves} of these targets within "
               f"{max(p.iteration_limits)} iterations and {worst_100:.1f}% within 100 for every "
               f"n, with a median of at most {worst_med:.0f} iterations. The lowest success "
               f"within {max(p.iteration_limits)} iterations over n of each variant: "

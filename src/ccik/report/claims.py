@@ -20,6 +20,7 @@ from scipy.stats import binomtest, wilcoxon
 
 import ccik
 from ccik.experiments.validation_case import BETAS, ValidationCase
+from ccik.report.numbers import signed
 from ccik.study.data import StudyData
 
 HOLDS, PARTLY, FAILS, NA = "holds", "partly", "does not hold", "not testable"
@@ -178,12 +179,12 @@ def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
     capped = [m.capped_iteration_change(n, "vvl", "jacobian", j)
                for n in m.p.segments for j in range(len(m.tols))]
     measurement = (f"mean iterations of vvl vs jacobian on trials both solve (<= {m.big} "
-                   f"iterations): median change {np.median(vals):+.0f}% (range "
-                   f"{vals.min():+.0f}% to {vals.max():+.0f}%); a 40-80% reduction in "
+                   f"iterations): median change {signed(np.median(vals))} (range "
+                   f"{signed(vals.min())} to {signed(vals.max())}); a 40-80% reduction in "
                    f"{in_range} of {vals.size} (n, tol) settings, an increase in {increased}. "
                    f"Counting every failure as {m.big} iterations instead: median change "
-                   f"{np.median(capped):+.0f}% (range {min(capped):+.0f}% to "
-                   f"{max(capped):+.0f}%)")
+                   f"{signed(np.median(capped))} (range {signed(min(capped))} to "
+                   f"{signed(max(capped))})")
     verdict = (HOLDS if in_range >= vals.size / 2 and increased == 0 else
                PARTLY if reduced > 0 else FAILS)
     return Claim(*said, measurement,
@@ -278,7 +279,7 @@ def claim_two_segments(m: ClaimMeasures) -> Claim:
 
 def claim_boundary(m: ClaimMeasures, quantile: float = 0.8) -> Claim:
     j, lim = m.loose, m.big
-    clusters, removed, tested, texts = 0, 0, 0, []
+    clusters, removed, tested, having, texts = 0, 0, 0, 0, []
     for n in m.p.segments:
         tips = m.data.target_tips(n)
         r = np.linalg.norm(tips, axis=1)
@@ -296,21 +297,27 @@ def claim_boundary(m: ClaimMeasures, quantile: float = 0.8) -> Claim:
         if outer_j == 0:
             texts.append(f"n = {n}: no outer failures")
             continue
+        having += 1
         cut = 1 - fail_v[outer].sum() / outer_j
         removed += int(cut >= 0.25)
-        texts.append(f"n = {n}: {100 * rate_out:.0f}% vs {100 * rate_in:.0f}%, vvl removes "
-                     f"{100 * cut:+.0f}%")
+        change = (f"vvl removes {100 * cut:.0f}%" if cut >= 0 else
+                  f"vvl adds {-100 * cut:.0f}% more")
+        texts.append(f"n = {n}: {100 * rate_out:.0f}% vs {100 * rate_in:.0f}%, {change}")
     half = tested / 2
+    # the removal is judged among the n that have outer failures to remove (issue 26,
+    # item 20: an n without any counted against it)
+    removes = having > 0 and removed > having / 2
     measurement = (f"jacobian failure rate in the outer {100 * (1 - quantile):.0f}% of targets "
                    f"by distance from the base vs the rest, and the share of those outer "
                    f"failures vvl removes: " + "; ".join(texts))
-    verdict = (NA if tested == 0 else HOLDS if clusters > half and removed > half else
-               PARTLY if clusters > half or removed > half else FAILS)
+    verdict = (NA if tested == 0 else HOLDS if clusters > half and removes else
+               PARTLY if clusters > half or removes else FAILS)
     return Claim("abstract, results", "failures cluster near the workspace boundary and VVL "
                  "removes many of them", measurement,
                  "boundary = the outer quintile of target distance from the base; holds: "
-                 "outer failure rate > 1.5x the inner one and vvl removes >= 25% of outer "
-                 "failures, each for most n; partly: one of the two", verdict)
+                 "outer failure rate > 1.5x the inner one for most n, and vvl removes >= "
+                 "25% of outer failures for most n that have any; partly: one of the two",
+                 verdict)
 
 
 def claim_dls_no_help(m: ClaimMeasures) -> Claim:

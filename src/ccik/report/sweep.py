@@ -31,6 +31,7 @@ from ccik.report.claims import (
     all_claims,
 )
 from ccik.report.figures.sweep_gain import sweep_gain
+from ccik.report.numbers import signed
 from ccik.report.writer import REPORT_FILE, claims_table
 from ccik.study.data import StudyData
 from ccik.study.stats import mcnemar_detectable, mcnemar_power
@@ -210,7 +211,7 @@ def _answer(outcomes: list[PointOutcome]) -> list[str]:
         text.append(
             f"**40-80% fewer iterations.** It holds at {_count(its, HOLDS)} of {total} "
             f"settings and partly at {_count(its, PARTLY)}. The best median change of vvl's "
-            f"mean iterations against jacobian's is {-c.value:+.0f}% ({o.point.label}; "
+            f"mean iterations against jacobian's is {signed(-c.value)} ({o.point.label}; "
             f"{c.verdict}).")
     if thirty:
         within = [o.point for o, c in thirty if c.verdict == HOLDS]
@@ -307,7 +308,7 @@ def _headline_table(outcomes: list[PointOutcome]) -> list[str]:
             continue
         g, i, t = (o.verdict(h) for h in HEADLINE_CLAIMS)
         cols = [f"{g.value:+.1f} pp, {g.verdict}" if g else "-",
-                f"{-i.value:+.0f}%, {i.verdict}" if i and not math.isnan(i.value)
+                f"{signed(-i.value)}, {i.verdict}" if i and not math.isnan(i.value)
                 else (i.verdict if i else "-"),
                 f"{_its_text(t)}, {t.verdict}" if t else "-"]
         testable = [c for c in o.claims if c.verdict != NA]

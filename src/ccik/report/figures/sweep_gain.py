@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ccik.report.claims import Paired
+from ccik.report.numbers import signed
 from ccik.report.style import new_figure, styled
 from ccik.study.sweep import SweepGrid, SweepPoint, ratio_text
 
@@ -45,7 +46,7 @@ def sweep_gain(grid: SweepGrid, gains: Mapping[str, Mapping[int, Paired]],
             for b in range(len(grid.betas)):
                 for k in range(len(ns)):
                     if not math.isnan(cells[b, k]):
-                        text = f"{cells[b, k]:+.0f}" + ("\u2022" if marks[b, k] else "")
+                        text = signed(cells[b, k], "") + ("\u2022" if marks[b, k] else "")
                         ax.text(k, b, text, ha="center", va="center", fontsize=7,
                                 color="white" if abs(cells[b, k]) > 0.6 * vmax else "black")
             ax.grid(False)
