@@ -55,7 +55,8 @@ def figure_specs(data: StudyData, validation: bool = True) -> list[FigureSpec]:
     limits = tuple(sorted({min(p.iteration_limits), max(p.iteration_limits)}))
     differ = criteria_differ(data)
     return [
-        *([FigureSpec("mechanism.png", "Mechanism (the paper's Fig. \"mechanism\")",
+        *([FigureSpec("mechanism.png", "How the methods move on the paper's 4-segment example "
+                      "(its mechanism figure)",
                       lambda d, r: mechanism(_case(r)),
                       "The 4-segment validation case. Snapshots every 6 iterations (lighter = "
                       "earlier), target in green, any segment bent past 2 pi in vermillion; "
@@ -65,12 +66,14 @@ def figure_specs(data: StudyData, validation: bool = True) -> list[FigureSpec]:
                       "its first coiled configuration; (e) VVL from the straight start with "
                       "lengths L/3; (f) pose error per iteration and VVL's mean virtual length.")]
           if validation else []),
-        FigureSpec("workspace.png", "Workspace failures (the paper's Figs. \"O\" and \"V\")",
+        FigureSpec("workspace.png", "Where the targets lie and which ones failed (as the "
+                   "paper's workspace figures)",
                    lambda d, r: workspace_failures(d, max(p.iteration_limits), loose),
                    f"Tips of the targets of group 0 (blue) and the trials not solved within "
-                   f"{max(p.iteration_limits)} iterations at tol {loose:g} (red), per method "
-                   f"(rows) and n (columns)."),
-        FigureSpec("success_curves.png", "Success versus iterations (the paper's \"fig1\")",
+                   f"{max(p.iteration_limits)} iterations at tol {loose:g} (vermillion), per "
+                   f"method (rows) and n (columns)."),
+        FigureSpec("success_curves.png", "Success rate against the iteration limit (as the "
+                   "paper's first results figure)",
                    lambda d, r: success_curves(d, "success"),
                    "Success rate against the iteration limit for every n, method (colour) "
                    "and tolerance (line style), ccik's criterion (pose and lengths back at L); "
@@ -81,8 +84,8 @@ def figure_specs(data: StudyData, validation: bool = True) -> list[FigureSpec]:
                       "As above with the paper's criterion (pose error only): for VVL it "
                       "counts iterates whose virtual lengths are not yet back at L.")]
           if differ else []),
-        FigureSpec("success_bars.png", "Success at the smallest and largest limit (the paper's "
-                   "\"Fig\")", lambda d, r: success_bars(d, limits, loose),
+        FigureSpec("success_bars.png", "Success rate at the smallest and largest iteration "
+                   "limit, per n (as the paper's bar figure)", lambda d, r: success_bars(d, limits, loose),
                    f"Success within {limits[0]} and {limits[-1]} iterations at tol {loose:g} "
                    "across n (ccik's criterion), with 95% Wilson error bars."),
         FigureSpec("iterations_ecdf.png", "Beyond the paper: iterations to converge",
@@ -102,6 +105,27 @@ def figure_specs(data: StudyData, validation: bool = True) -> list[FigureSpec]:
                       "lengths.")] if differ else []),
     ]
 
+
+INTRODUCTION = [
+    "This report reproduces the statistical study of *\"A Virtual-Variable-Length method for "
+    "robust Inverse Kinematics of multi-segment continuum robots\"* (Feng, Renda, Yang, "
+    "Giorgio-Serchi) with ccik, and says which of the paper's claims hold. Terms used below:",
+    "",
+    "- **e_V**: the norm of the error twist `V_D = log(T_D T_e^-1)` between the target pose "
+    "`T_D` and the tip's `T_e` (radians and lengths added, lengths in units of the mean "
+    "segment length); a run succeeds when `e_V < tol` (and, for ccik's criterion, the "
+    "lengths are back at their nominal values).",
+    "- **benchmark Jacobian** (`jacobian`): the paper's baseline, steps `dx = beta J^+ V_D` with "
+    "the pseudo-inverse of the Jacobian over curvatures and bending planes.",
+    "- **DLS** (`dls`): damped least squares, `dx = beta J^T (J J^T + lambda^2 I)^-1 V_D`, "
+    "which trades accuracy for stability near singularities.",
+    "- **VVL** (`vvl`): the paper's Virtual-Variable-Length method: the segment lengths become "
+    "virtual unknowns that start shorter (at a fraction of L) and are driven back to L.",
+    "- **lm**: ccik's method beyond the paper (Levenberg-Marquardt with error-scaled damping "
+    "and seeded restarts).",
+    "",
+]
+"""The report's opening: the paper named, and its terms defined in a sentence each."""
 
 CRITERIA_FIGURES = ("success_curves_pose.png", "criteria.png")
 """The figures of the paper's criterion, left out where it agrees with ccik's."""
@@ -342,7 +366,7 @@ def write_report(root: Path, *, figures: bool = True, data: StudyData | None = N
 def _write_report(root: Path, figures: bool, data: StudyData, runs: ReportRuns) -> Path:
     p = data.protocol
     claims = all_claims(data, runs.validation) if p.options.task == "pose" else []
-    lines = [f"# ccik study report: {root.name}", ""]
+    lines = [f"# ccik study report: {root.name}", ""] + INTRODUCTION
     lines += partial_notice(data)
     lines += experiments_notice(data, runs)
     lines += [f"{data.table.num_rows:,} IK solves stored in `{root}` (chunks of Parquet, "

@@ -1,4 +1,5 @@
-"""The paper's Figs. "O" and "V": target tips in 3D, failed trials in red."""
+"""Where the targets lie and which failed (as the paper's workspace figures): target tips
+in 3D, failed trials in vermillion."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from ccik.study.data import StudyData
 @styled
 def workspace_failures(data: StudyData, limit: int = 500, tol: float = 1e-4,
                        group: int = 0, max_points: int = 10_000) -> Figure:
-    """Rows: methods; columns: n. Blue: solved targets' tips; red: failed ones
+    """Rows: methods; columns: n. Blue: solved targets' tips; vermillion: failed ones
     (within ``limit`` iterations at ``tol``), for one group of trials as in the paper."""
     p = data.protocol
     j = data.tol_index(tol)
@@ -37,6 +38,6 @@ def workspace_failures(data: StudyData, limit: int = 500, tol: float = 1e-4,
             ax.set_zlabel("z [L]", fontsize=7, labelpad=-8)
             ax.tick_params(labelsize=5, pad=-3)
             ax.view_init(elev=18, azim=-60)
-    fig.suptitle(f"Target tips (blue) and failed trials (red): {limit} iterations, tol {tol:g}, "
-                 f"group {group}; lengths in units of the segment length L")
+    fig.suptitle(f"Target tips (blue) and failed trials (vermillion): {limit} iterations, "
+                 f"tol {tol:g}, group {group}; lengths in units of the segment length L")
     return fig
