@@ -85,7 +85,8 @@ def figure_specs(data: StudyData, validation: bool = True) -> list[FigureSpec]:
                       "counts iterates whose virtual lengths are not yet back at L.")]
           if differ else []),
         FigureSpec("success_bars.png", "Success rate at the smallest and largest iteration "
-                   "limit, per n (as the paper's bar figure)", lambda d, r: success_bars(d, limits, loose),
+                   "limit, per n (as the paper's bar figure)",
+                   lambda d, r: success_bars(d, limits, loose),
                    f"Success within {limits[0]} and {limits[-1]} iterations at tol {loose:g} "
                    "across n (ccik's criterion), with 95% Wilson error bars."),
         FigureSpec("iterations_ecdf.png", "Beyond the paper: iterations to converge",
@@ -366,7 +367,7 @@ def write_report(root: Path, *, figures: bool = True, data: StudyData | None = N
 def _write_report(root: Path, figures: bool, data: StudyData, runs: ReportRuns) -> Path:
     p = data.protocol
     claims = all_claims(data, runs.validation) if p.options.task == "pose" else []
-    lines = [f"# ccik study report: {root.name}", ""] + INTRODUCTION
+    lines = [f"# ccik study report: {root.name}", "", *INTRODUCTION]
     lines += partial_notice(data)
     lines += experiments_notice(data, runs)
     lines += [f"{data.table.num_rows:,} IK solves stored in `{root}` (chunks of Parquet, "
