@@ -123,7 +123,7 @@ def test_bending_limits_in_degrees_and_beyond_two_turns(tmp_path):
     # issue 26, item 16: "max_bending = 120" meant as degrees became 120 rad silently
     path = tmp_path / "robot.toml"
     path.write_text("lengths = [0.1, 0.1]\nmax_bending = 120\n")
-    with pytest.raises(ccik.RobotFileError, match="radians .* max_bending_deg"):
+    with pytest.raises(ccik.RobotFileError, match=r"radians .* max_bending_deg"):
         ccik.Robot.from_file(path)
     path.write_text("lengths = [0.1, 0.1]\nmax_bending_deg = [120, 90]\n")
     robot = ccik.Robot.from_file(path)
@@ -131,6 +131,6 @@ def test_bending_limits_in_degrees_and_beyond_two_turns(tmp_path):
     path.write_text("lengths = [0.1]\nmax_bending_deg = 90\nmax_bending = 1.0\n")
     with pytest.raises(ccik.RobotFileError, match="not both"):
         ccik.Robot.from_file(path)
-    with pytest.raises(ccik.InvalidOptionError, match="at most 12.57"):
+    with pytest.raises(ccik.InvalidOptionError, match=r"at most 12\.57"):
         ccik.Robot([1.0], max_bending=13.0)
     assert ccik.Robot([1.0], max_bending=np.inf).limits.max_bending[0] == np.inf
