@@ -88,6 +88,18 @@ def test_other_figures_axes(study: StudyData, runs: ReportRuns) -> None:
     mech = mechanism(runs.validation)
     assert any(ax.get_ylabel() == "pose error e_V" for ax in mech.axes)
     assert sum(getattr(ax, "name", "") == "3d" for ax in mech.axes) == 5
+    # issue 26, item 22: the 3D panels share one cube that the drawn robots fill
+    cubes = [ax for ax in mech.axes if getattr(ax, "name", "") == "3d"]
+    limits = {(ax.get_xlim(), ax.get_ylim(), ax.get_zlim()) for ax in cubes}  # type: ignore[attr-defined]
+    assert len(limits) == 1
+    (x0, x1), (y0, y1), (z0, z1) = limits.pop()
+    assert x1 - x0 == pytest.approx(y1 - y0) == pytest.approx(z1 - z0)
+    drawn = np.concatenate([np.column_stack(line.get_data_3d())  # type: ignore[attr-defined]
+                            for ax in cubes for line in ax.lines])
+    widest = (drawn.max(axis=0) - drawn.min(axis=0)).max()
+    assert widest >= 0.9 * (x1 - x0)  # the robots fill the cube along their widest extent
+    assert np.all(drawn >= [x0, y0, z0])
+    assert np.all(drawn <= [x1, y1, z1])
 
 
 def test_success_curve_counts() -> None:

@@ -60,7 +60,7 @@ def figure_specs(data: StudyData, validation: bool = True) -> list[FigureSpec]:
                       lambda d, r: mechanism(_case(r)),
                       "The 4-segment validation case. Snapshots every 6 iterations (lighter = "
                       "earlier), target in green, any segment bent past 2 pi in vermillion; "
-                      "every 3D panel has the same axes. (b) "
+                      "every 3D panel has the same axes, fitted to what they show. (b) "
                       "benchmark Jacobian from the straight start; (c) from a start bending away "
                       "from the target (half the target curvatures in the opposite planes); (d) "
                       "its first coiled configuration; (e) VVL from the straight start with "

@@ -16,8 +16,11 @@ SNAPSHOT_EVERY = 6
 SNAPSHOT_UNTIL = 60
 
 
-def _reach(robot: ccik.Robot, runs: tuple[CaseRun, ...]) -> float:
-    """Half-width of a cube holding the target and every drawn snapshot."""
+def _reach(robot: ccik.Robot, runs: tuple[CaseRun, ...]) -> tuple[np.ndarray, float]:
+    """The centre (3,) and half-width of the smallest cube (with a 5% margin) holding the
+    target and every drawn snapshot: the 3D panels share it, so they compare at one scale
+    and the robot fills them (issue 26, item 22: a cube about the origin left it in a
+    corner)."""
     pts = [robot.backbone(paper_case.KAPPA, paper_case.PHI).reshape(-1, 3)]
     for run in runs:
         h = run.result.history
@@ -26,16 +29,19 @@ def _reach(robot: ccik.Robot, runs: tuple[CaseRun, ...]) -> float:
         for k in range(0, last + 1, SNAPSHOT_EVERY):
             pts.append(robot.backbone(h.kappa[k], h.phi[k], np.maximum(h.lengths[k], 1e-9))
                        .reshape(-1, 3))
-    return float(max(1.0, 1.05 * np.abs(np.concatenate(pts)).max()))
+    every = np.concatenate(pts)
+    low, high = every.min(axis=0), every.max(axis=0)
+    return (low + high) / 2, float(max(0.5, 1.05 * (high - low).max() / 2))
 
 
-def _label_axes(ax: Axes3D, reach: float) -> None:
+def _label_axes(ax: Axes3D, reach: tuple[np.ndarray, float]) -> None:
     ax.set_xlabel("x [L]")
     ax.set_ylabel("y [L]")
     ax.set_zlabel("z [L]")
-    ax.set_xlim(-reach, reach)
-    ax.set_ylim(-reach, reach)
-    ax.set_zlim(-reach, reach)
+    centre, half = reach
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
     ax.set_box_aspect((1, 1, 1))
     ax.tick_params(labelsize=6)
 
