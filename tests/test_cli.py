@@ -80,7 +80,7 @@ def test_study_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture[str],
     (["--baseline-targets", "-1"], "--baseline-targets must be >= 1"),
     (["--targets", "50", "--baseline-targets", "60"], "--baseline-targets must be <= 50"),
     (["--seed", "-1"], "--seed must be >= 0"),
-    (["--out", "/nonexistent-dir/b.json"], "--out /nonexistent-dir/b.json: cannot write"),
+    (["--out", "/nonexistent-dir/b.json"], "--out /nonexistent-dir/b.json: the directory"),
 ])
 def test_bench_bad_options(capsys: pytest.CaptureFixture[str], args: list[str],
                            message: str) -> None:
@@ -134,3 +134,23 @@ def test_study_task_option(tmp_path: Path) -> None:
         target = robot.fk(np.stack(row.target_theta), np.stack(row.target_phi))
         reached = robot.fk(np.stack(row.final_kappa), np.stack(row.final_phi))
         assert np.linalg.norm(reached[:3, 3] - target[:3, 3]) < 1e-7
+
+
+def test_demo_gif_errors_are_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    # issue 26, items 12 and 13: /dev/full failed with a traceback; --gif-beta was ignored
+    assert main(["demo", "--gif-beta", "0.3"]) == 2
+    assert "give --gif too" in capsys.readouterr().err
+    assert main(["demo", "--gif", "/dev/full"]) == 2
+    assert "ending in .gif" in capsys.readouterr().err
+    if Path("/proc/self").is_dir():
+        assert main(["demo", "--gif", "/proc/self/x.gif"]) == 2
+        err = capsys.readouterr().err
+        assert "--gif /proc/self/x.gif: " in err  # refused before the run
+        assert "Traceback" not in err
+
+
+def test_study_workers_are_bounded(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "w"
+    assert main(["study", "--out", str(out), "--workers", "9" * 29, "--no-progress"]) == 2
+    assert "--workers must be in 1..1024" in capsys.readouterr().err
+    assert not out.exists()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -33,15 +34,32 @@ its older name)."""
 TaskName = Annotated[Task | None, optional("{" + ",".join(TASK_NAMES) + "}")]
 
 
+MAX_WORKERS = 1024
+"""Most local Dask worker processes (``--workers``): each is a Python process."""
+
+
 def executor_from(dask: str | None, workers: int | None,
                   threads: int | None) -> LocalExecutor | DaskExecutor:
     """The executor of --dask ADDRESS, --workers K or (neither) the local kernel."""
     if dask is not None and workers is not None:
         raise InvalidOptionError("give either --dask ADDRESS or --workers K, not both")
-    if workers is not None and workers < 1:
-        raise InvalidOptionError(f"--workers must be >= 1; got {workers}")
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise InvalidOptionError(f"--workers must be in 1..{MAX_WORKERS} (local worker "
+                                 f"processes); got {workers}")
     if dask is not None:
         return DaskExecutor(address=dask)
     if workers is not None:
         return DaskExecutor(workers=workers)
     return LocalExecutor(threads=threads)
+
+
+def writable_output(path: Path, option: str) -> None:
+    """Refuse, before any work, an output file that could not be written."""
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InvalidOptionError(f"{option} {path}: the directory {parent} does not exist; "
+                                 f"create it first or write elsewhere")
+    if path.is_dir():
+        raise InvalidOptionError(f"{option} {path} is a directory; give a file name")
+    if not os.access(parent, os.W_OK):
+        raise InvalidOptionError(f"{option} {path}: the directory {parent} is not writable")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated
@@ -17,6 +16,7 @@ import ccik
 from ccik._console import wide_console
 from ccik._validation import int_option
 from ccik.bench import measure
+from ccik.cli.arguments import writable_output
 from ccik.errors import InvalidOptionError
 from ccik.study.protocol import MAX_SEGMENTS
 
@@ -140,11 +140,7 @@ def _check_options(segments: tuple[int, ...], targets: int, baseline_targets: in
                why=" (about 1 kB of memory per target)")
     int_option(seed, "--seed", low=0)
     if out is not None:
-        parent = out.parent if str(out.parent) else Path(".")
-        if out.is_dir() or not parent.is_dir() or not os.access(parent, os.W_OK) or (
-                out.exists() and not os.access(out, os.W_OK)):
-            raise InvalidOptionError(f"--out {out}: cannot write a file there (its folder "
-                                     f"must exist and be writable)")
+        writable_output(out, "--out")
 
 
 def main(argv: Sequence[str], prog: str) -> int:

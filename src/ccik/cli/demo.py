@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import tyro
@@ -14,6 +14,8 @@ from rich.table import Table
 import ccik
 from ccik import paper_case
 from ccik._console import wide_console
+from ccik.cli.arguments import writable_output
+from ccik.errors import InvalidOptionError
 
 
 def _matrix_table(title: str, M: np.ndarray, fmt: str = "{: .6f}") -> Table:
@@ -83,7 +85,6 @@ def solve_table(console: Console) -> None:
 def robot_demo(path: Path, gif: Path | None, console: Console) -> None:
     """IK of a random reachable target of the robot in the file ``path`` (drawn within its
     limits, seed 0) by every method that applies, and lm's run as a GIF."""
-    from ccik.report.animation import ik_animation
     from ccik.study.sampling import configurations_within
 
     robot = ccik.Robot.from_file(path)
@@ -110,7 +111,7 @@ def robot_demo(path: Path, gif: Path | None, console: Console) -> None:
     console.print(table)
     if gif is not None:
         res = ccik.solve(robot, target, "lm", history=True)
-        ik_animation(gif, res, 1.0, robot=robot, goal=goal)
+        _animate(gif, res, 1.0, robot=robot, goal=goal)
         console.print(f"\nanimation of lm ({res.status.name}, {res.iterations} iterations) "
                       f"written to {gif}", markup=False, highlight=False)
 
@@ -130,6 +131,11 @@ def demo(gif: Path | None = None, gif_method: str = "vvl",
     console = wide_console(110)
     if gif is not None:
         writable_output(gif, "--gif")
+        if gif.suffix.lower() != ".gif":
+            raise InvalidOptionError(f"--gif {gif}: give a file name ending in .gif")
+    elif gif_method != "vvl" or gif_beta != ccik.SolveOptions().beta:
+        raise InvalidOptionError("--gif-method and --gif-beta set the animated run of --gif "
+                                 "FILE; give --gif too")
     if robot is not None:
         robot_demo(robot, gif, console)
         return
@@ -137,27 +143,23 @@ def demo(gif: Path | None = None, gif_method: str = "vvl",
     solve_table(console)
     if gif is not None:
         from ccik.experiments.validation_case import traced_run
-        from ccik.report.animation import ik_animation
-
         res = traced_run(gif_method, ccik.SolveOptions.paper(beta=gif_beta))
-        ik_animation(gif, res, gif_beta)
+        _animate(gif, res, gif_beta)
         console.print(f"\nanimation of {gif_method} (beta {gif_beta:g}, {res.status.name}, "
                       f"{res.iterations} iterations) written to {gif}", markup=False,
                       highlight=False)
 
 
-def writable_output(path: Path, option: str) -> None:
-    """Refuse, before any work, an output file that could not be written."""
-    from ccik.errors import InvalidOptionError
+def _animate(gif: Path, res: ccik.IKResult, beta: float, **where: Any) -> None:
+    """Write the animated GIF of ``res``; a file that cannot be written (a full disk, a
+    file system that refuses it) is a one-line error."""
+    from ccik.report.animation import ik_animation
 
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise InvalidOptionError(f"{option} {path}: the directory {parent} does not exist; "
-                                 f"create it first or write elsewhere")
-    if path.is_dir():
-        raise InvalidOptionError(f"{option} {path} is a directory; give a file name")
-    if not os.access(parent, os.W_OK):
-        raise InvalidOptionError(f"{option} {path}: the directory {parent} is not writable")
+    try:
+        ik_animation(gif, res, beta, **where)
+    except OSError as exc:
+        raise InvalidOptionError(f"--gif {gif}: cannot write it ({exc.strerror or exc})") \
+            from exc
 
 
 def main(argv: Sequence[str], prog: str) -> int:
