@@ -93,7 +93,7 @@ def test_points_are_accepted_for_the_position_task():
     assert one.success
     with pytest.raises(ccik.ShapeError, match=r"\(4, 4\) or \(3,\)"):
         ccik.solve(robot, [0.0, 0.1], task="position")
-    with pytest.raises(ccik.ShapeError, match=r"4, 4\); got shape \(5, 3\)"):
+    with pytest.raises(ccik.ShapeError, match=r"4, 4\) for the pose task; got shape \(5, 3\)"):
         ccik.solve_batch(robot, targets[:, :3, 3], task="pose")
     with pytest.raises(ccik.InvalidOptionError, match="task must be one of"):
         ccik.solve(robot, targets[0], task="orientation")  # type: ignore[arg-type]
