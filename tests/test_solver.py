@@ -329,3 +329,17 @@ def test_threads_sharing_a_solver_never_get_another_threads_answer() -> None:
     for t in threads:
         t.join(timeout=600)
     assert wrong == []
+
+
+def test_a_step_with_a_secondary_objective_reports_its_own_answer() -> None:
+    # the step's errors are those of the configuration it returns, not of the last
+    # trial solve of the null-space search
+    robot = ccik.Robot([0.2, 0.2, 0.2])
+    solver = ccik.Solver(robot, task="position", secondary=ccik.LeastBending())
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        point = robot.fk(rng.uniform(0.5, 3.0, 3), rng.uniform(-3, 3, 3))[:3, 3]
+        step = solver.step(point)
+        reached = robot.fk(step.kappa, step.phi, step.lengths)[:3, 3]
+        assert step.position_error == pytest.approx(np.linalg.norm(reached - point),
+                                                    rel=1e-3, abs=1e-15)

@@ -141,7 +141,10 @@ class Solver:
             code = engine.run(START_WARM if self._has_answer else START_GIVEN)
             self._has_answer = True
             if self._secondary is not None and code == CONVERGED:
-                resolve(engine, self._secondary, engine.result(code))
+                # the resolved answer's own measures (the buffers hold the last trial's)
+                r = resolve(engine, self._secondary, engine.result(code))
+                return Step(r.kappa, r.phi, r.lengths, r.success, r.iterations,
+                            r.position_error, r.rotation_error)
             return engine.step(code)
         finally:
             busy.release()
