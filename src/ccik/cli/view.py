@@ -22,12 +22,13 @@ def view(robot: Annotated[Path | None, tyro.conf.Positional] = None, port: int =
         robot: a robot file (TOML; examples in examples/robots/).
         port: port of the local web server.
         host: address to listen on (127.0.0.1: this machine only; 0.0.0.0: every network).
-        save_dir: where the "save" button writes its JSON files.
+        save_dir: where the "save" button writes its JSON files (created at start; one
+            that cannot be written is refused then).
     """
-    from ccik._validation import int_option
     from ccik.view.app import Viewer, import_viser
+    from ccik.view.checks import check_address
 
-    int_option(port, "--port", low=1, high=65535)
+    check_address(host, port)
     import_viser()
     model = (Robot.from_file(robot) if robot is not None
              else Robot([1.0, 1.0, 1.0, 1.0], name="the paper's 4 unit segments"))

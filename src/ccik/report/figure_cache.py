@@ -60,7 +60,7 @@ def inputs_digest(data: StudyData) -> str:
     h.update(_read(data.root / "protocol.json") or b"no protocol")
     store = data.store
     missing = set(data.missing)
-    for key in plan(data.protocol, store.chunk_trials):
+    for key in plan(store.protocol, store.chunk_trials):
         h.update(key.name.encode())
         if key.name in missing:
             h.update(b"absent")

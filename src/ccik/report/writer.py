@@ -157,11 +157,13 @@ _TASK_TEXT = {
 
 
 def _protocol_section(data: StudyData) -> list[str]:
-    p = data.protocol
+    p = data.store.protocol  # as planned: a partial study's absent n too
+    absent = (f" (no chunk of n = {', '.join(map(str, data.absent_segments))} stored yet)"
+              if data.absent_segments else "")
     lines = [
         "## Protocol", "",
         "| field | value |", "| --- | --- |",
-        f"| segments n | {', '.join(map(str, p.segments))}, lengths L = "
+        f"| segments n | {', '.join(map(str, p.segments))}{absent}, lengths L = "
         f"{_lengths_text(p.segment_lengths)} |",
         f"| methods | {', '.join(p.methods)} |",
         f"| trials | {p.groups} groups x {p.trials:,} per n ({p.solves:,} solves) |",
@@ -322,12 +324,17 @@ def partial_notice(data: StudyData) -> list[str]:
     """The report's warning that chunks are missing (none for a complete study)."""
     if not data.missing:
         return []
-    total = len(plan(data.protocol, data.store.chunk_trials))
+    total = len(plan(data.store.protocol, data.store.chunk_trials))
     shown = ", ".join(data.missing[:12]) + (", ..." if len(data.missing) > 12 else "")
+    absent = data.absent_segments
+    left_out = (f" n = {', '.join(map(str, absent))} {'has' if len(absent) == 1 else 'have'} "
+                f"no stored chunk and {'is' if len(absent) == 1 else 'are'} left out of them;"
+                if absent else "")
     return [f"**Partial results: {len(data.missing)} of {total} chunks are missing or failed "
             f"their checksum** ({shown}). Every table, figure and verdict below uses only the "
-            f"{total - len(data.missing)} chunks stored; `ccik study --resume {data.root}` "
-            f"(or `ccik study` with the same options and `--out`) completes them.", ""]
+            f"{total - len(data.missing)} chunks stored;{left_out} `ccik study --resume "
+            f"{data.root}` (or `ccik study` with the same options and `--out`) completes "
+            f"them.", ""]
 
 
 def experiments_notice(data: StudyData, runs: ReportRuns) -> list[str]:

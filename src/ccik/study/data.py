@@ -54,16 +54,40 @@ class Runs:
 
 
 class StudyData:
-    """A results directory, loaded once."""
+    """A results directory, loaded once.
+
+    :attr:`protocol` is the protocol of the stored rows: the study's
+    (``store.protocol``) with ``segments`` cut to the n that have a stored chunk, so
+    everything built from it covers what is stored; :attr:`absent_segments` names the n
+    of a partial study that have none yet.
+    """
 
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
         self.store: ResultsStore = open_existing(self.root)
-        self.protocol: Protocol = self.store.protocol
 
     @cached_property
     def table(self) -> pa.Table:
         return self.store.read(columns=COLUMNS)
+
+    @cached_property
+    def stored_segments(self) -> tuple[int, ...]:
+        """The n of the study with at least one stored chunk, in the protocol's order."""
+        present = set(pc.unique(self.table["n_segments"]).to_pylist())
+        return tuple(n for n in self.store.protocol.segments if n in present)
+
+    @cached_property
+    def absent_segments(self) -> tuple[int, ...]:
+        """The n of the study without any stored chunk (empty unless it is partial)."""
+        return tuple(n for n in self.store.protocol.segments if n not in self.stored_segments)
+
+    @cached_property
+    def protocol(self) -> Protocol:
+        """The study's protocol over the stored n only (see the class)."""
+        planned = self.store.protocol
+        if not self.absent_segments:
+            return planned
+        return planned.replace(segments=self.stored_segments)
 
     @cached_property
     def missing(self) -> tuple[str, ...]:

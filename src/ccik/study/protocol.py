@@ -15,7 +15,7 @@ import numpy as np
 
 from ccik._json import dataclass_fields, plain
 from ccik._validation import int_option, real_option
-from ccik.errors import InvalidOptionError
+from ccik.errors import InputTypeError, InvalidOptionError
 from ccik.robot import Robot
 from ccik.solvers.methods import get_method
 from ccik.solvers.options import SolveOptions
@@ -24,6 +24,8 @@ MAX_SEGMENTS = 127
 """Largest n of a study (the ``n_segments`` column is int8)."""
 MAX_GROUPS = 32767
 """Largest number of groups (the ``group`` column is int16)."""
+MAX_TRIALS = 10**9
+"""Most trials per group (the ``trial`` column is int32)."""
 
 RNG_BLOCK = 1000
 """Trials per random stream: block b of (n, group) draws from
@@ -80,6 +82,10 @@ class Protocol:
 
     def __post_init__(self) -> None:
         _check(self)
+        for name, kind in _SEQUENCES.items():  # canonical: 1 and 1.0 give the same JSON
+            object.__setattr__(self, name, tuple(kind(v) for v in getattr(self, name)))
+        for name in ("groups", "trials", "seed", "rng_block"):
+            object.__setattr__(self, name, int(getattr(self, name)))
         resolved = tuple(get_method(m).name for m in self.methods)
         if len(set(resolved)) != len(resolved):
             raise InvalidOptionError(
@@ -125,6 +131,17 @@ class Protocol:
         return dataclasses.replace(self, **changes)
 
 
+_SEQUENCES: dict[str, type] = {"segments": int, "segment_lengths": float, "methods": str,
+                               "iteration_limits": int, "theta_range": float,
+                               "phi_range": float}
+"""The list fields and the type of their entries (stored as tuples of that type)."""
+
+
+def _sequence(value: Any, name: str) -> None:
+    if not isinstance(value, tuple | list):
+        raise InputTypeError(f"{name} must be a list; got {value!r}")
+
+
 def _positive_ints(values: tuple[int, ...], name: str, low: int, high: int | None = None,
                    why: str = "") -> None:
     if not values:
@@ -145,6 +162,8 @@ def _range(values: tuple[float, float], name: str) -> None:
 
 
 def _check(p: Protocol) -> None:
+    for name in _SEQUENCES:
+        _sequence(getattr(p, name), name)
     _positive_ints(p.segments, "segments", low=1, high=MAX_SEGMENTS,
                    why=" (the results store n as int8)")
     if p.robot_description is not None:
@@ -172,10 +191,12 @@ def _check(p: Protocol) -> None:
     if not p.methods:
         raise InvalidOptionError("methods must not be empty")
     for name in p.methods:
+        if not isinstance(name, str):
+            raise InputTypeError(f"methods must be names of IK methods; got {name!r}")
         get_method(name)
     _positive_ints(p.iteration_limits, "iteration_limits", low=0)
     int_option(p.groups, "groups", low=1, high=MAX_GROUPS, why=" (stored as int16)")
-    int_option(p.trials, "trials", low=1)
+    int_option(p.trials, "trials", low=1, high=MAX_TRIALS, why=" (stored as int32)")
     _range(p.theta_range, "theta_range")
     _range(p.phi_range, "phi_range")
     int_option(p.seed, "seed", low=0)

@@ -17,7 +17,10 @@ is adopted if it decodes completely): a rerun recomputes missing, truncated, cor
 (a flipped byte) or unreadable chunks,
 skips the valid ones and never duplicates a row; a report names the chunks it lacks.
 A second run on the same directory waits for the first (``.lock``), then finds its
-chunks done.
+chunks done. Chunks whose footer names another protocol than ``protocol.json`` (an edited
+``protocol.json``, or chunks copied from another study) are refused, never overwritten.
+A plan holds at most :data:`MAX_CHUNKS` chunks of at most :data:`MAX_CHUNK_TRIALS`
+trials.
 """
 
 from __future__ import annotations
@@ -34,7 +37,8 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ccik.errors import ProtocolMismatchError, StudyError
+from ccik._validation import int_option
+from ccik.errors import InvalidOptionError, ProtocolMismatchError, StudyError
 from ccik.study.chunks import ChunkKey
 from ccik.study.protocol import Protocol
 from ccik.study.schema import SCHEMA_VERSION
@@ -45,6 +49,11 @@ LOCK_FILE = ".lock"
 CHECKSUM_SUFFIX = ".sha256"
 EXPERIMENT_DIR = "experiments"
 """The report's experiments, beside the chunks (see :mod:`ccik.experiments.stored`)."""
+MAX_CHUNKS = 10**6
+"""Most chunks of a plan (n x groups x chunks per group): each is a file, and the plan is
+listed whole before any work."""
+MAX_CHUNK_TRIALS = 10**6
+"""Most trials per chunk: a chunk's rows are held in memory while solved and written."""
 _TMP_PREFIX = ".tmp-"
 _RECORD_KEYS = {"protocol": dict, "chunk_trials": int, "schema_version": int,
                 "ccik_version": str}
@@ -54,9 +63,12 @@ class ResultsStore:
     """A results directory bound to one protocol and chunk size."""
 
     def __init__(self, root: Path, protocol: Protocol, chunk_trials: int) -> None:
+        check_plan_size(protocol, chunk_trials)
         self.root = Path(root)
         self.protocol = protocol
         self.chunk_trials = chunk_trials
+        self._tag = protocol_tag(protocol)
+        self._same: dict[bytes, bool] = {self._tag: True}
 
     @property
     def chunk_dir(self) -> Path:
@@ -72,7 +84,8 @@ class ResultsStore:
         """Create the directory, or check that it holds this protocol's data.
 
         Raises :class:`ProtocolMismatchError` (nothing is touched) when the
-        directory holds results of another protocol, chunk size or results schema, and
+        directory holds results of another protocol, chunk size or results schema (or
+        chunks of another protocol than its ``protocol.json``), and
         :class:`StudyError` when its ``protocol.json`` is not a ccik record. Returns a note
         when the stored chunks were written by another ccik version (they are reused),
         else None.
@@ -81,8 +94,9 @@ class ResultsStore:
         if path.exists():
             stored = load_record(path)
             mine = self._record()
-            if stored["protocol"] != mine["protocol"]:
-                diff = record_differences(stored["protocol"], mine["protocol"])
+            theirs = read_protocol(path, stored)
+            if theirs != self.protocol:
+                diff = record_differences(theirs.to_json(), mine["protocol"])
                 raise ProtocolMismatchError(
                     f"{self.root} holds results of a different protocol ({diff}). Nothing was "
                     f"changed. To continue that study, rerun with its options; to start "
@@ -91,6 +105,7 @@ class ResultsStore:
                 raise ProtocolMismatchError(
                     f"{self.root} was written with --chunk-trials {stored['chunk_trials']}; "
                     f"rerun with that chunk size, or pass another --out directory.")
+            self.check_chunks()
             self._make_chunk_dir()
             if stored["ccik_version"] != mine["ccik_version"]:
                 return (f"{self.root} was started by ccik {stored['ccik_version']}; this is "
@@ -145,6 +160,50 @@ class ResultsStore:
         finally:
             lock.release()
 
+    def names_this_protocol(self, tag: bytes | None) -> bool:
+        """Whether a chunk footer's protocol ``tag`` is this store's protocol: the same
+        bytes, or JSON of an equal protocol (``1`` for ``1.0``, say)."""
+        if tag is None:
+            return False
+        if tag not in self._same:
+            try:
+                other: Protocol | None = Protocol.from_json(json.loads(tag))
+            except (ValueError, TypeError, KeyError, RecursionError):
+                other = None
+            self._same[tag] = other == self.protocol
+        return self._same[tag]
+
+    def check_chunks(self) -> None:
+        """Refuse (:class:`ProtocolMismatchError`) a chunk directory holding chunks whose
+        footer names another valid protocol: the study's ``protocol.json`` was edited
+        after they were written, or they were copied from another study. Reading them as
+        this protocol's would mix two studies; recomputing them would destroy them."""
+        foreign: dict[bytes, list[str]] = {}
+        files = sorted(self.chunk_dir.glob("*.parquet")) if self.chunk_dir.is_dir() else []
+        for path in files:
+            if path.name.startswith(_TMP_PREFIX) or not path.is_file():
+                continue
+            try:
+                tag = (pq.read_metadata(path).metadata or {}).get(b"ccik.protocol")
+            except (OSError, pa.ArrowException, ValueError):
+                continue  # unreadable: recomputed as a damaged chunk
+            if tag is not None and not self.names_this_protocol(tag):
+                foreign.setdefault(tag, []).append(path.stem)
+        for tag, names in foreign.items():
+            try:
+                other = Protocol.from_json(json.loads(tag))
+            except (ValueError, TypeError, KeyError, RecursionError):
+                continue  # not a protocol: a damaged footer, recomputed
+            diff = record_differences(other.to_json(), self.protocol.to_json(),
+                                      labels=("the chunks", PROTOCOL_FILE))
+            shown = ", ".join(names[:3]) + (", ..." if len(names) > 3 else "")
+            raise ProtocolMismatchError(
+                f"{len(names)} of the {len(files)} chunks in {self.chunk_dir} ({shown}) were "
+                f"written for another protocol than {self.root / PROTOCOL_FILE} ({diff}): it "
+                f"was changed after the chunks were written, or they come from another "
+                f"study. Nothing was changed; restore {PROTOCOL_FILE}, or move those chunks "
+                f"away.")
+
     def chunk_path(self, key: ChunkKey) -> Path:
         return self.chunk_dir / f"{key.name}.parquet"
 
@@ -159,8 +218,11 @@ class ResultsStore:
         checksums (CRC-32 of every page, :data:`PAGE_CHECKSUMS` in its footer) and every
         page matches them; its checksum file is written then. Chunks without either (from
         a ccik before page checksums) are recomputed."""
+        path = self.chunk_path(key)
+        if not path.is_file():  # absent, or a FIFO or device that would hang or fail
+            return None
         try:
-            data = self.chunk_path(key).read_bytes()
+            data = path.read_bytes()
         except OSError:
             return None
         try:
@@ -182,7 +244,7 @@ class ResultsStore:
             return None
         expected_rows = key.trials * len(self.protocol.methods)
         if (meta.num_rows != expected_rows or kv.get(b"ccik.chunk") != key.name.encode()
-                or kv.get(b"ccik.protocol") != protocol_tag(self.protocol)):
+                or not self.names_this_protocol(kv.get(b"ccik.protocol"))):
             return None
         if expected is None:
             with contextlib.suppress(StudyError):  # a read-only directory: adopt in memory
@@ -238,7 +300,9 @@ class ResultsStore:
             except (OSError, pa.ArrowException, ValueError):
                 continue
         if not tables:
-            raise StudyError(f"{self.root} holds no complete chunk yet")
+            raise StudyError(f"{self.root} holds no complete chunk yet (none of its "
+                             f"{len(plan(self.protocol, self.chunk_trials))} planned chunks is "
+                             f"stored intact); ccik study --resume {self.root} computes them")
         return pa.concat_tables(tables)
 
 PAGE_CHECKSUMS = b"ccik.page_checksums"
@@ -354,18 +418,41 @@ def load_record(path: Path) -> dict[str, Any]:
     return record
 
 
+def read_protocol(path: Path, record: dict[str, Any]) -> Protocol:
+    """The protocol of ``protocol.json``'s checked ``record`` (see :func:`load_record`):
+    the one reading of a stored protocol, for a rerun, ``--resume`` and a report alike."""
+    try:
+        return Protocol.from_json(record["protocol"])
+    except (TypeError, ValueError, KeyError, RecursionError) as exc:
+        raise StudyError(f"{path} holds an invalid protocol: {exc}; restore the file as "
+                         f"ccik wrote it, or choose another directory") from exc
+
+
+def check_plan_size(protocol: Protocol, chunk_trials: int) -> None:
+    """Refuse a chunk size outside 1..:data:`MAX_CHUNK_TRIALS`, or a plan of more than
+    :data:`MAX_CHUNKS` chunks, before it is listed."""
+    int_option(chunk_trials, "chunk_trials", low=1, high=MAX_CHUNK_TRIALS,
+               why=" (a chunk is held in memory)")
+    per_group = -(-protocol.trials // chunk_trials)
+    chunks = len(protocol.segments) * protocol.groups * per_group
+    if chunks > MAX_CHUNKS:
+        raise InvalidOptionError(
+            f"the study would have {chunks:,} chunks ({len(protocol.segments)} n x "
+            f"{protocol.groups} groups x {per_group:,} chunks of {chunk_trials:,} trials); at "
+            f"most {MAX_CHUNKS:,}: raise --chunk-trials, or lower the trials or groups")
+
+
 def open_existing(root: Path) -> ResultsStore:
-    """The store of a results directory written by ``ccik study`` (for reports)."""
+    """The store of a results directory written by ``ccik study`` (for reports and
+    ``--resume``); refuses chunks written for another protocol (:meth:`ResultsStore.
+    check_chunks`)."""
     path = Path(root) / PROTOCOL_FILE
     if not path.exists():
         raise StudyError(f"{root} is not a ccik results directory (no {PROTOCOL_FILE})")
     stored = load_record(path)
-    try:
-        protocol = Protocol.from_json(stored["protocol"])
-    except (TypeError, ValueError, KeyError) as exc:
-        raise StudyError(f"{path} holds a protocol this ccik cannot read ({exc}); move it "
-                         f"away or choose another directory") from exc
-    return ResultsStore(Path(root), protocol, stored["chunk_trials"])
+    store = ResultsStore(Path(root), read_protocol(path, stored), stored["chunk_trials"])
+    store.check_chunks()
+    return store
 
 
 def protocol_tag(protocol: Protocol) -> bytes:
@@ -373,18 +460,22 @@ def protocol_tag(protocol: Protocol) -> bytes:
     return json.dumps(protocol.to_json(), sort_keys=True).encode()
 
 
-def record_differences(a: Any, b: Any, prefix: str = "") -> str:
-    """The fields that differ between two protocol records, nested ones by dotted path."""
+def record_differences(a: Any, b: Any, prefix: str = "",
+                       labels: tuple[str, str] = ("stored", "requested")) -> str:
+    """The fields that differ between two protocol records, nested ones by dotted path
+    (each value after its record's label)."""
+    first, second = labels
     if not (isinstance(a, dict) and isinstance(b, dict)):
-        return f"{prefix or 'protocol'}: stored {a!r}, requested {b!r}"
+        return f"{prefix or 'protocol'}: {first} {a!r}, {second} {b!r}"
     diffs = []
     for k in sorted(set(a) | set(b)):
         x, y = a.get(k), b.get(k)
         if x == y:
             continue
         name = f"{prefix}.{k}" if prefix else k
-        diffs.append(record_differences(x, y, name) if isinstance(x, dict) and isinstance(y, dict)
-                     else f"{name}: stored {x!r}, requested {y!r}")
+        diffs.append(record_differences(x, y, name, labels)
+                     if isinstance(x, dict) and isinstance(y, dict)
+                     else f"{name}: {first} {x!r}, {second} {y!r}")
     return "; ".join(diffs) if diffs else "unknown difference"
 
 

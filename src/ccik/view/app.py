@@ -25,6 +25,7 @@ from ccik.errors import MissingExtraError
 from ccik.robot import Robot
 from ccik.solvers.methods import DEFAULT_METHOD, get_method
 from ccik.solvers.options import DEFAULT_OPTIONS, TASK_NAMES
+from ccik.view.checks import check_address, prepare_save_dir
 from ccik.view.geometry import (
     TARGET_COLOR,
     FloatArray,
@@ -83,11 +84,15 @@ class _State:
 
 
 class Viewer:
-    """A live viewer of ``robot`` on ``host:port`` (viser); :meth:`close` stops it."""
+    """A live viewer of ``robot`` on ``host:port`` (viser); :meth:`close` stops it. A host
+    or port it cannot listen on, or a ``save_dir`` it could not write, is an
+    :class:`ccik.errors.InvalidOptionError` before the server starts."""
 
     def __init__(self, robot: Robot, host: str = "127.0.0.1", port: int = 8080,
                  save_dir: Path = Path()) -> None:
         viser = import_viser()
+        check_address(host, port)  # viser would wait forever for a failed bind
+        prepare_save_dir(save_dir)
         self.robot = robot
         self.save_dir = Path(save_dir)
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
