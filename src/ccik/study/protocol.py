@@ -16,6 +16,7 @@ import numpy as np
 from ccik._json import dataclass_fields, plain
 from ccik._validation import int_option, real_option
 from ccik.errors import InputTypeError, InvalidOptionError
+from ccik.limits import MAX_BENDING
 from ccik.robot import Robot
 from ccik.solvers.methods import get_method
 from ccik.solvers.options import SolveOptions
@@ -26,6 +27,11 @@ MAX_GROUPS = 32767
 """Largest number of groups (the ``group`` column is int16)."""
 MAX_TRIALS = 10**9
 """Most trials per group (the ``trial`` column is int32)."""
+
+THETA_BOUND = (MAX_BENDING, "two turns, as a robot's max_bending")
+"""Largest ``|theta|`` of ``theta_range`` [rad], and why."""
+PHI_BOUND = (2 * math.pi, "a turn either way")
+"""Largest ``|phi|`` of ``phi_range`` [rad], and why."""
 
 RNG_BLOCK = 1000
 """Trials per random stream: block b of (n, group) draws from
@@ -152,13 +158,31 @@ def _positive_ints(values: tuple[int, ...], name: str, low: int, high: int | Non
         raise InvalidOptionError(f"{name} must not repeat values; got {list(values)}")
 
 
-def _range(values: tuple[float, float], name: str) -> None:
+def _range(values: tuple[float, float], name: str, bound: float, why: str) -> None:
     if len(values) != 2:
         raise InvalidOptionError(f"{name} must be (low, high); got {values!r}")
     lo = real_option(values[0], f"{name} low", low=None)
     hi = real_option(values[1], f"{name} high", low=None)
+    if max(abs(lo), abs(hi)) > bound:
+        raise InvalidOptionError(f"{name} must lie within [-{bound:.6g}, {bound:.6g}] rad "
+                                 f"({why}); got ({lo:g}, {hi:g})")
     if not lo < hi:
         raise InvalidOptionError(f"{name} must have low < high; got ({lo:g}, {hi:g})")
+
+
+def _theta_reachable(theta_range: tuple[float, float], robot: Robot) -> None:
+    """Refuse a ``theta_range`` starting beyond a segment's bending limit (no target could
+    be drawn within the robot's limits)."""
+    _range(theta_range, "theta_range", *THETA_BOUND)
+    lim = robot.limits
+    top = np.minimum(lim.max_bending, lim.max_curvature * lim.length_limits[:, 1])
+    beyond = np.flatnonzero(theta_range[0] > top)
+    if beyond.size:
+        i = int(beyond[0])
+        raise InvalidOptionError(
+            f"theta_range starts at {theta_range[0]:g} rad, beyond the bending limit of "
+            f"segment {i + 1} of the robot ({top[i]:.4g} rad): no target lies within its "
+            f"limits; give a theta_range starting below it")
 
 
 def _check(p: Protocol) -> None:
@@ -175,6 +199,7 @@ def _check(p: Protocol) -> None:
             raise InvalidOptionError(
                 f"a study of the robot {robot.name or '(unnamed)'} runs its n = "
                 f"{robot.n_segments} segments only; got segments {list(p.segments)}")
+        _theta_reachable(p.theta_range, robot)
         refused = [m for m in p.methods if not get_method(m).supports(robot)]
         if refused:
             raise InvalidOptionError(f"{', '.join(refused)} cannot solve this robot (extensible "
@@ -197,8 +222,8 @@ def _check(p: Protocol) -> None:
     _positive_ints(p.iteration_limits, "iteration_limits", low=0)
     int_option(p.groups, "groups", low=1, high=MAX_GROUPS, why=" (stored as int16)")
     int_option(p.trials, "trials", low=1, high=MAX_TRIALS, why=" (stored as int32)")
-    _range(p.theta_range, "theta_range")
-    _range(p.phi_range, "phi_range")
+    _range(p.theta_range, "theta_range", *THETA_BOUND)
+    _range(p.phi_range, "phi_range", *PHI_BOUND)
     int_option(p.seed, "seed", low=0)
     int_option(p.rng_block, "rng_block", low=1)
     if not isinstance(p.options, SolveOptions):

@@ -198,7 +198,8 @@ class ResultsStore:
                                       labels=("the chunks", PROTOCOL_FILE))
             shown = ", ".join(names[:3]) + (", ..." if len(names) > 3 else "")
             raise ProtocolMismatchError(
-                f"{len(names)} of the {len(files)} chunks in {self.chunk_dir} ({shown}) were "
+                f"{'all' if len(names) == len(files) else f'{len(names)} of the'} "
+                f"{len(files)} chunks in {self.chunk_dir} ({shown}) were "
                 f"written for another protocol than {self.root / PROTOCOL_FILE} ({diff}): it "
                 f"was changed after the chunks were written, or they come from another "
                 f"study. Nothing was changed; restore {PROTOCOL_FILE}, or move those chunks "
@@ -439,7 +440,8 @@ def check_plan_size(protocol: Protocol, chunk_trials: int) -> None:
         raise InvalidOptionError(
             f"the study would have {chunks:,} chunks ({len(protocol.segments)} n x "
             f"{protocol.groups} groups x {per_group:,} chunks of {chunk_trials:,} trials); at "
-            f"most {MAX_CHUNKS:,}: raise --chunk-trials, or lower the trials or groups")
+            f"most {MAX_CHUNKS:,}: raise the chunk size (--chunk-trials), or lower the trials "
+            f"or groups")
 
 
 def open_existing(root: Path) -> ResultsStore:
