@@ -10,6 +10,7 @@ must agree; partial studies are checked against the rows of their chunk files.
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import socket
@@ -240,4 +241,53 @@ def test_view_refuses_a_save_dir_it_could_not_write(tmp_path: Path, where: str,
     assert result.returncode == 2, result.stderr
     assert result.stderr.count("\n") == 1, result.stderr
     assert f"ccik view: error: --save-dir {save_dir}" in result.stderr
+    assert message in result.stderr
+
+
+TENDONS = "examples/robots/tendon-3section.toml"  # max_bending pi/2 per section
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["study", "--robot", TENDONS, "--theta-range", "3", "4"],  # before: a ValueError
+     "theta_range starts at 3 rad, beyond the bending limit of segment 1 of the robot "
+     "(1.571 rad)"),
+    (["study", "--segments", "2", "--theta-range", "0", "1e30"],  # before: accepted
+     "theta_range must lie within [-12.5664, 12.5664] rad (two turns"),
+    (["sweep", "--segments", "2", "--theta-ranges", "0", "1e30", "--betas", "0.5",
+      "--ratios", "0.5"], "theta_range must lie within [-12.5664, 12.5664] rad"),
+])
+def test_target_ranges_beyond_any_bending_are_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str],
+        message: str) -> None:
+    out = tmp_path / "out"
+    assert ccik_main([*argv, "--trials", "2", *QUIET, "--out", str(out)]) == 2
+    assert message in errors(capsys, argv[0])
+    assert not out.exists()
+
+
+SMALL_BENCH = ["bench", "--no-cold", "--segments", "2", "--methods", "jacobian", "--targets",
+               "1", "--baseline-targets", "1", "--scaling-targets", "2", "--out"]
+
+
+NOT_REGULAR = "is not a regular file (a device, FIFO or socket)"
+
+
+@pytest.mark.parametrize(("command", "where", "message"), [
+    (SMALL_BENCH, "/dev/full", NOT_REGULAR),  # before: a traceback after the timings
+    (SMALL_BENCH, "fifo.json", NOT_REGULAR),  # before: a hang (waiting for a reader)
+    (SMALL_BENCH, "/proc/ccik.json", "cannot write in /proc ("),  # before: a traceback
+    (["demo", "--gif"], "fifo.gif", NOT_REGULAR),  # before: a hang
+    (["demo", "--gif"], "/proc/ccik.gif", "cannot write in /proc ("),  # before: after the run
+])
+def test_an_output_file_that_cannot_be_written_is_refused_before_the_work(
+        tmp_path: Path, command: list[str], where: str, message: str) -> None:
+    if where.startswith("/") and not Path(where).parent.exists():
+        pytest.skip(f"no {Path(where).parent} here")
+    path = where if where.startswith("/") else str(tmp_path / where)
+    if where.startswith("fifo"):
+        os.mkfifo(path)
+    result = _ccik(*command, path)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.startswith(f"ccik {command[0]}: error: {command[-1]} {path}")
+    assert result.stderr.count("\n") == 1, result.stderr
     assert message in result.stderr

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -54,12 +55,24 @@ def executor_from(dask: str | None, workers: int | None,
 
 
 def writable_output(path: Path, option: str) -> None:
-    """Refuse, before any work, an output file that could not be written."""
+    """Refuse, before any work, an output file that could not be written: its directory
+    missing or not writable (a file is created and removed there to find out), the path a
+    directory, or something other than a regular file (a FIFO would wait for a reader, a
+    device such as /dev/full fail)."""
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise InvalidOptionError(f"{option} {path}: the directory {parent} does not exist; "
                                  f"create it first or write elsewhere")
     if path.is_dir():
         raise InvalidOptionError(f"{option} {path} is a directory; give a file name")
+    if path.exists() and not path.is_file():
+        raise InvalidOptionError(f"{option} {path} is not a regular file (a device, FIFO or "
+                                 f"socket); give a file name")
     if not os.access(parent, os.W_OK):
         raise InvalidOptionError(f"{option} {path}: the directory {parent} is not writable")
+    try:
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=".ccik-probe-"):
+            pass
+    except OSError as exc:
+        raise InvalidOptionError(f"{option} {path}: cannot write in {parent} "
+                                 f"({exc.strerror or exc})") from exc

@@ -118,7 +118,11 @@ def bench(segments: tuple[int, ...] = (2, 3, 4, 5, 6, 7),
                       markup=False)
         record["cold_start"] = dataclasses.asdict(start)
     if out is not None:
-        out.write_text(json.dumps(record, indent=2))
+        try:
+            out.write_text(json.dumps(record, indent=2))
+        except OSError as exc:
+            raise InvalidOptionError(f"--out {out}: cannot write it ({exc.strerror or exc})") \
+                from exc
         console.print(f"figures written to {out}", markup=False)
 
 
