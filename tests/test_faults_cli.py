@@ -291,3 +291,19 @@ def test_an_output_file_that_cannot_be_written_is_refused_before_the_work(
     assert result.stderr.startswith(f"ccik {command[0]}: error: {command[-1]} {path}")
     assert result.stderr.count("\n") == 1, result.stderr
     assert message in result.stderr
+
+
+@pytest.mark.parametrize("suffix", [".parquet", ".sha256"])
+def test_a_fifo_among_the_chunks_is_a_missing_chunk_not_a_hang(
+        study: Path, tmp_path: Path, suffix: str) -> None:
+    root = tmp_path / "fifo"
+    shutil.copytree(study, root)
+    victim = sorted((root / "chunks").glob(f"*{suffix}"))[0]
+    victim.unlink()
+    os.mkfifo(victim)
+    result = _ccik("report", str(root), "--no-figures")  # before: waited for a writer
+    assert result.returncode == 0, result.stderr
+    text = (root / "report.md").read_text()
+    assert f"**Partial results: 1 of 4 chunks are missing or failed their checksum** " \
+           f"({victim.stem})" in text
+    assert "30 IK solves stored" in text

@@ -130,9 +130,9 @@ def demo(gif: Path | None = None, gif_method: str = "vvl",
     """
     console = wide_console(110)
     if gif is not None:
-        writable_output(gif, "--gif")
         if gif.suffix.lower() != ".gif":
             raise InvalidOptionError(f"--gif {gif}: give a file name ending in .gif")
+        writable_output(gif, "--gif")
     elif gif_method != "vvl" or gif_beta != ccik.SolveOptions().beta:
         raise InvalidOptionError("--gif-method and --gif-beta set the animated run of --gif "
                                  "FILE; give --gif too")

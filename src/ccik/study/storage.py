@@ -26,6 +26,7 @@ trials.
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import json
 import os
@@ -219,15 +220,12 @@ class ResultsStore:
         checksums (CRC-32 of every page, :data:`PAGE_CHECKSUMS` in its footer) and every
         page matches them; its checksum file is written then. Chunks without either (from
         a ccik before page checksums) are recomputed."""
-        path = self.chunk_path(key)
-        if not path.is_file():  # absent, or a FIFO or device that would hang or fail
-            return None
         try:
-            data = path.read_bytes()
+            data = read_regular(self.chunk_path(key))
         except OSError:
             return None
         try:
-            expected: str | None = self.checksum_path(key).read_text().strip()
+            expected: str | None = read_regular(self.checksum_path(key)).decode().strip()
         except FileNotFoundError:
             expected = None
         except (OSError, UnicodeDecodeError):
@@ -345,17 +343,25 @@ def write_checksummed(path: Path, data: bytes) -> None:
     _fsync_dir(path.parent)
 
 
+def read_regular(path: Path) -> bytes:
+    """The bytes of the regular file ``path``; anything else there (a FIFO would wait for
+    a writer, a device never end) is an :class:`OSError`, as an absent file is."""
+    if path.exists() and not path.is_file():
+        raise OSError(errno.EINVAL, "not a regular file", str(path))
+    return path.read_bytes()
+
+
 def read_checksummed(path: Path) -> tuple[bytes | None, str]:
     """``(bytes, "")`` of a stored file whose SHA-256 matches its sidecar, else ``(None,
     why)``: "no file", "no checksum", "unreadable (...)" or "failed its checksum"."""
     try:
-        data = path.read_bytes()
+        data = read_regular(path)
     except FileNotFoundError:
         return None, "no file"
     except OSError as exc:
         return None, f"unreadable ({exc.strerror or exc})"
     try:
-        expected = checksum_path(path).read_text().strip()
+        expected = read_regular(checksum_path(path)).decode().strip()
     except FileNotFoundError:
         return None, "no checksum"
     except (OSError, UnicodeDecodeError) as exc:
