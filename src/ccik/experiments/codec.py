@@ -102,7 +102,8 @@ def encode_case(case: ValidationCase) -> dict[str, Any]:
     """The validation case's runs as JSON values."""
     return {
         "beta": case.beta,
-        "mechanism": [{"label": r.label, "method": r.method, "result": encode_result(r.result)}
+        "mechanism": [{"label": r.label, "method": r.method, "result": encode_result(r.result),
+                       "around": [encode_result(x) for x in r.around]}
                       for r in case.mechanism],
         "sweep": [{"method": m, "beta": b, "result": encode_result(r)}
                   for (m, b), r in case.sweep.items()],
@@ -114,9 +115,13 @@ def encode_case(case: ValidationCase) -> dict[str, Any]:
 def decode_case(value: Any) -> ValidationCase:
     """The :class:`ValidationCase` of :func:`encode_case`'s value."""
     try:
+        if any("around" not in r for r in value["mechanism"]):
+            raise ValueError("written by an older ccik, without the runs from perturbed "
+                             "starts that the claims are judged on")
         return ValidationCase(
             float(value["beta"]),
-            tuple(CaseRun(r["label"], r["method"], decode_result(r["result"]))
+            tuple(CaseRun(r["label"], r["method"], decode_result(r["result"]),
+                          tuple(decode_result(x) for x in r["around"]))
                   for r in value["mechanism"]),
             {(r["method"], float(r["beta"])): decode_result(r["result"])
              for r in value["sweep"]},

@@ -1,5 +1,6 @@
-"""The paper's validation case (4 segments): the runs of Fig. "mechanism", a beta sweep
-and perturbed starts."""
+"""The paper's validation case (4 segments): the runs of Fig. "mechanism", each with the
+runs from starts perturbed at rounding level around it that its claim is judged on, a
+beta sweep and the straight start with its planes perturbed."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 
 import ccik
 from ccik import paper_case
+from ccik.experiments.perturbation import perturbed_runs
 from ccik.solvers.result import COIL_ANGLE
 
 BETAS = (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
@@ -22,6 +24,10 @@ class CaseRun:
     label: str
     method: str
     result: ccik.IKResult
+    around: tuple[ccik.IKResult, ...] = ()
+    """The runs from starts perturbed by 1e-12 relative around this run's
+    (:mod:`ccik.experiments.perturbation`); empty for the jacobian's straight start,
+    which has no number to perturb."""
 
 
 @dataclass(frozen=True)
@@ -31,7 +37,8 @@ class ValidationCase:
     beta: float
     """The study's step factor (the mechanism runs and perturbed starts use it)."""
     mechanism: tuple[CaseRun, ...]
-    """Jacobian from the straight start, from the start bending away, VVL."""
+    """Jacobian from the straight start, from the start bending away, VVL (each with
+    the runs around it)."""
     sweep: dict[tuple[str, float], ccik.IKResult]
     """(method, beta) -> the run from the straight start."""
     perturbed: dict[str, tuple[ccik.IKResult, ...]]
@@ -47,13 +54,17 @@ def traced_run(method: str, options: ccik.SolveOptions, kappa0: np.ndarray | Non
 
 def mechanism_runs(options: ccik.SolveOptions) -> tuple[CaseRun, ...]:
     """The runs of the mechanism figure: jacobian from the straight start, jacobian from
-    the start bending away from the target, and vvl from the straight start."""
+    the start bending away from the target, and vvl from the straight start; the last
+    two with the runs from the perturbed starts around theirs."""
+    robot, target = paper_case.robot(), paper_case.target()
+    away = paper_case.OPPOSITE_KAPPA0, paper_case.OPPOSITE_PHI0
     return (
         CaseRun("jacobian, straight start", "jacobian", traced_run("jacobian", options)),
         CaseRun("jacobian, start bending away", "jacobian",
-                traced_run("jacobian", options, paper_case.OPPOSITE_KAPPA0,
-                           paper_case.OPPOSITE_PHI0)),
-        CaseRun("vvl, straight start, lengths L/3", "vvl", traced_run("vvl", options)),
+                traced_run("jacobian", options, *away),
+                perturbed_runs(robot, target, "jacobian", options, *away)),
+        CaseRun("vvl, straight start, lengths L/3", "vvl", traced_run("vvl", options),
+                perturbed_runs(robot, target, "vvl", options)),
     )
 
 
@@ -67,8 +78,9 @@ def beta_sweep(methods: tuple[str, ...], options: ccik.SolveOptions,
 
 def perturbed_starts(method: str, options: ccik.SolveOptions, count: int = 8,
                      size: float = 1e-12) -> tuple[ccik.IKResult, ...]:
-    """The straight start with its planes phi perturbed by ``size`` rad (seeded): how far
-    the outcome depends on rounding-level differences of the start."""
+    """The straight start with its planes phi perturbed by ``size`` rad (seeded; an
+    absolute change, which makes the exactly singular straight start nearly singular):
+    how far the outcome depends on the pseudo-inverse's cutoff."""
     robot, target = paper_case.robot(), paper_case.target()
     rng = np.random.default_rng(20251213)
     return tuple(ccik.solve(robot, target, method, options,

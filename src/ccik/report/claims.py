@@ -6,7 +6,9 @@ differences of success rates are paired: significance is McNemar's exact
 test on the discordant trials (p < 0.01), and intervals are 95% normal
 intervals of the paired difference. Claims are measured under the paper's
 own criterion (pose only) and, where it differs, also under ccik's (pose and
-lengths back at L).
+lengths back at L). The validation case's claims are judged on the share of runs from
+starts perturbed at rounding level (:mod:`ccik.experiments.perturbation`) that bear
+them out, with its 95% Wilson interval (:func:`share_verdict`).
 """
 
 from __future__ import annotations
@@ -19,9 +21,11 @@ import numpy as np
 from scipy.stats import binomtest, wilcoxon
 
 import ccik
+from ccik.experiments.perturbation import RUNS, SIZE
 from ccik.experiments.validation_case import BETAS, ValidationCase
-from ccik.report.numbers import signed
+from ccik.report.numbers import share, signed
 from ccik.study.data import StudyData
+from ccik.study.stats import wilson_interval
 
 HOLDS, PARTLY, FAILS, NA = "holds", "partly", "does not hold", "not testable"
 ALPHA = 0.01
@@ -45,6 +49,8 @@ class Claim:
     value: float = math.nan
     """The number the verdict mostly rests on, larger = closer to the claim (a sweep ranks
     settings of equal verdict by it); NaN where the verdict is all there is."""
+    short: str = ""
+    """That number in a few words (the sweep's table of headline claims)."""
 
 
 @dataclass(frozen=True)
@@ -65,7 +71,8 @@ class Paired:
         return self.delta_pp < 0 and self.p_value < ALPHA
 
     def text(self) -> str:
-        return f"{self.delta_pp:+.1f} pp [{self.low_pp:+.1f}, {self.high_pp:+.1f}]"
+        return (f"{signed(self.delta_pp, ' pp', 1)} [{signed(self.low_pp, '', 1)}, "
+                f"{signed(self.high_pp, '', 1)}]")
 
 
 def paired(a: np.ndarray, b: np.ndarray) -> Paired:
@@ -162,7 +169,8 @@ def claim_success_gain(m: ClaimMeasures) -> Claim:
                PARTLY if d.delta_pp >= 5 else FAILS)
     return Claim("abstract", GAIN_CLAIM, measurement,
                  "holds: largest gain >= 15 pp and vvl never significantly worse; partly: "
-                 "largest gain >= 5 pp; else does not hold", verdict, d.delta_pp)
+                 "largest gain >= 5 pp; else does not hold", verdict, d.delta_pp,
+                 f"{signed(d.delta_pp, ' pp', 1)}")
 
 
 def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
@@ -190,7 +198,7 @@ def claim_fewer_iterations(m: ClaimMeasures) -> Claim:
     return Claim(*said, measurement,
                  "holds: a 40-80% reduction in at least half of the (n, tol) settings and no "
                  "increase; partly: a >= 20% reduction somewhere", verdict,
-                 -float(np.median(vals)))
+                 -float(np.median(vals)), signed(np.median(vals)))
 
 
 def claim_three_segments_dls(m: ClaimMeasures) -> Claim:
@@ -265,7 +273,7 @@ def claim_two_segments(m: ClaimMeasures) -> Claim:
     measurement = ("success at " + f"{m.big} iterations, tol {m.tols[j]:g}: "
                    + ", ".join(f"{k} {v:.1f}%" for k, v in rates.items())
                    + "; vvl vs jacobian mean iterations on trials both solve: "
-                   + ", ".join(f"{v:+.1f}%" + (" (significant)" if f else "")
+                   + ", ".join(signed(v, "%", 1) + (" (significant)" if f else "")
                                for v, f in zip(its, fewer, strict=True))
                    + f" by tolerance; vvl success significantly higher in {better} and lower "
                    f"in {worse} of {len(cells)} settings")
@@ -368,32 +376,75 @@ def claim_all_but_three(m: ClaimMeasures) -> Claim:
                  verdict)
 
 
+MAJORITY = 0.5
+"""A claim about the validation case holds when the share of perturbed runs bearing it
+out is, with 95% confidence, above this."""
+
+
+def share_rule(bearing: str) -> str:
+    """The rule of :func:`share_verdict`, as the claims table states it, for runs that
+    ``bearing`` (e.g. "converge within 30 iterations")."""
+    return (f"judged on {RUNS} runs from starts perturbed by {SIZE:g} relative (one run is "
+            f"chaotic at rounding level); holds: the 95% Wilson interval of the share of runs "
+            f"that {bearing} lies above {MAJORITY:g}; partly: at least one does; else does "
+            "not hold")
+
+
+def share_verdict(k: int, n: int) -> str:
+    """The verdict of a validation-case claim borne out by ``k`` of ``n`` perturbed runs
+    (:func:`share_rule`; not testable without runs)."""
+    if n == 0:
+        return NA
+    low, _ = wilson_interval(k, n)
+    return HOLDS if low > MAJORITY else PARTLY if k > 0 else FAILS
+
+
+def _spread(runs: tuple[ccik.IKResult, ...]) -> str:
+    """How many of ``runs`` converge, and in how many iterations."""
+    its = [r.iterations for r in runs if r.success]
+    text = f"converged in {share(len(its), len(runs))}"
+    if len(its) == 1:
+        text += f", in {its[0]} iterations"
+    elif its:
+        text += (f", in {min(its)}-{max(its)} iterations (median "
+                 f"{float(np.median(its)):g})")
+    return text
+
+
 def claim_validation(case: ValidationCase) -> list[Claim]:
     sweep = case.sweep
-    jac, deadlock, vvl = (run.result for run in case.mechanism)
-    vvl30 = [b for b in BETAS if ("vvl", b) in sweep and sweep[("vvl", b)].success
-             and sweep[("vvl", b)].iterations <= 30]
+    jac, away, vvl = case.mechanism
+    dead = sum(r.coiled and not r.success for r in away.around)
+    fast = sum(r.success and r.iterations <= 30 for r in vvl.around)
+    nominal = away.result
     out = [
         Claim("validation", "the benchmark Jacobian reaches 1e-8 from rest in 81 iterations",
-              f"{jac.iterations} iterations at beta = {case.beta:g}, from the straight start; "
-              "at beta " + ", ".join(f"{b:g}: {_its(sweep.get(('jacobian', b)))}"
-                                     for b in BETAS),
+              f"{jac.result.iterations} iterations at beta = {case.beta:g}, from the straight "
+              "start; at beta " + ", ".join(f"{b:g}: {_its(sweep.get(('jacobian', b)))}"
+                                            for b in BETAS),
               "the count depends on beta, which the paper does not give", NA),
         Claim("validation", "from another start the Jacobian deadlocks (coils), residual 0.304",
-              f"from a start bending away from the target: coiled at the end = "
-              f"{deadlock.coiled} (max bending {deadlock.max_bending:.3g} rad), residual "
-              f"{deadlock.error:.3g} after {deadlock.iterations} iterations",
-              "holds: a start that coils and stalls exists (the paper's start is not given)",
-              HOLDS if deadlock.coiled and not deadlock.success else FAILS),
+              f"runs from {len(away.around)} starts around one bending away from the target: "
+              f"coiled and not converged in {share(dead, len(away.around))}; "
+              f"{_spread(away.around)}. The unperturbed run: coiled at the end = "
+              f"{nominal.coiled} (max bending {nominal.max_bending:.3g} rad), residual "
+              f"{nominal.error:.3g} after {nominal.iterations} iterations",
+              "the paper's start is not given, ccik's bends away from the target; "
+              + share_rule("end coiled and not converged"),
+              share_verdict(dead, len(away.around)), _fraction(dead, len(away.around))),
         Claim("validation", THIRTY_CLAIM,
-              f"at beta = {case.beta:g}: {_its(vvl)}; at beta "
-              + ", ".join(f"{b:g}: {_its(sweep.get(('vvl', b)))}" for b in BETAS),
-              f"holds: within 30 at beta = {case.beta:g}; partly: within 30 at some beta of "
-              "the sweep",
-              HOLDS if vvl.success and vvl.iterations <= 30 else PARTLY if vvl30 else FAILS,
-              -float(vvl.iterations) if vvl.success else -math.inf),
+              f"vvl at beta = {case.beta:g}, runs from {len(vvl.around)} starts around the "
+              f"straight one: within 30 iterations in {share(fast, len(vvl.around))}; "
+              f"{_spread(vvl.around)}. The unperturbed run: {_its(vvl.result)}",
+              share_rule("converge within 30 iterations"),
+              share_verdict(fast, len(vvl.around)), _fraction(fast, len(vvl.around)),
+              f"{fast} of {len(vvl.around)} within 30 (unperturbed: {_its(vvl.result)})"),
     ]
     return out
+
+
+def _fraction(k: int, n: int) -> float:
+    return k / n if n else math.nan
 
 
 def _its(res: ccik.IKResult | None) -> str:

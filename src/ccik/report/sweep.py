@@ -171,12 +171,30 @@ def _setting(store: SweepStore) -> list[str]:
         "threshold: read a claim that holds at one isolated setting with that in mind.", ""]
 
 
+RANKING = ("a claim's best setting, in the answer and in the table alike, is the one with "
+           "the best verdict (holds, then partly, then does not hold), and among those the "
+           "one whose headline number is closest to the claim: the largest gain, the largest "
+           "median reduction of iterations, the largest share of perturbed runs that bear the "
+           "claim out; settings that tie on both are counted")
+"""The one ranking of the settings for each claim (the report prints it)."""
+
+
+def _key(claim: Claim) -> tuple[int, float]:
+    return _RANK[claim.verdict], -math.inf if math.isnan(claim.value) else claim.value
+
+
 def _ranked(outcomes: list[PointOutcome], claim: str) -> list[tuple[PointOutcome, Claim]]:
-    """Points with the claim, best first (verdict, then the claim's value)."""
+    """Points with the claim, best first by :data:`RANKING`."""
     found = [(o, c) for o in outcomes if not o.missing and (c := o.verdict(claim)) is not None]
-    return sorted(found, key=lambda oc: (_RANK[oc[1].verdict],
-                                         -math.inf if math.isnan(oc[1].value)
-                                         else oc[1].value), reverse=True)
+    return sorted(found, key=lambda oc: _key(oc[1]), reverse=True)
+
+
+def _best(ranked: list[tuple[PointOutcome, Claim]]) -> str:
+    """The best setting of :func:`_ranked`'s list, with its verdict, or how many tie."""
+    o, c = ranked[0]
+    ties = sum(_key(cc) == _key(c) for _, cc in ranked)
+    return (f"{o.point.label} ({c.verdict})" if ties == 1
+            else f"any of {ties} ({c.verdict}), e.g. {o.point.label}")
 
 
 def _count(pairs: list[tuple[PointOutcome, Claim]], verdict: str) -> int:
@@ -191,36 +209,37 @@ def _answer(outcomes: list[PointOutcome]) -> list[str]:
     gain = _ranked(complete, GAIN_CLAIM)
     its = _ranked(complete, ITERATIONS_CLAIM)
     thirty = _ranked(complete, THIRTY_CLAIM)
-    text = []
+    text = [f"Here and below, {RANKING}."]
     if gain:
-        o, c = gain[0]
         largest = max(gain, key=lambda oc: oc[1].value)
         twenty = [(oo, cc) for oo, cc in gain if cc.value >= 20]
         text.append(
             f"**Up to +20% success.** The largest vvl-over-jacobian gain anywhere in the "
-            f"grid is {largest[1].value:+.1f} points ({largest[0].point.label}); a gain of "
-            f"20 points or more appears at {len(twenty)} of {total} settings"
+            f"grid is {signed(largest[1].value, ' points', 1)} ({largest[0].point.label}); a "
+            f"gain of 20 points or more appears at {len(twenty)} of {total} settings"
             + (f", {_count(twenty, HOLDS)} of them without vvl being significantly worse "
                "than jacobian anywhere else in the setting (the rule's other half)"
                if twenty else "")
             + f". The claim holds at {_count(gain, HOLDS)} of {total} settings and partly "
-            f"at {_count(gain, PARTLY)}; best: {o.point.label} ({c.verdict}).")
+            f"at {_count(gain, PARTLY)}; best: {_best(gain)}, {gain[0][1].short}.")
     measured = [(oo, cc) for oo, cc in its if not math.isnan(cc.value)]
     if measured:
-        o, c = max(measured, key=lambda oc: oc[1].value)
+        lowest = max(measured, key=lambda oc: oc[1].value)
         text.append(
             f"**40-80% fewer iterations.** It holds at {_count(its, HOLDS)} of {total} "
-            f"settings and partly at {_count(its, PARTLY)}. The best median change of vvl's "
-            f"mean iterations against jacobian's is {signed(-c.value)} ({o.point.label}; "
-            f"{c.verdict}).")
+            f"settings and partly at {_count(its, PARTLY)}; best: {_best(its)}, median "
+            f"change of vvl's mean iterations against jacobian's {its[0][1].short}. The "
+            f"lowest median change anywhere is {lowest[1].short} ({lowest[0].point.label}; "
+            f"{lowest[1].verdict}).")
     if thirty:
         within = [o.point for o, c in thirty if c.verdict == HOLDS]
         betas = sorted({p.beta for p in within})
         text.append(
-            f"**VVL within 30 iterations** (the validation case). It holds at {len(within)} "
-            f"of {total} settings"
+            f"**VVL within 30 iterations** (the validation case, on perturbed starts). It "
+            f"holds at {len(within)} of {total} settings"
             + (f" (beta {', '.join(f'{b:g}' for b in betas)})" if within else "")
-            + f"; best: {thirty[0][0].point.label}, {_its_text(thirty[0][1])}.")
+            + f" and partly at {_count(thirty, PARTLY)}; best: {_best(thirty)}, "
+            f"{thirty[0][1].short}.")
     counts = {o.point.name: sum(o.holds(h) for h in HEADLINE_CLAIMS) for o in complete}
     top = max(counts.values())
     best = [o for o in complete if counts[o.point.name] == top]
@@ -248,28 +267,17 @@ def _best_per_claim(outcomes: list[PointOutcome]) -> list[str]:
     if not complete:
         return []
     lines = ["### The best setting for each claim", "",
-             f"Over the {len(complete)} settings with complete results; the best is the one "
-             "with the best verdict, then the claim's headline number where it has one (the "
-             "largest gain, the largest median reduction of iterations, the fewest "
-             "iterations); claims without one name the settings that tie.",
+             f"Over the {len(complete)} settings with complete results; {RANKING}.",
              "", "| claim | holds at | partly at | best setting | measured there |",
              "| --- | --- | --- | --- | --- |"]
     for claim in (c.claim for c in complete[0].claims):
         ranked = _ranked(complete, claim)
         if not ranked:
             continue
-        o, c = ranked[0]
-        ties = sum(1 for _, cc in ranked if cc.verdict == c.verdict)
-        best = (f"{o.point.label} ({c.verdict})" if not math.isnan(c.value) or ties == 1
-                else f"any of {ties} ({c.verdict}), e.g. {o.point.label}")
         lines.append(f"| {claim} | {_count(ranked, HOLDS)} | {_count(ranked, PARTLY)} | "
-                     f"{best} | {c.measurement} |")
+                     f"{_best(ranked)} | {ranked[0][1].measurement} |")
     lines.append("")
     return lines
-
-
-def _its_text(c: Claim) -> str:
-    return "does not converge" if c.value == -math.inf else f"{-c.value:.0f} iterations"
 
 
 def _power(outcomes: list[PointOutcome]) -> list[str]:
@@ -298,19 +306,16 @@ def _power(outcomes: list[PointOutcome]) -> list[str]:
 def _headline_table(outcomes: list[PointOutcome]) -> list[str]:
     lines = ["## Headline claims at every setting", "",
              "| beta | theta range | vvl start | +20% success: largest gain | 40-80% fewer "
-             "iterations: median change | within 30: vvl on the validation case | claims "
-             "holding |", "| --- | --- | --- | --- | --- | --- | --- |"]
+             "iterations: median change | within 30: vvl from perturbed starts of the validation "
+             "case | claims holding |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for o in outcomes:
         p = o.point
         if not o.claims or o.missing:
             lines.append(f"| {p.beta:g} | U({p.theta_range[0]:.3g}, {p.theta_range[1]:.3g}) | "
                          f"{p.length_ratio:.3g} L | (incomplete) | | | |")
             continue
-        g, i, t = (o.verdict(h) for h in HEADLINE_CLAIMS)
-        cols = [f"{g.value:+.1f} pp, {g.verdict}" if g else "-",
-                f"{signed(-i.value)}, {i.verdict}" if i and not math.isnan(i.value)
-                else (i.verdict if i else "-"),
-                f"{_its_text(t)}, {t.verdict}" if t else "-"]
+        cols = [", ".join(x for x in (c.short, c.verdict) if x) if c else "-"
+                for c in (o.verdict(h) for h in HEADLINE_CLAIMS)]
         testable = [c for c in o.claims if c.verdict != NA]
         held = sum(c.verdict == HOLDS for c in testable)
         lines.append(f"| {p.beta:g} | U({p.theta_range[0]:.3g}, {p.theta_range[1]:.3g}) | "
