@@ -1,10 +1,11 @@
-"""Independent NumPy computations of one step of each method (tests only)."""
+"""Independent NumPy computations of one step of each method, and of a whole vvl run
+(tests only)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from tests.oracles import fk_expm, jacobian_fd, log_se3
+from tests.oracles import fk_expm, jacobian_complex_step, jacobian_fd, log_se3
 
 
 def error_twist(target: np.ndarray, kappa, phi, lengths) -> np.ndarray:
@@ -42,3 +43,27 @@ def reference_step(method: str, target: np.ndarray, x: np.ndarray, L: np.ndarray
         raise ValueError(method)
     out: np.ndarray = x + beta * dx
     return out
+
+
+def vvl_run(target: np.ndarray, L: np.ndarray, x0: np.ndarray, beta: float, tol: float,
+            max_iter: int) -> tuple[bool, int]:
+    """A whole vvl run from ``x0`` = [kappa; phi; lengths]: (converged, steps taken).
+
+    Converged means e_V < tol and max |l - L| < tol max(L), checked before each step;
+    the steps are ``np.linalg.pinv`` (cutoff 1e-15, as ccik's) of the augmented
+    Jacobian, which comes from complex-step differences of the arc formula (exact to
+    rounding, also at the straight start), and e_V from scipy's expm and logm.
+    """
+    n = L.size
+    x = np.array(x0, dtype=float)
+    for k in range(max_iter + 1):
+        kappa, phi, lengths = x[:n], x[n:2 * n], x[2 * n:]
+        V = error_twist(target, kappa, phi, lengths)
+        if np.linalg.norm(V) < tol and np.abs(lengths - L).max() < tol * L.max():
+            return True, k
+        if k == max_iter:
+            break
+        J = jacobian_complex_step(kappa, phi, lengths)
+        Ja = np.vstack([J, np.hstack([np.zeros((n, 2 * n)), np.eye(n)])])
+        x = x + beta * (np.linalg.pinv(Ja, rcond=1e-15) @ np.concatenate([V, L - lengths]))
+    return False, max_iter

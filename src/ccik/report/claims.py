@@ -403,7 +403,7 @@ def _spread(runs: tuple[ccik.IKResult, ...]) -> str:
     """How many of ``runs`` converge, and in how many iterations."""
     its = [r.iterations for r in runs if r.success]
     text = f"converged in {share(len(its), len(runs))}"
-    if len(its) == 1:
+    if its and min(its) == max(its):
         text += f", in {its[0]} iterations"
     elif its:
         text += (f", in {min(its)}-{max(its)} iterations (median "
