@@ -169,3 +169,14 @@ def test_within_30_is_judged_on_the_share_of_perturbed_runs_not_the_single_run()
     assert "converged in 54 of 64" in thirty.measurement
     assert "in 20-70 iterations (median 20)" in thirty.measurement
     assert unlucky[1].verdict == HOLDS  # every run from the start bending away coils
+
+
+def test_a_stored_case_without_perturbed_runs_does_not_decode() -> None:
+    """A file of an older ccik holds no runs to judge the claims on: it is refused (and
+    then recomputed by the next ``ccik study``, as any file that does not decode)."""
+    record = codec.encode_case(stored_case(case_options(0.7, 0.5)))
+    assert [len(r["around"]) for r in record["mechanism"]] == [0, RUNS, RUNS]
+    for run in record["mechanism"]:
+        del run["around"]
+    with pytest.raises(ValueError, match="older ccik, without the runs from perturbed starts"):
+        codec.decode_case(record)
