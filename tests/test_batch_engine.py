@@ -63,7 +63,8 @@ def test_history_does_not_change_the_result() -> None:
         assert_bitwise_equal(plain, i, traced, i)
         k = int(traced.iterations[i])
         np.testing.assert_array_equal(traced.history.kappa[i, k], traced.kappa[i])
-        assert traced.history.error[i, k] == traced.error[i]
+        np.testing.assert_array_equal(traced.history.phi[i, k], traced.phi[i])
+        np.testing.assert_array_equal(traced.lengths[i], robot.lengths)  # the robot's back
         assert np.all(np.isnan(traced.history.error[i, k + 1:]))
 
 

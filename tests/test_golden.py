@@ -44,8 +44,8 @@ PARTS = {"damping": ("dls", "damping"), "length_ratio": ("vvl", "length_ratio"),
 
 
 # Defaults of the time that have changed since (lm.patience: 8 since issue 12; lm.polish,
-# new in issue 13, did not exist).
-RECORDED_DEFAULTS = {"patience": 15, "polish": 0}
+# new in issue 13, did not exist; a coiled answer was a success until issue 26).
+RECORDED_DEFAULTS = {"patience": 15, "polish": 0, "coiled_success": True}
 
 
 def case_options(recorded: dict[str, Any]) -> ccik.SolveOptions:

@@ -32,9 +32,12 @@ def one_step(robot: ccik.Robot, target: np.ndarray, method: str, x0: np.ndarray,
     ratio = float(x0[2 * n] / robot.lengths[0])
     options = ccik.SolveOptions.paper(beta=beta, max_iter=1, tol=1e-300,
                                       vvl=ccik.VVLOptions(length_ratio=ratio))
-    res = ccik.solve(robot, target, method, options, kappa0=x0[:n], phi0=x0[n:2 * n])
+    res = ccik.solve(robot, target, method, options, kappa0=x0[:n], phi0=x0[n:2 * n],
+                     history=True)
     assert res.iterations == 1
-    return np.concatenate([res.kappa, res.phi, res.lengths])
+    assert res.history is not None
+    h = res.history  # the iterate (a vvl answer takes the robot's lengths back)
+    return np.concatenate([h.kappa[1], h.phi[1], h.lengths[1]])
 
 
 def start(n: int, kind: str, rng: np.random.Generator, method: str) -> np.ndarray:

@@ -21,6 +21,11 @@ from ccik.errors import (
 # Tolerance on R^T R = I, det R = 1 and the last row of a rigid transform.
 RIGID_TOLERANCE = 1e-9
 
+NEAR_ROTATION_TOLERANCE = 1e-5
+"""IK targets whose rotation deviates from orthonormal (``R^T R - I``, ``det R - 1``) by at
+most this, as a rotation rounded to 6 decimals (about 1e-6) or stored in float32 (about
+3e-8) does, are accepted and projected onto the nearest rotation; the result says so."""
+
 
 def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
     """``value`` as a float64 array (a copy), or :class:`InputTypeError`; strings and
@@ -82,34 +87,59 @@ def positive_lengths(value: ArrayLike, name: str, hint: str = "") -> NDArray[np.
     return arr
 
 
-def transforms(value: ArrayLike, name: str) -> NDArray[np.float64]:
-    """A finite (..., 4, 4) array of rigid transforms (checked to 1e-9), as a copy."""
+def transforms(value: ArrayLike, name: str, near: bool = False) -> NDArray[np.float64]:
+    """A finite (..., 4, 4) array of rigid transforms (checked to 1e-9), as a copy. With
+    ``near``, rotations within :data:`NEAR_ROTATION_TOLERANCE` of orthonormal pass too
+    (:func:`project_rotations` then makes them rotations)."""
     arr = as_float_array(value, name)
     if arr.ndim < 2 or arr.shape[-2:] != (4, 4):
         raise ShapeError(f"{name} must have shape (..., 4, 4); got shape {arr.shape}")
     flat = arr.reshape(-1, 4, 4)
     dev = np.empty((flat.shape[0], 4))
     rigid_deviation(flat, dev)
-    if dev.size and (dev[:, 0].any() or dev[:, 1:].max() > RIGID_TOLERANCE):
-        _explain_non_rigid(arr, dev.reshape((*arr.shape[:-2], 4)), name)
+    rotation_tol = NEAR_ROTATION_TOLERANCE if near else RIGID_TOLERANCE
+    if dev.size and (dev[:, 0].any() or dev[:, 1].max() > RIGID_TOLERANCE
+                     or dev[:, 2:].max() > rotation_tol):
+        _explain_non_rigid(arr, dev.reshape((*arr.shape[:-2], 4)), name, rotation_tol)
     return arr
 
 
-def _explain_non_rigid(arr: NDArray[np.float64], dev: NDArray[np.float64], name: str) -> None:
+def project_rotations(arr: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Replace, in place, every rotation of the transforms ``arr`` (..., 4, 4) that is
+    not orthonormal to :data:`RIGID_TOLERANCE` by its nearest rotation (the orthogonal
+    polar factor ``U V^T`` of its SVD, nearest in the Frobenius norm); returns which were
+    replaced (...). For near-rotations that :func:`transforms` passed with ``near``."""
+    flat = arr.reshape(-1, 4, 4)
+    dev = np.empty((flat.shape[0], 4))
+    rigid_deviation(flat, dev)
+    mask = dev[:, 2:].max(axis=1) > RIGID_TOLERANCE if len(flat) else np.zeros(0, bool)
+    if mask.any():
+        U, _, Vt = np.linalg.svd(flat[mask, :3, :3])
+        flat[mask, :3, :3] = U @ Vt
+    out: NDArray[np.bool_] = mask.reshape(arr.shape[:-2])
+    return out
+
+
+def _explain_non_rigid(arr: NDArray[np.float64], dev: NDArray[np.float64], name: str,
+                       rotation_tol: float) -> None:
     check_finite(arr, name)
     for col, what in ((1, "its last row differs from [0, 0, 0, 1]"),
                       (2, "R^T R differs from the identity"),
                       (3, "det(R) differs from +1")):
         d = dev[..., col]
-        if np.any(d > RIGID_TOLERANCE):
+        tol = RIGID_TOLERANCE if col == 1 else rotation_tol
+        if np.any(d > tol):
             idx = np.unravel_index(int(np.argmax(d)), d.shape) if d.ndim else ()
             at = f" at index {tuple(int(i) for i in idx)}" if idx else ""
             detail = ""
             if col == 3:
                 detail = f" (det = {float(np.linalg.det(arr[idx][:3, :3])):.6g})"
+            near = ("" if rotation_tol == RIGID_TOLERANCE or col == 1 else
+                    "; a rotation within it (rounded, float32) is projected onto the "
+                    "nearest rotation, a larger deviation is no rotation")
             raise InvalidTransformError(
                 f"{name} must be a rigid transform{at}: {what} by {float(d[idx]):.3g}"
-                f"{detail}, more than the tolerance {RIGID_TOLERANCE:g}")
+                f"{detail}, more than the tolerance {tol:g}{near}")
 
 
 def real_option(value: Any, name: str, *, low: float | None = None,

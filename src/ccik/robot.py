@@ -18,7 +18,14 @@ from ccik._validation import (
     segment_array,
 )
 from ccik.actuators.routing import BoundRouting, Routing, as_routing, routing_from_dict
-from ccik.errors import CcikError, InputTypeError, InvalidOptionError, RobotFileError, ShapeError
+from ccik.errors import (
+    CcikError,
+    InputTypeError,
+    InvalidLengthError,
+    InvalidOptionError,
+    RobotFileError,
+    ShapeError,
+)
 from ccik.limits import SegmentLimits, kernel_arrays
 from ccik.robot_file import ACTUATOR_TABLES, ROBOT_KEYS, read_robot_data, write_robot_data
 
@@ -28,6 +35,20 @@ FloatArray = NDArray[np.float64]
 MAX_SEGMENTS = 1000
 """Most segments of a robot (continuum robots have a handful; the bound keeps a mistyped
 file from allocating for minutes)."""
+
+LENGTH_RANGE = (1e-100, 1e100)
+"""Segment lengths lie in this range, in any unit: the squares of lengths, errors and
+curvatures the solver forms then stay far from double precision's under- and overflow."""
+
+MAX_LENGTH_RATIO = 1e8
+"""Longest over shortest segment: the solver works in units of the mean length, in which
+every segment stays representable to full precision."""
+
+MAX_TARGET_DISTANCE = 1e12
+"""Targets lie within this many robot lengths (``total_length``) of the base: farther, no
+error or step the solver forms is meaningful in double precision (a target at 1e155 robot
+lengths overflows its squared error). Any reachable or sensibly unreachable target is
+far inside."""
 
 
 class Robot:
@@ -72,6 +93,15 @@ class Robot:
         if L.size > MAX_SEGMENTS:
             raise InvalidOptionError(f"a robot has at most {MAX_SEGMENTS} segments (the "
                                      f"kernel's buffers grow with n^2); got {L.size}")
+        low, high = LENGTH_RANGE
+        if L.min() < low or L.max() > high:
+            raise InvalidLengthError(
+                f"segment lengths must lie in [{low:g}, {high:g}] (any unit: choose one in "
+                f"which the robot's lengths are ordinary numbers); got {_extreme(L)}")
+        if L.max() > MAX_LENGTH_RATIO * L.min():
+            raise InvalidLengthError(
+                f"the longest segment may be at most {MAX_LENGTH_RATIO:g} times the shortest; "
+                f"got lengths from {L.min():g} to {L.max():g}")
         L.flags.writeable = False
         self._lengths = L
         self._total_length = float(L.sum())
@@ -334,3 +364,9 @@ class Robot:
         announce_compilation(kinematics_batch.backbone_batch, "the backbone points")
         kinematics_batch.backbone_batch(x, n, pts, out)
         return out.reshape((*lead, n, pts, 3))
+
+
+def _extreme(L: FloatArray) -> str:
+    """The length farthest outside :data:`LENGTH_RANGE`, for an error message."""
+    i = int(np.argmax(np.abs(np.log10(L))))
+    return f"lengths[{i}] = {L[i]:g}"

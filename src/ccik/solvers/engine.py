@@ -26,11 +26,12 @@ from numpy.typing import ArrayLike
 from ccik._jit import announce_compilation
 from ccik._kernels.drivers import solve_flat as _flat
 from ccik._kernels.drivers.solve_batch import Outputs, Problem, solve_parallel, solve_serial
+from ccik._kernels.solve import convergence as _bounds
 from ccik._kernels.solve import params as _layout
 from ccik._kernels.solve.workspace import workspace_size
-from ccik._validation import RIGID_TOLERANCE, int_option, segment_array, transforms
-from ccik.errors import InputTypeError, InvalidOptionError, ShapeError
-from ccik.robot import Robot
+from ccik._validation import RIGID_TOLERANCE, int_option, project_rotations, segment_array
+from ccik.errors import InputTypeError, InvalidOptionError, InvalidTransformError, ShapeError
+from ccik.robot import MAX_TARGET_DISTANCE, Robot
 from ccik.solvers.methods import Method
 from ccik.solvers.options import TASKS, SolveOptions
 from ccik.solvers.result import (
@@ -86,6 +87,7 @@ def kernel_settings(robot: Robot, options: SolveOptions,
     p[_layout.PARAM_MAIN_TOL] = options.recorded_tols.index(options.tol)
     p[_layout.PARAM_BEST] = float(options.best_iterate)
     p[_layout.PARAM_CANONICAL] = float(options.canonical)
+    p[_layout.PARAM_COIL_SUCCESS] = float(options.coiled_success)
     p[_layout.PARAM_LM_SEED] = options.lm.seed
     p[_layout.PARAM_LM_PATIENCE] = options.lm.patience
     p[_layout.PARAM_LM_BENDING_LIMIT] = options.lm.bending_limit
@@ -123,6 +125,9 @@ class Engine:
         with virtual lengths, else L."""
         self.tols = options.recorded_tols
         self.position_tol, self.rotation_tol = options.success_tolerances(robot)
+        self.length_bound = float(self.settings.thresholds[
+            int(self.settings.params[_layout.PARAM_MAIN_TOL]), _bounds.BOUND_LENGTHS])
+        """The success criterion's bound on ``max |l - L|`` [length]."""
         self._point = options.task == "position"
         self._compiled = False
         self._hit_maps: dict[tuple[int, ...], tuple[Mapping[float, int | None],
@@ -138,6 +143,9 @@ class Engine:
                             (at.lengths, robot.lengths), (at.straight, self.start_lengths)):
             f[start:start + part.size] = part.ravel()
         f[at.check] = RIGID_TOLERANCE
+        self.farthest = MAX_TARGET_DISTANCE * robot.total_length
+        """The farthest target coordinate from the base the solver takes [length]."""
+        f[at.check + 5] = self.farthest
         i = np.zeros(_flat.I_HITS + 2 * T, dtype=np.int64)
         i[_flat.I_METHOD], i[_flat.I_N], i[_flat.I_T], i[_flat.I_K] = method_id, n, T, K
         self._fbuf, self._ibuf = f, i
@@ -147,6 +155,7 @@ class Engine:
         self._measures = f[at.measures:at.measures + len(MEASURES) + 1]
         self._hits = i[_flat.I_HITS:]
         self._T = T
+        self._projected = False  # the target in the buffer had its rotation projected
         self.set_start(None, None)
 
     # -- one target: the flat buffers --------------------------------------------------
@@ -158,17 +167,34 @@ class Engine:
             extra = " or (3,)" if self._point else ""
             raise ShapeError(f"target must have shape (4, 4){extra}; got shape {TD.shape} "
                              f"(use solve_batch for several targets)")
+        self.within_reach(TD[None], "target")
+        self._projected = bool(project_rotations(TD))
         return TD
+
+    def within_reach(self, TD: np.ndarray, name: str) -> None:
+        """Refuse targets (N, 4, 4) with a coordinate farther than :attr:`farthest` from
+        the base, naming the first."""
+        far = np.abs(TD[:, :3, 3]).max(axis=1) > self.farthest if len(TD) else np.empty(0)
+        if far.any():
+            i = int(np.argmax(far))
+            at = f"{name}[{i}]" if name == "targets" else name
+            raise InvalidTransformError(
+                f"{at} lies {np.abs(TD[i, :3, 3]).max():.3g} from the base, more than "
+                f"{MAX_TARGET_DISTANCE:g} robot lengths ({self.farthest:.3g}): the solver's "
+                f"errors would not be meaningful in double precision; check the target's "
+                f"unit (the robot's lengths are {self.robot.lengths.tolist()})")
 
     def put_target(self, target: ArrayLike) -> None:
         """Copy one target into the buffer (a point (3,) for the position task)."""
         if isinstance(target, np.ndarray) and target.dtype is _FLOAT64:
-            if target.shape == (4, 4):
+            if target.shape == (4, 4):  # checked by the kernel (see run)
                 self._target[...] = target
+                self._projected = False
                 return
             if target.shape == (3,) and self._point:
                 self._target[...] = _IDENTITY
                 self._target[:3, 3] = target
+                self._projected = False
                 return
         self._target[...] = self.one_target(target)
 
@@ -205,9 +231,12 @@ class Engine:
             self._compiled = True
         _solve_flat(self._fbuf, ibuf)
         code: int = ibuf.item(_I_STATUS)
-        if code == _NOT_RIGID:
-            transforms(self._target.copy(), "target")  # raises, saying what is wrong
-            raise ShapeError("target must be a finite rigid transform")  # pragma: no cover
+        if code == _NOT_RIGID:  # raises, saying what is wrong, or projects a near-rotation
+            self._target[...] = self.one_target(self._target.copy())
+            _solve_flat(self._fbuf, ibuf)
+            code = ibuf.item(_I_STATUS)
+            if code == _NOT_RIGID:  # pragma: no cover - the checks above refuse it
+                raise ShapeError("target must be a finite rigid transform")
         return code
 
     def solve_from(self, kappa: np.ndarray, phi: np.ndarray) -> IKResult:
@@ -255,7 +284,8 @@ class Engine:
             "rotation_tol": self.rotation_tol,
             "first_hit": first_hit, "pose_first_hit": pose_first_hit,
             "max_bending": bending, "coiled": bending > COIL_ANGLE, "history": None,
-            "actuators": actuators})
+            "actuators": actuators, "physical": length_error < self.length_bound,
+            "projected": self._projected})
 
     def _hit_mappings(self) -> tuple[Mapping[float, int | None], Mapping[float, int | None]]:
         """The read-only first-hit mappings ``(first_hit, pose_first_hit)`` of the buffer,
@@ -274,12 +304,21 @@ class Engine:
     # -- many targets ------------------------------------------------------------------
 
     def targets(self, targets: ArrayLike) -> np.ndarray:
-        """``targets`` checked as N targets of the task: (N, 4, 4) float."""
+        """``targets`` checked as N targets of the task: (N, 4, 4) float, near-rotations
+        projected onto rotations (:meth:`checked_targets`)."""
+        return self.checked_targets(targets)[0]
+
+    def checked_targets(self, targets: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """``(TD, projected)``: ``targets`` checked as N targets of the task, (N, 4, 4)
+        float, and (N,) which had a near-rotation projected onto the nearest rotation."""
         TD = as_targets(targets, "targets", self.options.task, 3)
         if TD.ndim != 3:
             raise ShapeError(f"targets must have shape (N, 4, 4)"
                              f"{_POINT_SHAPES[self.options.task][1]}; got shape {TD.shape}")
-        return TD
+        self.within_reach(TD, "targets")
+        projected = project_rotations(TD)
+        projected.flags.writeable = False
+        return TD, projected
 
     def starts(self, n_targets: int, kappa0: ArrayLike | None,
                phi0: ArrayLike | None) -> np.ndarray:
@@ -310,7 +349,8 @@ class Engine:
                        np.empty((N, len(MEASURES))))
 
     def solve_batch(self, TD: np.ndarray, kappa0: ArrayLike | None, phi0: ArrayLike | None,
-                    history: bool, threads: int | None) -> BatchResult:
+                    history: bool, threads: int | None,
+                    projected: np.ndarray | None = None) -> BatchResult:
         """Solve every target of ``TD`` (:meth:`targets`) on numba's threads (at most
         ``threads``; one target on the calling thread); the batch result."""
         if threads is not None:
@@ -336,14 +376,16 @@ class Engine:
                 solve_parallel(problem, self.settings, out, min(N, use * ITEMS_PER_THREAD))
             finally:
                 numba.set_num_threads(previous)
-        return self.batch_result(out, bool(history))
+        return self.batch_result(out, bool(history), projected)
 
     def rows(self, n_targets: int) -> ResultRows:
         """An empty batch of ``n_targets`` rows filled one by one (a path's answers)."""
         return ResultRows(self, self.outputs(n_targets))
 
-    def batch_result(self, out: Outputs, history: bool = False) -> BatchResult:
-        """The frozen :class:`ccik.BatchResult` of the kernel's outputs ``out``."""
+    def batch_result(self, out: Outputs, history: bool = False,
+                     projected: np.ndarray | None = None) -> BatchResult:
+        """The frozen :class:`ccik.BatchResult` of the kernel's outputs ``out``
+        (``projected``: (N,) targets whose rotation was projected, if known)."""
         n = self.n
         x = out.x
         kappa, phi, lengths = x[:, :n], x[:, n:2 * n], x[:, 2 * n:]
@@ -363,7 +405,9 @@ class Engine:
             success=frozen(out.status == Status.CONVERGED), status=frozen(out.status),
             iterations=frozen(out.iterations), **measures, max_bending=frozen(max_bending),
             coiled=frozen(max_bending > COIL_ANGLE), first_hit=frozen(out.first_hit),
-            pose_first_hit=frozen(out.pose_first_hit), history=batch_history,
+            pose_first_hit=frozen(out.pose_first_hit),
+            physical=frozen(measures["length_error"] < self.length_bound),
+            history=batch_history, projected=projected,
             actuators=None if routing is None
             else frozen(routing.lengths(kappa, phi, lengths)))
 

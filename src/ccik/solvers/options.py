@@ -155,6 +155,12 @@ class SolveOptions:
     canonical: bool = True
     """Return every segment with ``kappa >= 0`` and ``phi`` in (-pi, pi] (the same
     arcs; a straight segment keeps its plane); False returns the raw iterate."""
+    coiled_success: bool = False
+    """Whether a converged answer with a segment that has no bending limit bent past a
+    turn (``|kappa l| > 2 pi``, coiled onto itself) counts as a success. ccik's default
+    (False) ends such a run with status ``COILED`` and ``success=False``: no real segment
+    takes it. The paper counts it (``paper()`` sets True), so the study reproduces the
+    paper's rates."""
     beta: float = 0.5
     """Step factor in (0, 2] of the paper's methods, ``x += beta dx``: not given by
     the paper; 0.5 is ccik's choice. lm takes full steps."""
@@ -206,6 +212,7 @@ class SolveOptions:
                                      "criterion 'twist' tests e_V < tol")
         _set(self, "best_iterate", bool_option(self.best_iterate, "best_iterate"))
         _set(self, "canonical", bool_option(self.canonical, "canonical"))
+        _set(self, "coiled_success", bool_option(self.coiled_success, "coiled_success"))
         _set(self, "beta", real_option(self.beta, "beta", low=0.0, high=2.0))
         _set(self, "rcond", real_option(self.rcond, "rcond", low=0.0, low_open=False,
                                         high=1.0, high_open=True))
@@ -221,10 +228,12 @@ class SolveOptions:
 
     @classmethod
     def paper(cls, **changes: Any) -> SolveOptions:
-        """The paper's conventions: success by ``e_V < tol`` (``criterion="twist"``) and
-        the raw last iterate returned (the study, the report's validation case, the demo
-        and the NumPy baseline use them), with ``changes`` applied."""
+        """The paper's conventions: success by ``e_V < tol`` (``criterion="twist"``, a
+        coiled answer included) and the raw last iterate returned (the study, the
+        report's validation case, the demo and the NumPy baseline use them), with
+        ``changes`` applied."""
         return cls(**{"criterion": "twist", "best_iterate": False, "canonical": False,
+                      "coiled_success": True,
                       **changes})
 
     def replace(self, **changes: Any) -> SolveOptions:

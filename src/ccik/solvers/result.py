@@ -12,14 +12,15 @@ from typing import Any, NamedTuple, SupportsIndex
 import numpy as np
 from numpy.typing import NDArray
 
+from ccik._kernels.solve import loop as _loop
 from ccik.solvers.status import Status
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 
-COIL_ANGLE = 2.0 * math.pi
-"""A segment whose bending angle |kappa l| exceeds this has coiled onto itself."""
+COIL_ANGLE: float = _loop.COIL_ANGLE
+"""A segment whose bending angle |kappa l| exceeds this (2 pi) has coiled onto itself."""
 
 
 def frozen(arr: np.ndarray) -> np.ndarray:
@@ -73,7 +74,8 @@ class IKResult:
     phi: FloatArray
     """(n,) final bending-plane angles [rad]."""
     lengths: FloatArray
-    """(n,) final segment lengths (equal to L unless the method varies them)."""
+    """(n,) final segment lengths: L, except the unknown lengths of extensible segments
+    (vvl's virtual lengths are its iterates'; the answer takes the robot's L back)."""
     success: bool
     """The returned configuration meets the success criterion (see ``criterion``)."""
     status: Status
@@ -84,7 +86,8 @@ class IKResult:
     """Pose error e_V of the returned configuration, lengths in units of the robot's
     ``length_unit`` (dimensionless; the paper's e_V for unit segments)."""
     length_error: float
-    """``max |l - L|`` of the returned configuration [length]."""
+    """``max |l - L|`` of the method's final iterate [length]: 0 unless the method varies
+    the lengths (vvl's virtual lengths, which the answer replaces by L)."""
     position_error: float
     """``|p_D - p_e|``, distance of the tip from the target position [length]."""
     rotation_error: float
@@ -111,12 +114,15 @@ class IKResult:
     actuators: FloatArray | None = None
     """Actuator lengths (n, count) of the solution [length] when the robot has tendons
     or bellows (:meth:`ccik.Robot.actuator_lengths`), else None."""
-
-    @property
-    def physical(self) -> bool:
-        """Every returned length is > 0, so the configuration is a robot's (``robot.fk``
-        takes it). False only after a failed vvl run, whose virtual lengths are free."""
-        return bool((self.lengths > 0.0).all())
+    physical: bool = True
+    """The method ended on the robot's own lengths: ``length_error`` below the success
+    criterion's length bound. False only when vvl stopped with virtual lengths away from
+    L; the returned configuration is then the robot at vvl's curvatures and planes (its
+    lengths L, within its limits), and every error above is that configuration's."""
+    projected: bool = False
+    """The target's rotation was not orthonormal to 1e-9 but within 1e-5 (rounded to a
+    few decimals, or float32) and was replaced by the nearest rotation (the polar factor
+    of its SVD) before solving; the errors are measured to that rotation."""
 
     @classmethod
     def trusted(cls, fields: dict[str, Any]) -> IKResult:
@@ -186,18 +192,17 @@ class BatchResult:
     """(N, len(tols)) first iteration meeting the success criterion, -1 if never."""
     pose_first_hit: IntArray
     """(N, len(tols)) first iteration with e_V < tol, -1 if never."""
+    physical: BoolArray
+    """(N,) the method ended on the robot's own lengths (see :attr:`IKResult.physical`)."""
     history: BatchHistory | None = None
     actuators: FloatArray | None = None
     """(N, n, count) actuator lengths of the solutions [length], or None."""
+    projected: BoolArray | None = None
+    """(N,) which targets had a near-rotation projected onto the nearest rotation (see
+    :attr:`IKResult.projected`); None when not recorded (a tracked path's rows)."""
 
     def __len__(self) -> int:
         return int(self.success.shape[0])
-
-    @property
-    def physical(self) -> np.ndarray:
-        """(N,) every returned length is > 0 (see :attr:`IKResult.physical`)."""
-        out: np.ndarray = np.asarray((self.lengths > 0.0).all(axis=1))
-        return out
 
     @property
     def success_rate(self) -> float:
@@ -256,6 +261,8 @@ class BatchResult:
             coiled=bool(self.coiled[i]),
             history=hist,
             actuators=None if self.actuators is None else frozen(self.actuators[i].copy()),
+            physical=bool(self.physical[i]),
+            projected=False if self.projected is None else bool(self.projected[i]),
         )
 
 

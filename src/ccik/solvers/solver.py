@@ -174,8 +174,8 @@ class Solver:
                      phi0: ArrayLike | None, history: bool,
                      threads: int | None) -> BatchResult:
         engine = self._engine
-        TD = engine.targets(targets)
-        result = engine.solve_batch(TD, kappa0, phi0, history, threads)
+        TD, projected = engine.checked_targets(targets)
+        result = engine.solve_batch(TD, kappa0, phi0, history, threads, projected)
         if self._secondary is not None:
             result = resolve_batch(engine, self._secondary, result, TD)
         return result

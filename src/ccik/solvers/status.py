@@ -16,6 +16,11 @@ class Status(enum.IntEnum):
     """``max_iter`` steps were taken without meeting it."""
     NON_FINITE = _kernel.STATUS_NON_FINITE
     """A step produced NaN or infinity; the last finite configuration is returned."""
+    COILED = _kernel.STATUS_COILED
+    """The pose converged, but a segment without a bending limit is bent past a turn
+    (``|kappa l| > 2 pi``, coiled onto itself): no configuration a real segment takes, so
+    not a success (``SolveOptions(coiled_success=True)``, the paper's convention, counts
+    it as one)."""
 
     def __str__(self) -> str:
         return self.name

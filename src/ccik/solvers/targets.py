@@ -12,7 +12,9 @@ from ccik.errors import InvalidTransformError, ShapeError
 
 def as_targets(value: ArrayLike, name: str, task: str, ndim: int) -> np.ndarray:
     """Targets as transforms; a point (ndim - 1 axes, last of length 3) for the
-    position task becomes a transform with the identity rotation (which it ignores)."""
+    position task becomes a transform with the identity rotation (which it ignores).
+    Near-rotations pass (:data:`ccik._validation.NEAR_ROTATION_TOLERANCE`); the caller
+    projects them (:func:`ccik._validation.project_rotations`)."""
     if task == "position":
         arr = as_float_array(value, name)
         if arr.ndim == ndim - 1 and arr.shape[-1:] == (3,):
@@ -35,7 +37,7 @@ def as_targets(value: ArrayLike, name: str, task: str, ndim: int) -> np.ndarray:
             raise ShapeError(f"{name} must have shape {shapes} for the {task} task; got shape "
                              f"{shape}: for a point {point} alone (rotation free), solve "
                              f"with task=\"position\"")
-    return transforms(value, name)
+    return transforms(value, name, near=True)
 
 
 def pointing_target(position: ArrayLike, direction: ArrayLike) -> np.ndarray:

@@ -9,16 +9,17 @@ them and runs :func:`ccik._kernels.solve.loop.solve_one`, the same code as every
 Int buffer: ``[method, n, T, K, start, status, iterations, first_hit (T),
 pose_first_hit (T)]``. Float buffer: ``[params, thresholds (T, 4), segments
 (n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), lengths (n), target
-(4, 4), start (3n), x (3n), measures (5), rigid tolerance, deviation (4), the
-straight start's lengths (n), the solve's workspace]``
+(4, 4), start (3n), x (3n), measures (5), rigid tolerance, deviation (4), the farthest
+target coordinate, the straight start's lengths (n), the solve's workspace]``
 (:func:`ccik._kernels.solve.workspace.workspace_size`); the measures are ``[e_V, length
 error, position error, rotation error, largest |kappa_i l_i|]``. The start mode says
 where the solve starts: :data:`START_GIVEN` the start in the buffer,
 :data:`START_STRAIGHT` straight (zero curvatures and planes, the straight start's
 lengths), :data:`START_WARM` the previous answer ``x`` (a path's warm start without a
 copy in Python). A target that is not a finite rigid transform within the tolerance
-(:func:`ccik._kernels.geometry.rigid_check.rigid_deviation`) is not solved: status
-:data:`NOT_RIGID`, and the caller explains it.
+(:func:`ccik._kernels.geometry.rigid_check.rigid_deviation`), or with a coordinate
+farther from the base than the buffer's bound, is not solved: status :data:`NOT_RIGID`,
+and the caller explains it.
 """
 
 from collections import namedtuple
@@ -53,8 +54,8 @@ def flat_offsets(n, T, K):
     """Offsets of the float buffer's parts: ``(thresholds, segments, matrix, bounds,
     gram, lengths, target, start, x, measures, check, straight, workspace)``; params
     start at 0; ``check`` holds the rigid tolerance and the target's deviation (4),
-    ``straight`` the lengths of the straight start (n); the workspace runs to the end of
-    the buffer."""
+    and the farthest target coordinate allowed, ``straight`` the lengths of the straight
+    start (n); the workspace runs to the end of the buffer."""
     thresholds = N_PARAMS
     segments = thresholds + T * N_BOUNDS
     matrix = segments + n * N_SEG
@@ -66,7 +67,7 @@ def flat_offsets(n, T, K):
     x = start + 3 * n
     measures = x + 3 * n
     check = measures + 5
-    straight = check + 5
+    straight = check + 6
     return (thresholds, segments, matrix, bounds, gram, lengths, target, start, x,
             measures, check, straight, straight + n)
 
@@ -96,6 +97,10 @@ def solve_flat(fbuf, ibuf):
     rigid_deviation(view(f, tg, (1, 4, 4)), deviation)
     if deviation[0, 0] != 0.0 or max(deviation[0, 1], deviation[0, 2],
                                      deviation[0, 3]) > fbuf[ck]:
+        ibuf[I_STATUS] = NOT_RIGID
+        return
+    far = fbuf[ck + 5]
+    if abs(target[0, 3]) > far or abs(target[1, 3]) > far or abs(target[2, 3]) > far:
         ibuf[I_STATUS] = NOT_RIGID
         return
     settings = Settings(ibuf[I_METHOD], view(f, 0, (th,)), view(f, th, (T, N_BOUNDS)),

@@ -32,7 +32,10 @@ last ``PARAM_LM_POLISH`` steps of a run that has not succeeded are monotone step
 its closest iterate (:mod:`ccik._kernels.solve.polish`).
 
 Output: the returned configuration is the last iterate, or, when ``PARAM_BEST``
-is set and the run did not succeed, the iterate closest to success. With
+is set and the run did not succeed, the iterate closest to success. VVL's virtual
+lengths are replaced by the robot's (moved within its limits), and the run succeeds only
+when that configuration meets the criterion: a run whose virtual robot has converged
+goes on until the robot at its lengths has too. With
 ``PARAM_CANONICAL`` set it is returned in canonical form
 (:mod:`ccik._kernels.geometry.canonical`). The measures returned are those of the
 returned configuration.
@@ -49,6 +52,7 @@ from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
 from ccik._kernels.geometry.se3 import error_twist
 from ccik._kernels.solve.convergence import distance_to_success, record_hits, succeeds, tip_measures
 from ccik._kernels.solve.limits import (
+    SEG_BENDING,
     SEG_FREE,
     LimitArrays,
     bending_coordinates,
@@ -60,10 +64,11 @@ from ccik._kernels.solve.limits import (
     hold_actuators,
     reset_actuator_set,
 )
-from ccik._kernels.solve.methods import restarts_on_stall
+from ccik._kernels.solve.methods import restarts_on_stall, varies_lengths
 from ccik._kernels.solve.params import (
     PARAM_BEST,
     PARAM_CANONICAL,
+    PARAM_COIL_SUCCESS,
     PARAM_FREE_LENGTHS,
     PARAM_LENGTH_UNIT,
     PARAM_LIMITED,
@@ -80,13 +85,19 @@ from ccik._kernels.solve.workspace import carve_workspace
 STATUS_CONVERGED = 0
 STATUS_MAX_ITERATIONS = 1
 STATUS_NON_FINITE = 2
+STATUS_COILED = 3
 
-Run = namedtuple("Run", "u max_iter main keep_best canonical limited free task polish_from")
+COIL_ANGLE = 2.0 * math.pi
+"""A segment whose bending angle |kappa l| exceeds this has coiled onto itself."""
+
+Run = namedtuple("Run", "u max_iter main keep_best canonical limited free task polish_from "
+                       "virtual coil_success")
 """The options of one run, read once from ``params`` (:func:`run_options`): the length
 unit, the iteration budget, the main tolerance's index, whether to keep the closest
 iterate and to return the canonical form, limits, free lengths, the
-:class:`ccik._kernels.solve.tasks.TaskSettings`, and the iteration at which lm's polish
-starts (-1: never)."""
+:class:`ccik._kernels.solve.tasks.TaskSettings`, the iteration at which lm's polish
+starts (-1: never), whether the lengths are virtual (VVL: the answer takes the robot's
+lengths back) and whether a coiled answer counts as a success (the paper's)."""
 
 
 @njit(cache=True)
@@ -115,22 +126,24 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     status = STATUS_MAX_ITERATIONS
     it = 0
     while True:
-        err, pos, rot = measure(st.x, run, ws.frames, ws.pose)
+        err, pos, rot, res = measure(st.x, run, ws.frames, ws.pose)
         lerr = length_error(st, seg, run.free) * run.u
         if history.shape[0] > 0:
             record_iterate(history, it, st.x, run.u, err)
         done = record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
         if run.keep_best:
-            track_closest(run, thresholds, (err, pos, rot, lerr), st)
+            track_closest(run, thresholds, (err, pos, rot, lerr), res, st)
+        if done and run.virtual and not meets_on_robot(run, thresholds, lerr, st, ws):
+            done = False  # the virtual robot is there, the robot at its lengths not yet
         if done or it >= run.max_iter:
             break
-        if returns_to_earlier(st.polish, params, run.polish_from, it, err, st):
+        if returns_to_earlier(st.polish, params, run.polish_from, it, res, st):
             # x is an earlier iterate: its actuator displacements afresh
             on_bound = run.limited and enforce_limits_afresh(st.x, st.x, st.L, limits, ws.lim)
             it += 1
             continue
         polishing = st.polish[POLISH_ACTIVE] != 0.0
-        if not polishing and restarts_on_stall(method, params) and stalled(st.stall, err, params):
+        if not polishing and restarts_on_stall(method, params) and stalled(st.stall, res, params):
             restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
             on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
             it += 1
@@ -139,7 +152,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         if polishing and not run.free:  # Newton steps (the frames are overwritten)
             newton_step(st.polish, st.x, run.task, ws.pose, ws.frames, ws.jac, ws.polish, st.dy)
         else:
-            rule = step_rule(method, params, err, polishing, st.polish)
+            rule = step_rule(method, params, res, polishing, st.polish)
             if run.limited:
                 step_within_limits(rule, on_bound, ws, limits)
             else:
@@ -152,11 +165,11 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         for j in range(st.x.shape[0]):
             st.x[j] = st.x_new[j]
         it += 1
-    success, err, pos, rot, lerr = finish(run, thresholds, (err, pos, rot, lerr), st,
-                                          ws.frames, ws.pose)
+    outcome, err, pos, rot, lerr = finish(run, thresholds, (err, pos, rot, lerr), res, ws,
+                                          limits)
     leave_units(st.x, run.u, x)
-    if success:
-        status = STATUS_CONVERGED
+    if outcome != STATUS_MAX_ITERATIONS:
+        status = outcome
     return status, it, err, lerr, pos, rot
 
 
@@ -172,22 +185,26 @@ def run_options(method, params):
     return Run(params[PARAM_LENGTH_UNIT], max_iter, int(params[PARAM_MAIN_TOL]), keep_best,
                params[PARAM_CANONICAL] != 0.0, params[PARAM_LIMITED] != 0.0,
                params[PARAM_FREE_LENGTHS] != 0.0, task_settings(params),
-               polish_from if polishes else -1)
+               polish_from if polishes else -1,
+               varies_lengths(method) and params[PARAM_FREE_LENGTHS] == 0.0,
+               params[PARAM_COIL_SUCCESS] != 0.0)
 
 
 @njit(cache=True, inline="always")
 def measure(x, run, frames, pose):
-    """The frames at ``x`` and its error twist (or task residual) in ``pose.V``; returns
-    ``(e_V, position error, rotation error)``, the position error in the caller's units."""
+    """The frames at ``x`` and its error twist (or weighted task residual) in ``pose.V``;
+    returns ``(e_V, position error, rotation error, residual)``, the position error in the
+    caller's units, ``residual`` the norm of ``pose.V`` (``e_V`` for the plain pose)."""
     n = x.shape[0] // 3
     Rs, ps = frames.Rs, frames.ps
     chain_frames(x, n, Rs, ps, frames.cache, frames.Rseg, frames.pseg)
     error_twist(pose.RD, pose.pD, Rs[n], ps[n], pose.M3, pose.V)
     if run.task.tasked:
-        err, pos, rot = task_measures(run.task, pose, Rs[n], ps, n)
+        err, pos, rot, res = task_measures(run.task, pose, Rs[n], ps, n)
     else:
         err, pos, rot = tip_measures(pose.V, pose.pD, ps, n)
-    return err, pos * run.u, rot
+        res = err
+    return err, pos * run.u, rot, res
 
 
 @njit(cache=True, inline="always")
@@ -300,23 +317,23 @@ def record_iterate(history, it, xn, u, err):
 
 
 @njit(cache=True)
-def closeness(run, thresholds, measures):
-    """How far an iterate of ``measures = (e_V, position, rotation, lengths)`` is from
-    success: ``max measure / bound`` (main tolerance) for the plain pose; for other
-    tasks and weights the task's own measure, the weighted residual (with the length
-    error in kernel units)."""
+def closeness(run, thresholds, measures, res):
+    """How far an iterate of ``measures = (e_V, position, rotation, lengths)`` and
+    weighted residual norm ``res`` is from success: ``max measure / bound`` (main
+    tolerance) for the plain pose; for other tasks and weights the task's own measure,
+    the weighted residual (with the length error in kernel units)."""
     err, pos, rot, lerr = measures
     if run.task.tasked:
-        return math.hypot(err, lerr / run.u)
+        return math.hypot(res, lerr / run.u)
     return distance_to_success(thresholds, run.main, err, pos, rot, lerr)
 
 
 @njit(cache=True, inline="always")
-def track_closest(run, thresholds, measures, state):
+def track_closest(run, thresholds, measures, res, state):
     """Keep the iterate ``state.x`` closest to success (:func:`closeness`) in
     ``state.x_best`` and its record ``state.best`` = [closeness, e_V, position,
     rotation, lengths]."""
-    dist = closeness(run, thresholds, measures)
+    dist = closeness(run, thresholds, measures, res)
     best = state.best
     if dist < best[0]:
         best[0] = dist
@@ -327,29 +344,70 @@ def track_closest(run, thresholds, measures, state):
 
 
 @njit(cache=True)
-def finish(run, thresholds, measures, state, frames, pose):
-    """Choose the returned configuration in ``state.x`` (the last iterate, else the
-    closest one; canonical form); returns ``(success, its measures)``. ``state.x_new``
-    is scratch; ``frames``, ``pose`` are overwritten."""
+def finish(run, thresholds, measures, res, ws, limits):
+    """Choose the returned configuration in ``ws.state.x`` (the last iterate, else the
+    closest one; the robot's own lengths after virtual ones; canonical form); returns
+    ``(outcome, its measures)``, ``outcome`` a ``STATUS_*``: converged, coiled (converged,
+    but a segment without a bending limit is bent past a turn, when that is not a
+    success) or max-iterations (not converged). ``state.x_new`` is scratch; the frames
+    and the pose are overwritten."""
+    state, frames, pose = ws.state, ws.frames, ws.pose
     xn, x_best, x_raw, best = state.x, state.x_best, state.x_new, state.best
     n = xn.shape[0] // 3
     err, pos, rot, lerr = measures
     success = succeeds(thresholds, run.main, err, pos, rot, lerr)
-    if run.keep_best and not success and best[0] < closeness(run, thresholds, measures):
+    if run.keep_best and not success and best[0] < closeness(run, thresholds, measures, res):
         for j in range(3 * n):
             xn[j] = x_best[j]
         err, pos, rot, lerr = best[1], best[2], best[3], best[4]
         success = succeeds(thresholds, run.main, err, pos, rot, lerr)
-    if not run.canonical:
-        return success, err, pos, rot, lerr
-    for j in range(3 * n):
-        x_raw[j] = xn[j]
-    if canonicalize(xn, n):
-        c_err, c_pos, c_rot = measure(xn, run, frames, pose)
-        c_success = succeeds(thresholds, run.main, c_err, c_pos, c_rot, lerr)
-        if success and not c_success:  # rounding of the same arcs: keep the raw form
-            for j in range(3 * n):
-                xn[j] = x_raw[j]
-        else:
-            err, pos, rot, success = c_err, c_pos, c_rot, c_success
-    return success, err, pos, rot, lerr
+    if run.virtual:  # the robot's configuration: its lengths, within its limits
+        for i in range(n):
+            xn[2 * n + i] = state.L[i]
+        if run.limited:
+            enforce_limits_afresh(xn, xn, state.L, limits, ws.lim)
+        err, pos, rot, _ = measure(xn, run, frames, pose)
+        success = succeeds(thresholds, run.main, err, pos, rot, lerr)
+    if run.canonical:
+        for j in range(3 * n):
+            x_raw[j] = xn[j]
+        if canonicalize(xn, n):
+            c_err, c_pos, c_rot, _ = measure(xn, run, frames, pose)
+            c_success = succeeds(thresholds, run.main, c_err, c_pos, c_rot, lerr)
+            if success and not c_success:  # rounding of the same arcs: keep the raw form
+                for j in range(3 * n):
+                    xn[j] = x_raw[j]
+            else:
+                err, pos, rot, success = c_err, c_pos, c_rot, c_success
+    if not success:
+        return STATUS_MAX_ITERATIONS, err, pos, rot, lerr
+    if not run.coil_success and coiled(xn, n, limits.segments):
+        return STATUS_COILED, err, pos, rot, lerr
+    return STATUS_CONVERGED, err, pos, rot, lerr
+
+
+@njit(cache=True)
+def meets_on_robot(run, thresholds, lerr, state, ws):
+    """Whether the iterate ``state.x`` with the robot's lengths instead of its virtual ones
+    meets the success criterion (``lerr`` the virtual gap); the frames and the residual
+    of ``state.x`` are restored (``state.x_new`` is scratch)."""
+    xn, xr, Ln = state.x, state.x_new, state.L
+    n = Ln.shape[0]
+    for j in range(2 * n):
+        xr[j] = xn[j]
+    for i in range(n):
+        xr[2 * n + i] = Ln[i]
+    err, pos, rot, _ = measure(xr, run, ws.frames, ws.pose)
+    ok = succeeds(thresholds, run.main, err, pos, rot, lerr)
+    measure(xn, run, ws.frames, ws.pose)
+    return ok
+
+
+@njit(cache=True)
+def coiled(x, n, seg):
+    """Whether a segment without a bending limit is bent past a turn, ``|kappa l| > 2
+    pi``: coiled onto itself, which no real segment can take."""
+    for i in range(n):
+        if math.isinf(seg[i, SEG_BENDING]) and abs(x[i] * x[2 * n + i]) > COIL_ANGLE:
+            return True
+    return False

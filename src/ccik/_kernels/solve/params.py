@@ -35,4 +35,5 @@ PARAM_TASK = 16  # a TASK_* of ccik._kernels.solve.tasks
 PARAM_WEIGHT_ROTATION = 17
 PARAM_WEIGHT_POSITION = 18
 PARAM_LM_POLISH = 19
-N_PARAMS = 20
+PARAM_COIL_SUCCESS = 20  # a coiled converged answer is a success (the paper's)
+N_PARAMS = 21

@@ -19,8 +19,11 @@ every method, driver and step supports every task unchanged:
   ``(I - z_e z_e^T) J_omega``. Rotation about the tip axis is free (5 DoF).
 
 The measures (:func:`ccik._kernels.solve.convergence.tip_measures`) are taken on the
-unweighted residual, so they are the task's own errors: the rotation measure is the
-rotation angle (pose), the pointing angle (pointing) or 0 (position, no rotation).
+unweighted residual, so they are the task's own errors whatever the weights: the
+rotation measure is the rotation angle (pose), the pointing angle (pointing) or 0
+(position, no rotation), and ``e_V`` is the error twist's norm (pose) or the unweighted
+residual's (position, pointing). The weighted residual's norm is what the methods
+drive down (damping, stalls, the closest iterate).
 """
 
 import math
@@ -122,13 +125,20 @@ def task_measures(task, pose, Re, ps, n):
     """Turn the error twist in ``pose.V`` into the weighted residual of ``task`` (a
     :class:`TaskSettings`) for the target ``pose.RD``, ``pose.pD`` (a
     :class:`ccik._kernels.solve.workspace.Pose`) and the tip ``Re``, ``ps[n]``; returns
-    ``(e_V, position error, rotation error)``: the norm of the weighted residual and
-    the task's own (unweighted) errors."""
+    ``(e_V, position error, rotation error, weighted residual norm)``: the task's own
+    (unweighted) errors, whatever the weights, and the norm the method drives down.
+    ``e_V`` is the error twist's norm for the pose and the unweighted residual's norm
+    for the position and pointing tasks."""
     V = pose.V
+    twist = 0.0
+    for i in range(6):
+        twist += V[i] * V[i]
     task_residual(task.kind, pose.RD, pose.pD, Re, ps[n], V)
-    _, pos, rot = tip_measures(V, pose.pD, ps, n)
+    err, pos, rot = tip_measures(V, pose.pD, ps, n)
+    if task.kind == TASK_POSE:
+        err = math.sqrt(twist)
     weigh_residual(task.w_rot, task.w_pos, V)
     acc = 0.0
     for i in range(6):
         acc += V[i] * V[i]
-    return math.sqrt(acc), pos, rot
+    return err, pos, rot, math.sqrt(acc)

@@ -1,0 +1,108 @@
+"""What the arithmetic cannot hold is refused with a clear error, and what real pipelines
+produce is taken (issue 26, items 10 and 15): targets far beyond the robot and robots of
+absurd size are refused up front (they broke the kernel: ZeroDivisionError, garbage rows);
+rotations rounded to a few decimals or stored in float32 are projected onto the nearest
+rotation, and the result says so."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import ccik
+from tests.oracles import fk_webster_jones, tip_errors
+
+ROBOT = ccik.Robot([1.0, 1.0, 1.0])
+TARGET = ROBOT.fk([0.5, 0.3, 0.2], [0.1, 0.5, -1.0])
+
+
+def far_target(distance: float) -> np.ndarray:
+    T = np.eye(4)
+    T[0, 3] = distance
+    return T
+
+
+@pytest.mark.parametrize("distance", [1e155, 1e300, -1e20])
+def test_a_target_beyond_any_meaning_is_refused_everywhere(distance: float) -> None:
+    T = far_target(distance)
+    with pytest.raises(ccik.InvalidTransformError, match="robot lengths"):
+        ccik.solve(ROBOT, T)
+    with pytest.raises(ccik.InvalidTransformError, match=r"targets\[1\] lies"):
+        ccik.solve_batch(ROBOT, np.stack([np.eye(4), T, np.eye(4)]))
+    solver = ccik.Solver(ROBOT)
+    with pytest.raises(ccik.InvalidTransformError, match="robot lengths"):
+        solver.step(T)  # the kernel's fast path checks it too
+    assert solver.step(TARGET).success  # and the solver is still fine
+
+
+def test_a_far_but_sensible_unreachable_target_is_solved_to_its_closest() -> None:
+    res = ccik.solve(ROBOT, far_target(1e6), task="position")
+    assert not res.success
+    assert np.isfinite(res.kappa).all()
+    assert 1e6 - 3.0 <= res.position_error < 1e6  # the robot (3 long) leans towards it
+
+
+@pytest.mark.parametrize("lengths", [[1e-300, 1e-300], [1e300, 1.0], [1e-200, 1e200],
+                                     [1.0, 1e9]])
+def test_robots_beyond_double_precision_are_refused(lengths: list[float]) -> None:
+    with pytest.raises(ccik.InvalidLengthError, match="segment"):
+        ccik.Robot(lengths)
+
+
+def test_robots_of_any_ordinary_unit_are_taken() -> None:
+    for scale in (1e-9, 1e-3, 1.0, 1e3, 1e9):  # nanometres to gigametres
+        robot = ccik.Robot(scale * np.array([1.0, 1.0, 1.0]))
+        res = ccik.solve(robot, robot.fk(np.array([0.5, 0.3, 0.2]) / scale,
+                                         [0.1, 0.5, -1.0]))
+        assert res.success
+        assert np.isfinite(res.kappa).all()
+
+
+def rounded(T: np.ndarray, decimals: int) -> np.ndarray:
+    return np.round(T, decimals)
+
+
+@pytest.mark.parametrize("make", [lambda T: rounded(T, 6), lambda T: T.astype(np.float32),
+                                  lambda T: rounded(T, 5)])
+def test_near_rotations_are_projected_and_the_result_says_so(
+        make: Callable[[np.ndarray], np.ndarray]) -> None:
+    given = make(TARGET)
+    R = np.asarray(given, dtype=float)[:3, :3]
+    assert np.abs(R.T @ R - np.eye(3)).max() > 1e-9  # not a rotation to 1e-9
+    nearest = Rotation.from_matrix(R).as_matrix()  # scipy's projection, independently
+    res = ccik.solve(ROBOT, given)
+    assert res.success
+    assert res.projected
+    reached = fk_webster_jones(res.kappa, res.phi, ROBOT.lengths)
+    goal = np.eye(4)
+    goal[:3, :3], goal[:3, 3] = nearest, np.asarray(given, dtype=float)[:3, 3]
+    pos, rot = tip_errors(goal, reached)
+    assert res.position_tol is not None
+    assert res.rotation_tol is not None
+    assert pos < res.position_tol
+    assert rot < 10 * res.rotation_tol
+    solver = ccik.Solver(ROBOT)
+    assert solver.solve(np.asarray(given, dtype=float)).projected  # the fast path too
+    assert not solver.solve(TARGET).projected
+    batch = ccik.solve_batch(ROBOT, np.stack([TARGET, np.asarray(given, dtype=float)]))
+    assert batch.projected is not None
+    assert batch.projected.tolist() == [False, True]
+    assert batch[1].projected
+    assert not batch[0].projected
+
+
+@pytest.mark.parametrize("damage", [1e-3, 0.1])
+def test_what_is_not_a_rotation_is_still_refused(damage: float) -> None:
+    T = TARGET.copy()
+    T[0, 0] += damage
+    with pytest.raises(ccik.InvalidTransformError, match="more than the tolerance 1e-05"):
+        ccik.solve(ROBOT, T)
+    with pytest.raises(ccik.InvalidTransformError):
+        ccik.Solver(ROBOT).step(T)
+    mirror = TARGET.copy()
+    mirror[:3, 0] *= -1.0  # det -1: a reflection, however orthonormal
+    with pytest.raises(ccik.InvalidTransformError, match="det"):
+        ccik.solve(ROBOT, mirror)
