@@ -46,11 +46,12 @@ def stored_case(options: ccik.SolveOptions) -> ValidationCase:
 
 def starts(method: str, options: ccik.SolveOptions, kappa0: np.ndarray | None = None,
            phi0: np.ndarray | None = None) -> np.ndarray:
-    """(RUNS, 3n) starts of the perturbed runs: the same runs stopped before any step."""
+    """(RUNS, 3n) starts of the perturbed runs: the first rows of their traces."""
     runs = perturbed_runs(paper_case.robot(), paper_case.target(), method,
-                          options.replace(max_iter=0, canonical=False), kappa0, phi0)
-    assert all(r.iterations == 0 for r in runs)
-    return np.array([np.concatenate([r.kappa, r.phi, r.lengths]) for r in runs])
+                          options.replace(max_iter=0), kappa0, phi0, history=True)
+    assert all(r.history is not None for r in runs)
+    return np.array([np.concatenate([r.history.kappa[0], r.history.phi[0],
+                                     r.history.lengths[0]]) for r in runs if r.history])
 
 
 def test_perturbed_starts_are_relative_seeded_and_keep_the_zeros() -> None:

@@ -35,10 +35,11 @@ SEED = 20251214
 
 def perturbed_runs(robot: ccik.Robot, target: NDArray[np.float64], method: str,
                    options: ccik.SolveOptions, kappa0: NDArray[np.float64] | None = None,
-                   phi0: NDArray[np.float64] | None = None,
-                   runs: int = RUNS) -> tuple[ccik.IKResult, ...]:
+                   phi0: NDArray[np.float64] | None = None, runs: int = RUNS,
+                   history: bool = False) -> tuple[ccik.IKResult, ...]:
     """``runs`` solves of ``target`` by ``method`` from the start (``kappa0``, ``phi0``;
-    None: straight) and vvl's start lengths, each number times ``1 + SIZE * z``."""
+    None: straight) and vvl's start lengths, each number times ``1 + SIZE * z``
+    (``history``: with their traces, whose first rows are the starts)."""
     n = robot.n_segments
     kappa = np.zeros(n) if kappa0 is None else np.asarray(kappa0, dtype=float)
     phi = np.zeros(n) if phi0 is None else np.asarray(phi0, dtype=float)
@@ -50,5 +51,5 @@ def perturbed_runs(robot: ccik.Robot, target: NDArray[np.float64], method: str,
         moved = options.replace(vvl=dataclasses.replace(options.vvl,
                                                          length_ratio=ratio * (1.0 + z[2 * n])))
         out.append(ccik.solve(robot, target, method, moved, kappa0=kappa * (1.0 + z[:n]),
-                              phi0=phi * (1.0 + z[n:2 * n])))
+                              phi0=phi * (1.0 + z[n:2 * n]), history=history))
     return tuple(out)
