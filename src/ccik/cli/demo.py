@@ -14,6 +14,7 @@ from rich.table import Table
 import ccik
 from ccik import paper_case
 from ccik._console import wide_console
+from ccik._extras import require
 from ccik.cli.arguments import writable_output
 from ccik.errors import InvalidOptionError
 
@@ -133,6 +134,7 @@ def demo(gif: Path | None = None, gif_method: str = "vvl",
         writable_output(gif, "--gif")
         if gif.suffix.lower() != ".gif":
             raise InvalidOptionError(f"--gif {gif}: give a file name ending in .gif")
+        require("matplotlib", "study", "--gif")  # before any work
     elif gif_method != "vvl" or gif_beta != ccik.SolveOptions().beta:
         raise InvalidOptionError("--gif-method and --gif-beta set the animated run of --gif "
                                  "FILE; give --gif too")

@@ -11,13 +11,20 @@ from typing import Annotated, Any
 import numpy as np
 import tyro
 from rich.table import Table
-from scipy.spatial.transform import Rotation
 
 import ccik
 from ccik._console import wide_console
 from ccik.errors import InvalidOptionError
 from ccik.solvers.methods import DEFAULT_METHOD
 from ccik.solvers.options import DEFAULT_OPTIONS, Task
+
+
+def quaternion_matrix(q: np.ndarray) -> np.ndarray:
+    """The rotation matrix of a quaternion ``[w, x, y, z]`` (scalar first; normalised here)."""
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def target_and_task(position: tuple[float, float, float],
@@ -43,9 +50,12 @@ def target_and_task(position: tuple[float, float, float],
         q = np.asarray(quaternion, dtype=float)
         if not np.all(np.isfinite(q)) or np.linalg.norm(q) == 0.0:
             raise InvalidOptionError(f"--quaternion must be finite and non-zero; got {quaternion}")
-        R = Rotation.from_quat(q, scalar_first=True).as_matrix()
+        R = quaternion_matrix(q)
     else:
-        R = Rotation.from_rotvec(np.asarray(rotation_vector, dtype=float)).as_matrix()
+        rv = np.asarray(rotation_vector, dtype=float)
+        if not np.all(np.isfinite(rv)):
+            raise InvalidOptionError(f"--rotation-vector must be finite; got {rotation_vector}")
+        R = ccik.se3.exp(np.concatenate([rv, np.zeros(3)]))[:3, :3]
     T = np.eye(4)
     T[:3, :3] = R
     T[:3, 3] = position

@@ -1,4 +1,5 @@
-"""Where chunks are solved: in this process, or on a Dask cluster.
+"""Where chunks are solved: in this process, or on a Dask cluster (the extra ``dask``;
+the local executor never imports it).
 
 Both take tasks ``(protocol, chunk)`` (of one study, or of every point of a sweep) and
 yield ``(task index, table)`` as chunks finish; the caller stores them. A chunk's rows
@@ -15,6 +16,7 @@ from typing import Any
 
 import pyarrow as pa
 
+from ccik._extras import require
 from ccik.errors import ClusterConnectionError
 from ccik.study.chunks import ChunkKey
 from ccik.study.compute import solve_chunk
@@ -51,13 +53,15 @@ class DaskExecutor:
     Each worker process solves one chunk at a time on one thread. The
     workers must be able to import the same ccik; results come back to this
     process, which stores them (the workers need no access to the results
-    directory).
+    directory). Without Dask installed it raises :class:`~ccik.errors.MissingExtraError`
+    naming the extra ``dask``.
     """
 
     def __init__(self, address: str | None = None, workers: int | None = None,
                  connect_timeout: float = 5.0) -> None:
         if (address is None) == (workers is None):
             raise ValueError("give exactly one of address and workers")
+        require("distributed", "dask", "the Dask executor (--dask ADDRESS, --workers K)")
         self.address = address
         self.workers = workers
         self.connect_timeout = connect_timeout
