@@ -15,9 +15,9 @@ from __future__ import annotations
 import argparse
 import json
 import subprocess
-import sys
 import tempfile
 import venv
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,7 +33,19 @@ print(json.dumps({{"success": bool(res.success), "position_error": res.position_
 """
 
 
-def measure(source: Path, extras: str, where: Path) -> dict[str, object]:
+@dataclass(frozen=True)
+class Install:
+    """What one install brought."""
+
+    spec: str
+    names: list[str]
+    mb: float
+    success: bool
+    position_error: float
+    imported: list[str]
+
+
+def measure(source: Path, extras: str, where: Path) -> Install:
     """Install ``source[extras]`` into a new venv at ``where`` and measure it."""
     venv.create(where, with_pip=True)
     python = where / "bin" / "python"
@@ -48,7 +60,7 @@ def measure(source: Path, extras: str, where: Path) -> dict[str, object]:
                              text=True).stdout.split()[0])
     probe = json.loads(subprocess.run([python, "-c", PROBE], check=True, capture_output=True,
                                       text=True, cwd=where).stdout.splitlines()[-1])
-    return {"spec": spec, "packages": len(names), "names": names, "mb": kib / 1024, **probe}
+    return Install(spec, names, kib / 1024, **probe)
 
 
 def main() -> None:
@@ -63,13 +75,13 @@ def main() -> None:
     else:
         with tempfile.TemporaryDirectory(prefix="ccik-install-") as tmp:
             found = measure(args.source.resolve(), args.extras, Path(tmp) / "venv")
-    print(f"pip install {found['spec']}")
-    print(f"  {found['packages']} packages, {found['mb']:.0f} MB of site-packages")
-    print(f"  {', '.join(found['names'])}")  # type: ignore[arg-type]
-    print(f"  import ccik; ccik.solve(...): success {found['success']}, "
-          f"tip error {found['position_error']:.1e}; imported of {', '.join(HEAVY)}: "
-          f"{', '.join(found['imported']) or 'none'}")  # type: ignore[arg-type]
+    print(f"pip install {found.spec}")
+    print(f"  {len(found.names)} packages, {found.mb:.0f} MB of site-packages")
+    print(f"  {', '.join(found.names)}")
+    print(f"  import ccik; ccik.solve(...): success {found.success}, "
+          f"tip error {found.position_error:.1e}; imported of {', '.join(HEAVY)}: "
+          f"{', '.join(found.imported) or 'none'}")
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

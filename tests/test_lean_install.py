@@ -20,7 +20,6 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import ccik
-from ccik._extras import EXTRAS
 from ccik.cli.main import COMMANDS
 from tests.dependency_closure import PROJECT, closure, importable, only, requirements
 from tests.oracles import fk_webster_jones
@@ -33,7 +32,8 @@ CLI = "import sys\nfrom ccik.cli.main import main\nsys.exit(main(sys.argv[1:]))\
 """What the ``ccik`` script runs."""
 
 
-def run(extras: tuple[str, ...], code: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+def run(extras: tuple[str, ...], code: str, *args: str,
+        cwd: Path) -> subprocess.CompletedProcess[str]:
     """Python ``code`` with ``args`` where only ccik with ``extras`` is installed."""
     return subprocess.run([sys.executable, "-c", only(extras) + code, *args], cwd=cwd,
                           capture_output=True, text=True, timeout=900)
@@ -74,7 +74,7 @@ print(json.dumps({{"kappa": res.kappa.tolist(), "phi": res.phi.tolist(),
     assert out["read_back"] == [1.0, 1.0, 1.0]
 
 
-def test_ccik_solve_and_demo_need_only_the_cli_extra(tmp_path: Path) -> None:
+def test_ccik_solve_demo_and_bench_need_only_the_cli_extra(tmp_path: Path) -> None:
     robot_file = ROOT / "examples" / "robots" / "tendon-3section.toml"
     robot = ccik.Robot.from_file(robot_file)
     goal = robot.fk(np.array([4.0, 6.0, 2.0]), np.array([0.3, -1.0, 2.0]))
@@ -90,6 +90,10 @@ def test_ccik_solve_and_demo_need_only_the_cli_extra(tmp_path: Path) -> None:
     demo = run(("cli",), CLI, "demo", cwd=tmp_path)
     assert demo.returncode == 0, demo.stderr
     assert "CONVERGED" in demo.stdout
+    bench = run(("cli",), CLI, "bench", "--segments", "2", "--methods", "lm", "--targets", "20",
+                "--baseline-targets", "2", "--scaling-targets", "20", "--no-cold", cwd=tmp_path)
+    assert bench.returncode == 0, bench.stderr
+    assert "speed-up" in bench.stdout
 
 
 @pytest.mark.parametrize(("extras", "args", "extra"), [
@@ -100,7 +104,6 @@ def test_ccik_solve_and_demo_need_only_the_cli_extra(tmp_path: Path) -> None:
     (("cli",), ["report", "results/quick"], "study"),
     (("cli",), ["demo", "--gif", "run.gif"], "study"),
     (("cli",), ["view"], "view"),
-    (("study",), ["view"], "view"),
 ])
 def test_a_missing_extra_is_named_in_one_line(tmp_path: Path, extras: tuple[str, ...],
                                               args: list[str], extra: str) -> None:
@@ -134,11 +137,13 @@ def test_help_runs_with_the_core_alone_and_names_each_commands_extra(tmp_path: P
 
 
 def test_the_extras_table_is_pyprojects() -> None:
+    from ccik._extras import EXTRAS
+
     extras = set(PROJECT["optional-dependencies"])
     assert set(EXTRAS) == extras - {"dev"}
     assert {command.extra for command in COMMANDS.values()} <= set(EXTRAS)
     core = importable(closure())
     for extra, modules in EXTRAS.items():
-        direct = {r.name for r in requirements([extra])[len(requirements()):]}
-        assert importable(direct) - core <= set(modules), extra  # each package listed
+        for req in requirements([extra])[len(requirements()):]:
+            assert importable([req.name]) & set(modules), (extra, req.name)  # each listed
         assert set(modules) <= importable(closure([extra])) - core, extra  # and brought

@@ -12,15 +12,15 @@ import contextlib
 import uuid
 from collections.abc import Iterator, Sequence
 from types import TracebackType
-from typing import Any
-
-import pyarrow as pa
+from typing import TYPE_CHECKING, Any
 
 from ccik._extras import require
 from ccik.errors import ClusterConnectionError
 from ccik.study.chunks import ChunkKey
-from ccik.study.compute import solve_chunk
 from ccik.study.protocol import Protocol
+
+if TYPE_CHECKING:  # the chunks' tables: imported when a chunk is solved (extra study)
+    import pyarrow as pa
 
 Task = tuple[Protocol, ChunkKey]
 """One chunk to solve and the protocol it belongs to."""
@@ -43,6 +43,8 @@ class LocalExecutor:
         return None
 
     def map(self, tasks: Sequence[Task]) -> Iterator[tuple[int, pa.Table]]:
+        from ccik.study.compute import solve_chunk
+
         for i, (protocol, key) in enumerate(tasks):
             yield i, solve_chunk(protocol, key, self.threads)
 
@@ -102,6 +104,8 @@ class DaskExecutor:
 
     def map(self, tasks: Sequence[Task]) -> Iterator[tuple[int, pa.Table]]:
         from distributed import as_completed
+
+        from ccik.study.compute import solve_chunk
 
         run = uuid.uuid4().hex[:8]  # task keys unique on a shared scheduler
         futures = {self._client.submit(solve_chunk, protocol, key, 1, pure=False,
