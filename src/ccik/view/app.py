@@ -140,8 +140,9 @@ class Viewer:
             self.target_control.wxyz = tuple(_wxyz(T[:3, :3]))
         self._wake.set()
 
-    def wait_for_solution(self, after: int, timeout: float = 10.0) -> Solution:
-        """Block until the viewer has produced more than ``after`` solutions."""
+    def wait_for_solution(self, after: int, timeout: float = 600.0) -> Solution:
+        """Block until the viewer has produced more than ``after`` solutions (the first
+        may compile the solver; the timeout only ends a wait for a viewer that died)."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             s = self._state.solution
