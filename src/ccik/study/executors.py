@@ -1,4 +1,5 @@
-"""Where chunks are solved: in this process, or on a Dask cluster.
+"""Where chunks are solved: in this process, or on a Dask cluster (the extra ``dask``;
+the local executor never imports it).
 
 Both take tasks ``(protocol, chunk)`` (of one study, or of every point of a sweep) and
 yield ``(task index, table)`` as chunks finish; the caller stores them. A chunk's rows
@@ -11,14 +12,15 @@ import contextlib
 import uuid
 from collections.abc import Iterator, Sequence
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pyarrow as pa
-
+from ccik._extras import require
 from ccik.errors import ClusterConnectionError
 from ccik.study.chunks import ChunkKey
-from ccik.study.compute import solve_chunk
 from ccik.study.protocol import Protocol
+
+if TYPE_CHECKING:  # the chunks' tables: imported when a chunk is solved (extra study)
+    import pyarrow as pa
 
 Task = tuple[Protocol, ChunkKey]
 """One chunk to solve and the protocol it belongs to."""
@@ -41,6 +43,8 @@ class LocalExecutor:
         return None
 
     def map(self, tasks: Sequence[Task]) -> Iterator[tuple[int, pa.Table]]:
+        from ccik.study.compute import solve_chunk
+
         for i, (protocol, key) in enumerate(tasks):
             yield i, solve_chunk(protocol, key, self.threads)
 
@@ -51,13 +55,15 @@ class DaskExecutor:
     Each worker process solves one chunk at a time on one thread. The
     workers must be able to import the same ccik; results come back to this
     process, which stores them (the workers need no access to the results
-    directory).
+    directory). Without Dask installed it raises :class:`~ccik.errors.MissingExtraError`
+    naming the extra ``dask``.
     """
 
     def __init__(self, address: str | None = None, workers: int | None = None,
                  connect_timeout: float = 5.0) -> None:
         if (address is None) == (workers is None):
             raise ValueError("give exactly one of address and workers")
+        require("distributed", "dask", "the Dask executor (--dask ADDRESS, --workers K)")
         self.address = address
         self.workers = workers
         self.connect_timeout = connect_timeout
@@ -98,6 +104,8 @@ class DaskExecutor:
 
     def map(self, tasks: Sequence[Task]) -> Iterator[tuple[int, pa.Table]]:
         from distributed import as_completed
+
+        from ccik.study.compute import solve_chunk
 
         run = uuid.uuid4().hex[:8]  # task keys unique on a shared scheduler
         futures = {self._client.submit(solve_chunk, protocol, key, 1, pure=False,
