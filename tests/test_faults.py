@@ -437,7 +437,9 @@ def test_bounds_on_robots_and_actuators() -> None:
 def test_a_chunk_without_its_checksum_file_is_adopted_only_if_its_pages_verify(
         clean: Path, tmp_path: Path) -> None:
     # issue 26, item 8: with the sidecar gone and one bit flipped, a chunk was adopted
-    # whenever it decoded (a method read back as 'jacocian'); now the pages' CRC-32 vouch
+    # whenever it decoded (a method read back as 'jacocian'); now the pages' CRC-32 and the
+    # rows' content hash in the footer vouch (a flip in a page header, which no CRC covers,
+    # changed a verified page's values: within_limits, trial 31 of this seed)
     reference = stored_rows(clean)
     rng = np.random.default_rng(8)
     for trial in range(40):

@@ -41,6 +41,7 @@ import pyarrow.parquet as pq
 from ccik._validation import int_option
 from ccik.errors import InvalidOptionError, ProtocolMismatchError, StudyError
 from ccik.study.chunks import ChunkKey
+from ccik.study.content_hash import CONTENT_HASH, content_hash
 from ccik.study.protocol import Protocol
 from ccik.study.schema import SCHEMA_VERSION
 
@@ -217,9 +218,11 @@ class ResultsStore:
         names this chunk, protocol and row count; else None. A chunk without a checksum
         file (a run killed between the chunk and its checksum, both atomic) is adopted only
         if something else vouches for its bytes: it was written with Parquet's page
-        checksums (CRC-32 of every page, :data:`PAGE_CHECKSUMS` in its footer) and every
-        page matches them; its checksum file is written then. Chunks without either (from
-        a ccik before page checksums) are recomputed."""
+        checksums (CRC-32 of every page, :data:`PAGE_CHECKSUMS` in its footer), every page
+        matches them, and the rows it decodes to hash to the content hash in its footer
+        (:mod:`ccik.study.content_hash`: page headers have no CRC, so a flipped bit there
+        can change what a verified page decodes to); its checksum file is written then.
+        Chunks without all of these are recomputed."""
         try:
             data = read_regular(self.chunk_path(key))
         except OSError:
@@ -236,9 +239,11 @@ class ResultsStore:
             meta = pq.read_metadata(pa.BufferReader(data))
             kv = meta.metadata or {}
             if expected is None:
-                if kv.get(PAGE_CHECKSUMS) != b"crc32":
+                if kv.get(PAGE_CHECKSUMS) != b"crc32" or CONTENT_HASH not in kv:
                     return None  # nothing vouches for these bytes
-                pq.read_table(pa.BufferReader(data), page_checksum_verification=True)
+                rows = pq.read_table(pa.BufferReader(data), page_checksum_verification=True)
+                if content_hash(rows) != kv[CONTENT_HASH]:
+                    return None
         except (OSError, pa.ArrowException, ValueError):
             return None
         expected_rows = key.trials * len(self.protocol.methods)
@@ -279,6 +284,7 @@ class ResultsStore:
         meta[b"ccik.chunk"] = key.name.encode()
         meta[b"ccik.protocol"] = protocol_tag(self.protocol)
         meta[PAGE_CHECKSUMS] = b"crc32"
+        meta[CONTENT_HASH] = content_hash(table)
         table = table.replace_schema_metadata(meta)
         sink = pa.BufferOutputStream()
         pq.write_table(table, sink, compression="zstd", write_page_checksum=True)
