@@ -106,3 +106,14 @@ def test_what_is_not_a_rotation_is_still_refused(damage: float) -> None:
     mirror[:3, 0] *= -1.0  # det -1: a reflection, however orthonormal
     with pytest.raises(ccik.InvalidTransformError, match="det"):
         ccik.solve(ROBOT, mirror)
+
+
+@pytest.mark.parametrize(("field", "value"), [("tol", 1.0), ("tol", 1e30), ("tols", (1e-4, 2.0))])
+def test_tolerances_are_relative_and_below_one(field: str, value: object) -> None:
+    with pytest.raises(ccik.InvalidOptionError, match=r"tols?(\[1\])? must be in \(0, 1\)"):
+        ccik.SolveOptions(**{field: value})
+
+
+def test_the_start_length_ratio_is_bounded() -> None:
+    with pytest.raises(ccik.InvalidOptionError, match=r"vvl.length_ratio must be in \(0, 100\]"):
+        ccik.VVLOptions(length_ratio=1e30)

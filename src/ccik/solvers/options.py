@@ -64,11 +64,12 @@ class VVLOptions:
     """Options of the Virtual-Variable-Length method (``"vvl"``)."""
 
     length_ratio: float = 1.0 / 3.0
-    """Virtual lengths start at ``length_ratio * L`` (the paper's "about one third")."""
+    """Virtual lengths start at ``length_ratio * L`` (the paper's "about one third"); in
+    (0, 100]."""
 
     def __post_init__(self) -> None:
         _set(self, "length_ratio", real_option(self.length_ratio, "vvl.length_ratio",
-                                               low=0.0))
+                                               low=0.0, high=100.0))
 
 
 @dataclass(frozen=True)
@@ -134,7 +135,8 @@ class SolveOptions:
     tol: float = 1e-8
     """Relative success tolerance (the paper's smallest): with the tip criterion the
     default bounds are ``tol * robot.total_length`` on the position and ``tol`` rad on
-    the rotation; with the twist criterion ``e_V < tol``."""
+    the rotation; with the twist criterion ``e_V < tol``. In (0, 1): a relative
+    tolerance of 1 or more accepts any configuration."""
     tols: tuple[float, ...] = ()
     """Further tolerances to record in ``first_hit`` (relative, like ``tol``; with the
     tip criterion both bounds scale by ``tols[k] / tol``). The run stops when every
@@ -193,11 +195,12 @@ class SolveOptions:
             self.max_iter, "max_iter", low=0, high=MAX_ITER,
             why=" (a compiled solve cannot be interrupted; 1e6 iterations take about a "
                 "second)"))
-        _set(self, "tol", real_option(self.tol, "tol", low=0.0))
+        _set(self, "tol", real_option(self.tol, "tol", low=0.0, high=1.0, high_open=True))
         tols: Any = self.tols
         if not isinstance(tols, tuple | list | np.ndarray):
             raise InputTypeError(f"tols must be a sequence of tolerances; got {tols!r}")
-        _set(self, "tols", tuple(real_option(v, f"tols[{i}]", low=0.0)
+        _set(self, "tols", tuple(real_option(v, f"tols[{i}]", low=0.0, high=1.0,
+                                             high_open=True)
                                  for i, v in enumerate(tols)))
         if self.criterion not in CRITERIA:
             raise InvalidOptionError(f"criterion must be one of "
