@@ -452,6 +452,7 @@ def test_a_chunk_without_its_checksum_file_is_adopted_only_if_its_pages_verify(
         target.write_bytes(bytes(data))
         assert run(root) in (0, 1)  # adopted (a flip no page holds) or recomputed
         assert_same_rows(stored_rows(root), reference)  # either way: the original rows
+        assert target.read_bytes() != bytes(data)  # written afresh: no changed byte kept
 
 
 def test_a_chunk_without_page_checksums_or_checksum_file_is_recomputed(

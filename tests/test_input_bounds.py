@@ -7,6 +7,7 @@ rotation, and the result says so."""
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -109,7 +110,7 @@ def test_what_is_not_a_rotation_is_still_refused(damage: float) -> None:
 
 
 @pytest.mark.parametrize(("field", "value"), [("tol", 1.0), ("tol", 1e30), ("tols", (1e-4, 2.0))])
-def test_tolerances_are_relative_and_below_one(field: str, value: object) -> None:
+def test_tolerances_are_relative_and_below_one(field: str, value: Any) -> None:
     with pytest.raises(ccik.InvalidOptionError, match=r"tols?(\[1\])? must be in \(0, 1\)"):
         ccik.SolveOptions(**{field: value})
 

@@ -221,8 +221,9 @@ class ResultsStore:
         checksums (CRC-32 of every page, :data:`PAGE_CHECKSUMS` in its footer), every page
         matches them, and the rows it decodes to hash to the content hash in its footer
         (:mod:`ccik.study.content_hash`: page headers have no CRC, so a flipped bit there
-        can change what a verified page decodes to); its checksum file is written then.
-        Chunks without all of these are recomputed."""
+        can change what a verified page decodes to); it is then written afresh from those
+        rows, with its checksum file, so no byte nothing vouches for is kept. Chunks
+        without all of these are recomputed."""
         try:
             data = read_regular(self.chunk_path(key))
         except OSError:
@@ -252,8 +253,7 @@ class ResultsStore:
             return None
         if expected is None:
             with contextlib.suppress(StudyError):  # a read-only directory: adopt in memory
-                atomic_write(self.checksum_path(key),
-                                         hashlib.sha256(data).hexdigest().encode())
+                data = self.write_chunk(key, rows)
         return data
 
     def is_complete(self, key: ChunkKey) -> bool:
@@ -274,8 +274,9 @@ class ResultsStore:
                     with contextlib.suppress(OSError):
                         tmp.unlink()
 
-    def write_chunk(self, key: ChunkKey, table: pa.Table) -> None:
-        """Write the chunk's rows atomically (replacing an incomplete file)."""
+    def write_chunk(self, key: ChunkKey, table: pa.Table) -> bytes:
+        """Write the chunk's rows atomically (replacing an incomplete file), then its
+        checksum file; returns the bytes written."""
         expected_rows = key.trials * len(self.protocol.methods)
         if table.num_rows != expected_rows:
             raise StudyError(f"chunk {key.name} has {table.num_rows} rows; expected "
@@ -288,7 +289,9 @@ class ResultsStore:
         table = table.replace_schema_metadata(meta)
         sink = pa.BufferOutputStream()
         pq.write_table(table, sink, compression="zstd", write_page_checksum=True)
-        write_checksummed(self.chunk_path(key), sink.getvalue().to_pybytes())
+        data: bytes = sink.getvalue().to_pybytes()
+        write_checksummed(self.chunk_path(key), data)
+        return data
 
     def read(self, columns: list[str] | None = None) -> pa.Table:
         """All stored rows of the chunks that pass their checks (:meth:`missing` names the
