@@ -7,7 +7,8 @@ rotation, and the result says so."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -118,3 +119,29 @@ def test_tolerances_are_relative_and_below_one(field: str, value: Any) -> None:
 def test_the_start_length_ratio_is_bounded() -> None:
     with pytest.raises(ccik.InvalidOptionError, match=r"vvl.length_ratio must be in \(0, 100\]"):
         ccik.VVLOptions(length_ratio=1e30)
+
+
+@pytest.mark.parametrize("call", [
+    lambda: ccik.Robot.from_file(None),
+    lambda: ccik.Robot([1.0]).to_file(5),
+    lambda: ccik.Robot.from_dict({"lengths": [1.0], "tendons": 5}),
+    lambda: ccik.Robot.from_dict({"lengths": [1.0], "bellows": {}}),
+    lambda: ccik.NearestTo("abc", [0.0]),
+    lambda: ccik.NearestTo(cast(Any, [{}]), [0.0]),
+    lambda: ccik.DLSOptions(damping=1e-300),
+    lambda: ccik.Robot([1.0]).backbone([0.1], [0.0], points_per_segment=2**53),
+    lambda: ccik.solve_all(ccik.Robot([1.0]), np.eye(4), seeds=2**53),
+], ids=["from_file None", "to_file 5", "tendons 5", "bellows without radius",
+        "NearestTo string", "NearestTo dict", "damping 1e-300", "backbone 2**53 points",
+        "solve_all 2**53 seeds"])
+def test_api_misuse_found_by_the_fault_campaign_is_a_ccik_error(
+        call: Callable[[], object]) -> None:
+    with pytest.raises(ccik.CcikError):  # was TypeError, ValueError, ZeroDivisionError, MemoryError
+        call()
+
+
+def test_a_boolean_bending_limit_in_degrees_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "robot.toml"
+    path.write_text("lengths = [1.0]\nmax_bending_deg = true\n")  # was read as 1 degree
+    with pytest.raises(ccik.RobotFileError, match="max_bending_deg must be a number"):
+        ccik.Robot.from_file(path)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -217,6 +218,7 @@ class Robot:
     @classmethod
     def from_file(cls, path: Any) -> Robot:
         """The robot described by a TOML robot file (see :mod:`ccik.robot_file`)."""
+        _check_path(path)
         data = read_robot_data(path)
         try:
             return cls.from_dict(data)
@@ -225,6 +227,7 @@ class Robot:
 
     def to_file(self, path: Any) -> None:
         """Write this robot as a TOML robot file."""
+        _check_path(path)
         try:
             write_robot_data(self.to_dict(), path)
         except OSError as exc:
@@ -357,13 +360,20 @@ class Robot:
         from the segment's base; the first point of segment i + 1 equals the
         last point of segment i.
         """
-        pts = int_option(points_per_segment, "points_per_segment", low=2)
+        pts = int_option(points_per_segment, "points_per_segment", low=2, high=100_000)
         x, lead = self._flat(kappa, phi, lengths)
         n = self.n_segments
         out = np.empty((x.shape[0], n, pts, 3))
         announce_compilation(kinematics_batch.backbone_batch, "the backbone points")
         kinematics_batch.backbone_batch(x, n, pts, out)
         return out.reshape((*lead, n, pts, 3))
+
+
+def _check_path(path: Any) -> None:
+    """Refuse what is not a file path (a str or os.PathLike), saying what was given."""
+    if isinstance(path, bool) or not isinstance(path, str | os.PathLike):
+        raise InputTypeError(f"a robot file path must be a str or pathlib.Path; got "
+                             f"{type(path).__name__} ({path!r:.60})")
 
 
 def _extreme(L: FloatArray) -> str:

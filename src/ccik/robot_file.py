@@ -68,6 +68,10 @@ def read_robot_data(path: str | Path) -> dict[str, Any]:
             raise RobotFileError(f"{p}: give max_bending [rad] or max_bending_deg [deg], "
                                  f"not both")
         degrees = data.pop("max_bending_deg")
+        values = degrees if isinstance(degrees, list) else [degrees]
+        if any(isinstance(v, bool) for v in values):
+            raise RobotFileError(f"{p}: max_bending_deg must be a number or one number per "
+                                 f"segment; got {degrees!r}")
         try:
             data["max_bending"] = [math.radians(v) for v in degrees] \
                 if isinstance(degrees, list) else math.radians(degrees)

@@ -210,7 +210,13 @@ class BoundRouting:
 def routing_from_dict(kind: str, data: dict[str, Any]) -> Routing:
     """Inverse of :meth:`Routing.to_dict` for ``kind`` ``"tendons"`` or ``"bellows"``."""
     cls = {"tendons": Tendons, "bellows": Bellows}[kind]
-    return cls(**data)
+    if not isinstance(data, dict):
+        raise InvalidOptionError(f"{kind} must be a table of its fields (radius, offsets, "
+                                 f"count, limits); got {data!r:.60}")
+    try:
+        return cls(**data)
+    except TypeError as exc:  # a missing or unknown field
+        raise InvalidOptionError(f"{kind}: {exc}") from exc
 
 
 def as_routing(value: Any) -> Routing | None:

@@ -56,7 +56,10 @@ class DLSOptions:
 
     def __post_init__(self) -> None:
         _set(self, "damping", real_option(self.damping, "dls.damping", low=0.0,
-                                          low_open=False))
+                                          low_open=False, high=1e6))
+        if 0.0 < self.damping < 1e-150:  # its square underflows: an undamped step
+            raise InvalidOptionError(f"dls.damping must be 0 or at least 1e-150 (its square "
+                                     f"enters the step); got {self.damping!r}")
 
 
 @dataclass(frozen=True)

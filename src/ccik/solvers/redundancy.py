@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ccik._validation import check_finite, int_option, segment_array
+from ccik._validation import as_float_array, check_finite, int_option, segment_array
 from ccik.errors import InputTypeError, ShapeError
 from ccik.robot import Robot
 from ccik.solvers.bending import bending_vectors
@@ -64,8 +64,8 @@ class NearestTo:
     iterations: int = 30
 
     def __init__(self, kappa: ArrayLike, phi: ArrayLike, iterations: int = 30) -> None:
-        k = np.atleast_1d(np.asarray(kappa, dtype=float))
-        p = np.atleast_1d(np.asarray(phi, dtype=float))
+        k = np.atleast_1d(as_float_array(kappa, "NearestTo.kappa"))
+        p = np.atleast_1d(as_float_array(phi, "NearestTo.phi"))
         if k.ndim != 1 or k.shape != p.shape:
             raise ShapeError(f"NearestTo needs kappa and phi of the same shape (n,); got "
                              f"shapes {k.shape} and {p.shape}")

@@ -202,7 +202,7 @@ class Solver:
         busy = self._enter()
         try:
             return distinct_solutions(self._engine, self._secondary, self.target(target),
-                                      int_option(seeds, "seeds", low=1),
+                                      int_option(seeds, "seeds", low=1, high=1_000_000),
                                       int_option(seed, "seed", low=0))
         finally:
             busy.release()
