@@ -119,7 +119,8 @@ def test_report_of_a_partial_directory_names_what_is_missing(clean: Path, tmp_pa
 
 MALFORMED = [b"[]", b"null", b'"a string"', b'{"protocol": null}', b"\x00\xff\xfe binary",
              b"{}", b'{"protocol": {}, "chunk_trials": "10", "schema_version": 3, '
-                    b'"ccik_version": "0"}']
+                    b'"ccik_version": "0"}',
+             b'{"chunk_trials": ' + b"9" * 5000 + b"}"]  # past Python's 4300-digit int limit
 
 
 @pytest.mark.parametrize("content", MALFORMED)

@@ -63,7 +63,7 @@ def load_experiment(store: ResultsStore, experiment: Experiment) -> Loaded:
         return Loaded(None, problem)
     try:
         record = json.loads(data.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:  # or an int > 4300 digits
         return Loaded(None, f"is not JSON ({exc})")
     if not isinstance(record, dict) or set(record) != {
             "experiment", "format", "protocol", "ccik_version", "outputs"}:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ccik.errors import InvalidOptionError
 from ccik.robot import Robot
 
 
@@ -56,8 +57,12 @@ def configurations_within(rng: np.random.Generator, count: int, robot: Robot,
         have += int(keep.sum())
         if have >= count:
             break
-    else:  # pragma: no cover - limits leaving almost nothing
-        raise ValueError("the robot's limits accept almost no configuration in theta_range")
+    else:  # limits leaving almost nothing
+        raise InvalidOptionError(
+            f"the robot's limits (its bending, curvature and actuator limits) accept almost "
+            f"no configuration with bending angles in theta_range {tuple(theta_range)}: "
+            f"{have} of {count} in 10,000 rounds of draws; check the robot's limits (e.g. "
+            f"tendon radius and displacement limits) or the study's theta_range")
     theta, phi, ell = (np.concatenate([p[i] for p in parts])[:count] for i in range(3))
     return theta, phi, ell
 

@@ -406,7 +406,7 @@ def load_record(path: Path) -> dict[str, Any]:
         raise StudyError(f"{path} is not a regular file; move it away or choose another --out")
     try:
         stored = json.loads(path.read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:  # JSON, huge ints
         raise StudyError(f"{path} is unreadable ({exc}); move it away or choose another "
                          f"--out") from exc
     problems = []
