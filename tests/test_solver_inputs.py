@@ -66,7 +66,7 @@ def test_bad_options(options: dict[str, object], error: type[Exception], pattern
 
 
 @pytest.mark.parametrize(("part", "options", "pattern"), [
-    (ccik.DLSOptions, {"damping": -0.1}, r"dls.damping must be in \[0, inf\)"),
+    (ccik.DLSOptions, {"damping": -0.1}, r"dls.damping must be in \[0, 1e\+06\]"),
     (ccik.VVLOptions, {"length_ratio": 0.0}, r"vvl.length_ratio must be in \(0, 100\]"),
 ])
 def test_bad_method_options(part: type, options: dict[str, object], pattern: str) -> None:
