@@ -307,3 +307,66 @@ def test_a_fifo_among_the_chunks_is_a_missing_chunk_not_a_hang(
     assert f"**Partial results: 1 of 4 chunks are missing or failed their checksum** " \
            f"({victim.stem})" in text
     assert "30 IK solves stored" in text
+
+
+@pytest.mark.parametrize(("argv", "name"), [
+    (["report", "{root}", "--no-figures"], "report.md"),  # before: a hang (no reader)
+    (["study", "--resume", "{root}", *QUIET], "summary.csv"),  # before: a hang, after the run
+    (["study", "--resume", "{root}", "--no-progress"], "report.md"),
+])
+def test_a_report_or_summary_that_is_not_a_regular_file_is_refused(
+        study: Path, tmp_path: Path, argv: list[str], name: str) -> None:
+    root = tmp_path / "s"
+    shutil.copytree(study, root)
+    (root / name).unlink(missing_ok=True)
+    os.mkfifo(root / name)
+    reader = os.open(root / name, os.O_RDONLY | os.O_NONBLOCK)  # the old code did not hang
+    try:
+        result = _ccik(*[a.format(root=root) for a in argv])
+        assert result.returncode == 2, result.stderr
+        assert f"{root / name} is not a regular file" in result.stderr, result.stderr
+        assert result.stderr.count("\n") == 1, result.stderr
+        assert os.read(reader, 100) == b""  # nothing was written into it
+    finally:
+        os.close(reader)
+
+
+SWEEP = ["sweep", "--betas", "0.5", "--ratios", "0.5", "--segments", "2", "--trials", "2",
+         "--chunk-trials", "2", *QUIET]
+
+
+def test_a_sweep_of_no_iterations_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "sw"
+    assert ccik_main([*SWEEP, "--max-iter", "0", "--out", str(out)]) == 2  # before: ran
+    assert "max_iter) must be at least 1" in errors(capsys, "sweep")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("value", [0, True, -3, 10**12])
+def test_a_sweep_record_with_a_chunk_size_out_of_range_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], value: Any) -> None:
+    out = tmp_path / "sw"
+    assert ccik_main([*SWEEP, "--out", str(out)]) == 0
+    record = json.loads((out / "sweep.json").read_text())
+    record["chunk_trials"] = value
+    (out / "sweep.json").write_text(json.dumps(record))
+    assert ccik_main(["report", str(out), "--no-figures"]) == 2  # before: a report
+    message = errors(capsys, "report")
+    assert "sweep.json" in message and ("chunk_trials" in message), message
+    assert not (out / "report.md").exists()
+
+
+@pytest.mark.parametrize(("q", "rotation"), [
+    (["1e-300", "0", "0", "0"], np.eye(3)),  # before: refused as zero
+    (["0", "0", "0", "1e300"], np.diag([-1.0, -1.0, 1.0])),  # before: a NaN rotation
+    (["0", "5e-324", "0", "0"], np.diag([1.0, -1.0, -1.0])),
+])
+def test_a_quaternion_of_any_scale_is_normalised(
+        capsys: pytest.CaptureFixture[str], q: list[str], rotation: np.ndarray) -> None:
+    from ccik.cli.solve import target_and_task
+
+    T, task = target_and_task((0.01, 0.02, 0.07), tuple(map(float, q)),  # type: ignore[arg-type]
+                              None, None)
+    assert task == "pose"
+    assert np.allclose(T[:3, :3], rotation, atol=1e-15)

@@ -145,3 +145,88 @@ def test_a_boolean_bending_limit_in_degrees_is_refused(tmp_path: Path) -> None:
     path.write_text("lengths = [1.0]\nmax_bending_deg = true\n")  # was read as 1 degree
     with pytest.raises(ccik.RobotFileError, match="max_bending_deg must be a number"):
         ccik.Robot.from_file(path)
+
+
+KINEMATICS: dict[str, Callable[..., Any]] = {
+    "fk": ROBOT.fk, "jacobian": ROBOT.jacobian, "frames": ROBOT.frames,
+    "backbone": ROBOT.backbone}
+
+
+@pytest.mark.parametrize("call", sorted(KINEMATICS))
+@pytest.mark.parametrize(("kappa", "lengths", "error"), [
+    ([1e308, 0.0, 0.0], None, ccik.InvalidConfigurationError),  # before: NaN poses
+    ([1e200, 1.0, 0.0], None, ccik.InvalidConfigurationError),
+    ([1e110, 0.0, 0.0], [1e-100, 1.0, 1.0], ccik.InvalidConfigurationError),
+    ([1.0, 1.0, 1.0], [1e308, 1.0, 1.0], ccik.InvalidLengthError),
+    ([1.0, 1.0, 1.0], [1e200, 1.0, 1.0], ccik.InvalidLengthError),
+])
+def test_configurations_the_kinematics_cannot_evaluate_are_refused(
+        call: str, kappa: list[float], lengths: list[float] | None,
+        error: type[Exception]) -> None:
+    with pytest.raises(error, match="at most 1e.06 rad|must lie in"):
+        KINEMATICS[call](kappa, [0.0, 0.5, 1.0], lengths)
+
+
+def test_configurations_up_to_the_bound_match_the_closed_form() -> None:
+    phi = np.array([0.0, 0.5, 1.0])
+    for kappa, lengths in (([9e5, 1e-3, 0.0], [1.0, 1.0, 1.0]),
+                           ([1e98, 2.0, 3e-91], [1e-93, 1.0, 1e90])):
+        k, ell = np.array(kappa), np.array(lengths)
+        T = ROBOT.fk(k, phi, ell)
+        assert np.isfinite(T).all() and np.isfinite(ROBOT.jacobian(k, phi, ell)).all()
+        expected = fk_webster_jones(k, phi, ell)
+        scale = float(np.sum(ell))
+        assert np.allclose(T[:3, :3], expected[:3, :3], atol=1e-6)
+        assert np.allclose(T[:3, 3], expected[:3, 3], atol=1e-9 * scale)
+
+
+@pytest.mark.parametrize("twist", [[1e155, 0, 0, 0, 0, 0], [0, 0, 0, 1e155, 0, 0],
+                                   [2e6, 0, 0, 0, 0, 0]])
+def test_twists_whose_exponential_overflows_are_refused(twist: list[float]) -> None:
+    for f in (ccik.se3.exp, ccik.se3.left_jacobian):  # before: NaN matrices
+        with pytest.raises(ccik.InvalidConfigurationError, match=r"\|omega\| <= 1e\+06"):
+            f(np.array(twist, dtype=float))
+
+
+def test_twists_within_the_bound_keep_exp_and_its_jacobian_finite_and_rigid() -> None:
+    xi = np.array([[9e5, 0.0, 0.0, 0.0, 0.0, 9e99], [0.0, 3.0, 4.0, 1e50, 0.0, 0.0]])
+    T = ccik.se3.exp(xi)
+    assert np.isfinite(T).all() and np.isfinite(ccik.se3.left_jacobian(xi)).all()
+    R = T[:, :3, :3]
+    assert np.allclose(R @ np.swapaxes(R, -1, -2), np.eye(3), atol=1e-9)
+    # rotation about x by 9e5 rad (numpy's own reduction of the angle)
+    assert np.allclose(R[0], [[1, 0, 0], [0, np.cos(9e5), -np.sin(9e5)],
+                              [0, np.sin(9e5), np.cos(9e5)]], atol=1e-9)
+
+
+def test_a_start_bent_beyond_the_bound_is_refused() -> None:
+    with pytest.raises(ccik.InvalidConfigurationError, match="kappa0 bends"):
+        ccik.solve(ROBOT, TARGET, kappa0=[1e308, 0.0, 0.0])  # before: NaN errors
+    with pytest.raises(ccik.InvalidConfigurationError, match="kappa0 bends"):
+        ccik.solve_batch(ROBOT, np.stack([TARGET, TARGET]),
+                         kappa0=[[0.0, 0.0, 0.0], [0.0, 2e6, 0.0]])
+    assert ccik.solve(ROBOT, TARGET, kappa0=[1e3, 0.0, 0.0]).error >= 0.0  # bent, fine
+
+
+def test_a_robot_name_is_a_label_of_bounded_length(tmp_path: Path) -> None:
+    with pytest.raises(ccik.InvalidOptionError, match="at most 200 characters"):
+        ccik.Robot([1.0], name="r" * 100_000)  # before: ccik demo printed it for minutes
+    path = tmp_path / "long.toml"
+    path.write_text(f'name = "{"r" * 201}"\nlengths = [1.0]\n')
+    with pytest.raises(ccik.RobotFileError, match="name must be at most 200"):
+        ccik.Robot.from_file(path)
+    assert ccik.Robot([1.0], name="r" * 200).name == "r" * 200
+
+
+def test_a_robot_file_is_not_written_into_a_fifo(tmp_path: Path) -> None:
+    import os
+
+    fifo = tmp_path / "robot.toml"
+    os.mkfifo(fifo)
+    reader = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)  # so the old code did not hang
+    try:
+        with pytest.raises(ccik.RobotFileError, match="not a regular file"):
+            ROBOT.to_file(fifo)
+        assert os.read(reader, 100) == b""  # nothing was written into it
+    finally:
+        os.close(reader)

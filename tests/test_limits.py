@@ -100,7 +100,7 @@ def test_unlimited_robot_is_not_limited():
     ({"max_curvature": float("nan")}, "must not be NaN"),
     ({"actuators": ccik.Tendons(0.1, limits=(0.01, 0.02))}, "low <= 0 <= high"),
     ({"actuators": ccik.Tendons(0.1, count=2, offsets=0.0),
-      "length_limits": [0.5, 2.0]}, "do not determine"),
+      "length_limits": [0.5, 2.0]}, "180 degrees apart and leave the bending plane"),
     ({"actuators": "tendons"}, "must be a ccik.Tendons"),
 ])
 def test_bad_limits_are_refused_with_a_clear_message(kwargs, message):

@@ -462,7 +462,8 @@ def _options(c: Cases) -> None:
 
     fields: dict[str, Callable[[str], str]] = {
         "max_iter": rule({"0", "5", "np.int64(5)"}, ()),
-        "tol": rule({"0.5", "5", "np.int64(5)", "1.5", "1e-300"}),
+        # tol is relative, in (0, 1) (documented: 1 or more accepts any configuration)
+        "tol": rule({"0.5", "1e-300"}, ()),
         "position_tol": rule({"0.5", "5", "np.int64(5)", "1.5", "1e-300", "None"}),
         "rotation_tol": rule({"0.5", "5", "np.int64(5)", "1.5", "1e-300", "None"}),
         "beta": rule({"0.5", "1.5"}, {"1e-300"}),
@@ -494,7 +495,8 @@ def _options(c: Cases) -> None:
               "ccik.solve(R4, T4, 'auto', ccik.SolveOptions(tols=x))",
               GOOD if name in ("(1e-4,)", "[1e-4, 1e-6]", "array") else BAD)
     parts = {
-        "DLSOptions damping": rule({"0", "0.5", "5", "np.int64(5)", "1.5", "1e-300", "-0.0"}),
+        # damping 0 or >= 1e-150 (documented: a smaller square underflows)
+        "DLSOptions damping": rule({"0", "0.5", "5", "np.int64(5)", "1.5", "-0.0"}),
         "VVLOptions length_ratio": rule({"0.5", "1.5", "np.int64(5)", "5"},
                                         {"1e-300", *big}),
         "LMOptions seed": rule({"0", "5", "np.int64(5)"}, ()),

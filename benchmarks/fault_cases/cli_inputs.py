@@ -525,7 +525,9 @@ def _protocol_edits(b: Builder, base: Path) -> None:
     js("trials 0", _set(P, "trials", value=0), BAD, BAD)
     js("trials '6'", _set(P, "trials", value="6"), BAD, BAD)
     js("trials null", _set(P, "trials", value=None), BAD, BAD)
-    js("trials 12 (more)", _set(P, "trials", value=12), GOOD, ANY)
+    # documented: a study's protocol is fixed once it has chunks (the refusal says how to
+    # run more trials: a new --out)
+    js("trials 12 (more)", _set(P, "trials", value=12), BAD, ANY)
     js("segments []", _set(P, "segments", value=[]), BAD, BAD)
     js("segments [0]", _set(P, "segments", value=[0]), BAD, BAD)
     js("segments [10**30]", _set(P, "segments", value=[10**30]), BAD, BAD)

@@ -206,7 +206,17 @@ def check(robot: Any, combo: Combo, tol: float, TD: np.ndarray, res: Any) -> lis
         bad.append((WRONG_ERROR, f"error {res.error:.6g} != the task's residual {mine[2]:.6g}"))
     fixed = ~np.asarray(robot.extensible)  # extensible lengths are free, not an error
     virtual = float(np.max(np.abs(ell - L)[fixed])) if fixed.any() else 0.0
-    if differs(res.length_error, virtual, total):
+    if combo.method == "vvl":
+        # vvl's answer is at the robot's lengths; length_error is its virtual robot's gap
+        # when it stopped (documented), which the answer cannot reproduce: check that
+        # physical is exactly "that gap below the length bound".
+        gap = float(res.length_error)
+        if not (math.isfinite(gap) and gap >= 0.0):
+            bad.append((WRONG_ERROR, f"length_error {gap!r} is not a finite gap >= 0"))
+        elif not extensible and bool(res.physical) != (gap < length_bound):
+            bad.append((WRONG_ERROR, f"physical {bool(res.physical)} with a virtual gap "
+                                     f"{gap:.3g} (bound {length_bound:.3g})"))
+    elif differs(res.length_error, virtual, total):
         bad.append((WRONG_ERROR, f"length_error {res.length_error:.6g} != {virtual:.6g}"))
     if not extensible and physical and bool(res.physical) and above(lerr, length_bound) \
             and not res.success:

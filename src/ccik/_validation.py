@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from ccik._kernels.geometry.rigid_check import rigid_deviation
 from ccik.errors import (
     InputTypeError,
+    InvalidConfigurationError,
     InvalidLengthError,
     InvalidOptionError,
     InvalidTransformError,
@@ -25,6 +26,25 @@ NEAR_ROTATION_TOLERANCE = 1e-5
 """IK targets whose rotation deviates from orthonormal (``R^T R - I``, ``det R - 1``) by at
 most this, as a rotation rounded to 6 decimals (about 1e-6) or stored in float32 (about
 3e-8) does, are accepted and projected onto the nearest rotation; the result says so."""
+
+
+MAX_BENDING_ANGLE = 1e6
+"""Largest bending angle ``|kappa_i l_i|`` [rad] of a configuration (about 160,000 turns):
+beyond it no pose the kinematics forms is meaningful, and curvatures of 1e200 overflow
+their squares to NaN."""
+
+
+def bending_within_range(kappa: NDArray[np.float64], lengths: NDArray[np.float64],
+                         name: str = "kappa") -> None:
+    """Refuse (:class:`InvalidConfigurationError`) bending angles ``|kappa * lengths|``
+    (broadcast) above :data:`MAX_BENDING_ANGLE`."""
+    theta = np.abs(kappa * lengths)
+    if not np.all(theta <= MAX_BENDING_ANGLE):
+        i = np.unravel_index(np.argmax(np.where(np.isnan(theta), np.inf, theta)), theta.shape)
+        raise InvalidConfigurationError(
+            f"{name} bends a segment by |kappa * length| = {theta[i]:.3g} rad at index "
+            f"{tuple(int(j) for j in i)}; at most {MAX_BENDING_ANGLE:g} rad (beyond it no "
+            f"pose is meaningful in double precision)")
 
 
 def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:

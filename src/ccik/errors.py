@@ -25,7 +25,13 @@ class NonFiniteError(CcikError, ValueError):
 
 
 class InvalidLengthError(CcikError, ValueError):
-    """A segment length is not strictly positive."""
+    """A segment length is not strictly positive, or outside the range the arithmetic holds
+    (``ccik.robot.LENGTH_RANGE``)."""
+
+
+class InvalidConfigurationError(CcikError, ValueError):
+    """A configuration bends a segment farther than the kinematics can evaluate in double
+    precision (``|kappa_i l_i|`` above ``ccik._validation.MAX_BENDING_ANGLE``)."""
 
 
 class InvalidTransformError(CcikError, ValueError):

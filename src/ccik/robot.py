@@ -12,6 +12,7 @@ from ccik._jit import announce_compilation
 from ccik._kernels.drivers import kinematics_batch
 from ccik._validation import (
     as_float_array,
+    bending_within_range,
     bool_option,
     check_finite,
     int_option,
@@ -36,6 +37,10 @@ FloatArray = NDArray[np.float64]
 MAX_SEGMENTS = 1000
 """Most segments of a robot (continuum robots have a handful; the bound keeps a mistyped
 file from allocating for minutes)."""
+
+MAX_LABEL = 200
+"""Most characters of a robot's ``name`` and ``unit`` (labels printed in tables, titles
+and reports)."""
 
 LENGTH_RANGE = (1e-100, 1e100)
 """Segment lengths lie in this range, in any unit: the squares of lengths, errors and
@@ -115,6 +120,9 @@ class Robot:
         for label, value in (("name", name), ("unit", unit)):
             if not isinstance(value, str):
                 raise InvalidOptionError(f"{label} must be a string; got {value!r}")
+            if len(value) > MAX_LABEL:
+                raise InvalidOptionError(f"{label} must be at most {MAX_LABEL} characters (a "
+                                         f"label); got {len(value):,}: {value[:40]!r}...")
         self._name = name
         self._unit = unit
         self._kernel_limits = kernel_arrays(L, self._length_unit, self._limits, self._actuators)
@@ -307,6 +315,13 @@ class Robot:
                 positive_lengths(ell, "lengths", " (a failed vvl run can end with virtual "
                                  "lengths <= 0, which are not a robot's: see "
                                  "IKResult.physical)")
+                low, high = LENGTH_RANGE
+                if ell.min(initial=low) < low or ell.max(initial=high) > high:
+                    raise InvalidLengthError(
+                        f"lengths must lie in [{low:g}, {high:g}] (beyond, the kinematics "
+                        f"overflows double precision); got {_extreme(ell.ravel())}")
+        if positive:
+            bending_within_range(k, ell)
         try:
             k, p, ell = np.broadcast_arrays(k, p, ell)
         except ValueError as exc:

@@ -24,6 +24,7 @@ turn it into a robot and back, so the file format knows nothing of :class:`ccik.
 
 from __future__ import annotations
 
+import errno
 import math
 import tomllib
 from pathlib import Path
@@ -105,4 +106,9 @@ def check_robot_data(data: dict[str, Any], source: str) -> None:
 def write_robot_data(data: dict[str, Any], path: str | Path) -> None:
     """Write a robot description (:meth:`ccik.Robot.to_dict`) as a TOML robot file (read
     back equal by :func:`read_robot_data`)."""
-    Path(path).write_text(tomli_w.dumps(data), encoding="utf-8")
+    target = Path(path)
+    if target.exists() and not target.is_file():
+        # A FIFO would wait for a reader, a device take the bytes: refuse instead.
+        raise OSError(errno.EINVAL, "not a regular file (a directory, device, FIFO or "
+                      "socket)", str(target))
+    target.write_text(tomli_w.dumps(data), encoding="utf-8")

@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ccik._kernels.drivers import se3_batch
-from ccik._validation import as_float_array, check_finite, transforms
-from ccik.errors import ShapeError
+from ccik._validation import MAX_BENDING_ANGLE, as_float_array, check_finite, transforms
+from ccik.errors import InvalidConfigurationError, ShapeError
 
 __all__ = ["ad", "adjoint", "exp", "hat", "inverse", "left_jacobian", "log", "vee"]
 
@@ -33,6 +33,26 @@ def _twists(xi: ArrayLike, name: str = "xi") -> FloatArray:
         raise ShapeError(f"{name} must have shape (..., 6) ([omega; v]); got shape {arr.shape}")
     check_finite(arr, name)
     return arr
+
+
+MAX_TRANSLATION = 1e100
+"""Largest translational part ``|v|`` of a twist that :func:`exp` and
+:func:`left_jacobian` accept (their products of ``v`` and ``omega`` stay finite)."""
+
+
+def _bounded_twists(xi: ArrayLike) -> FloatArray:
+    """:func:`_twists`, with ``|omega| <= MAX_BENDING_ANGLE`` rad and ``|v| <=``
+    :data:`MAX_TRANSLATION` (beyond, ``exp`` and its Jacobian overflow to NaN)."""
+    x = _twists(xi)
+    w = np.sqrt(np.sum((x[..., :3] / MAX_BENDING_ANGLE) ** 2, axis=-1))
+    v = np.sqrt(np.sum((x[..., 3:] / MAX_TRANSLATION) ** 2, axis=-1))
+    if not (np.all(w <= 1.0) and np.all(v <= 1.0)):
+        raise InvalidConfigurationError(
+            f"twists xi = [omega; v] must have |omega| <= {MAX_BENDING_ANGLE:g} rad and |v| <= "
+            f"{MAX_TRANSLATION:g} (beyond, the exponential overflows double precision); got "
+            f"|omega| up to {np.max(w) * MAX_BENDING_ANGLE:.3g} and |v| up to "
+            f"{np.max(v) * MAX_TRANSLATION:.3g}")
+    return x
 
 
 def hat(xi: ArrayLike) -> FloatArray:
@@ -66,7 +86,7 @@ def vee(X: ArrayLike) -> FloatArray:
 
 def exp(xi: ArrayLike) -> FloatArray:
     """``exp(hat(xi))``: transforms (..., 4, 4) of twists (..., 6)."""
-    x = _twists(xi)
+    x = _bounded_twists(xi)
     flat = np.ascontiguousarray(x.reshape(-1, 6))
     out = np.empty((flat.shape[0], 4, 4))
     se3_batch.exp_batch(flat, out)
@@ -121,7 +141,7 @@ def left_jacobian(xi: ArrayLike) -> FloatArray:
     Evaluated in Selig's closed form ``I + g1 ad + g2 ad^2 + g3 ad^3 + g4 ad^4``
     (the paper's eq. (vp)), with series near a zero rotation angle.
     """
-    x = _twists(xi)
+    x = _bounded_twists(xi)
     flat = np.ascontiguousarray(x.reshape(-1, 6))
     out = np.empty((flat.shape[0], 6, 6))
     se3_batch.dexp_batch(flat, out)

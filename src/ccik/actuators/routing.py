@@ -26,6 +26,7 @@ chamber); ``limits`` bound it.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -65,7 +66,8 @@ class Routing:
     offsets: Any = 0.0
     """Angle of actuator 0 of each segment, ``offset_i`` [rad], scalar or (n,)."""
     count: int = 3
-    """Actuators per segment, evenly spaced (>= 2; >= 3 for extensible segments)."""
+    """Actuators per segment, evenly spaced, at least 3 (two would be 180 degrees apart
+    and leave the bending plane undetermined)."""
     limits: Any = None
     """Displacement range ``[low, high]`` [length] of every actuator, a pair or (n, 2)
     per segment (``low <= 0 <= high``: the straight robot is within it); None: none."""
@@ -115,7 +117,12 @@ class BoundRouting:
         n = lengths.size
         self.spec = spec
         self.n = n
-        self.count = int_option(spec.count, f"{spec.kind}.count", low=2, high=MAX_COUNT,
+        if isinstance(spec.count, numbers.Integral) and not isinstance(spec.count, bool) \
+                and int(spec.count) == 2:
+            raise InvalidOptionError(f"{spec.kind}.count must be >= 3 (actuators per segment: "
+                                     f"two evenly spaced ones are 180 degrees apart and leave "
+                                     f"the bending plane undetermined); got 2")
+        self.count = int_option(spec.count, f"{spec.kind}.count", low=3, high=MAX_COUNT,
                                 why=" (actuators per segment)")
         self.radius = _per_segment(spec.radius, f"{spec.kind}.radius", n, positive=True)
         self.offsets = _per_segment(spec.offsets, f"{spec.kind}.offsets", n, positive=False)
@@ -196,7 +203,7 @@ class BoundRouting:
         M = self.matrix[:, free]
         if np.linalg.matrix_rank(M) < M.shape[1]:
             need = "3 actuators per extensible segment" if extensible.any() else \
-                "2 actuators per segment not 180 degrees apart"
+                "2 actuators per segment not 180 degrees apart"  # not reached: count >= 3
             raise InvalidOptionError(
                 f"{self.spec.kind} with count={self.count} do not determine the "
                 f"configuration (need {need})")

@@ -21,6 +21,7 @@ from ccik.solvers.options import DEFAULT_OPTIONS, Task
 
 def quaternion_matrix(q: np.ndarray) -> np.ndarray:
     """The rotation matrix of a quaternion ``[w, x, y, z]`` (scalar first; normalised here)."""
+    q = q / np.max(np.abs(q))  # scaled first: the norm of 1e-300 or 1e300 entries is 0 or inf
     w, x, y, z = q / np.linalg.norm(q)
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
                      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
@@ -48,7 +49,7 @@ def target_and_task(position: tuple[float, float, float],
         return T, "position"
     if quaternion is not None:
         q = np.asarray(quaternion, dtype=float)
-        if not np.all(np.isfinite(q)) or np.linalg.norm(q) == 0.0:
+        if not np.all(np.isfinite(q)) or not np.any(q):
             raise InvalidOptionError(f"--quaternion must be finite and non-zero; got {quaternion}")
         R = quaternion_matrix(q)
     else:

@@ -26,11 +26,12 @@ from ccik.cli.arguments import (
     TaskName,
     executor_from,
 )
-from ccik.errors import InvalidOptionError, StudyError
+from ccik.errors import InvalidOptionError
 from ccik.robot import Robot
 from ccik.solvers.methods import get_method
 from ccik.study.protocol import PRESETS, Protocol
 from ccik.study.runner import DEFAULT_CHUNK_TRIALS, StudyRun, run_study
+from ccik.study.storage import write_text_file
 from ccik.study.summary import summarize_store
 from ccik.study.tables import print_summary
 
@@ -159,6 +160,10 @@ def run(cmd: StudyCommand, console: Console) -> Path:
     if chunk_trials < 1:
         raise InvalidOptionError(f"--chunk-trials must be >= 1; got {chunk_trials}")
     executor = executor_from(cmd.dask, cmd.workers, cmd.threads)
+    for name in (SUMMARY_FILE, "report.md"):  # refused now, not after the run
+        if (out / name).exists() and not (out / name).is_file():
+            raise InvalidOptionError(f"{out / name} is not a regular file (a directory, "
+                                     f"device, FIFO or socket); move it away")
     console.print(f"ccik study: {protocol.solves:,} solves ({protocol.groups} x "
                   f"{protocol.trials:,} trials x {len(protocol.segments)} n x "
                   f"{len(protocol.methods)} methods) into {out}", markup=False, highlight=False)
@@ -173,10 +178,7 @@ def _finish(cmd: StudyCommand, protocol: Protocol, out: Path, result: StudyRun,
     console.print(f"{result.chunks - result.skipped} chunk(s) solved, {result.skipped} already "
                   f"done, in {result.seconds:.1f} s", markup=False, highlight=False)
     summary = summarize_store(result.store)
-    try:
-        summary.to_csv(out / SUMMARY_FILE, index=False)
-    except OSError as exc:
-        raise StudyError(f"cannot write {out / SUMMARY_FILE} ({exc.strerror or exc})") from exc
+    write_text_file(out / SUMMARY_FILE, summary.to_csv(index=False))
     print_summary(console, summary, protocol)
     console.print(f"results: {out}/chunks/*.parquet (schema in the README), protocol: "
                   f"{out}/protocol.json, summary: {out / SUMMARY_FILE}",

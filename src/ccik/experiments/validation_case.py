@@ -11,6 +11,7 @@ import numpy as np
 import ccik
 from ccik import paper_case
 from ccik.experiments.perturbation import perturbed_runs
+from ccik.solvers.options import length_ratio_text
 from ccik.solvers.result import COIL_ANGLE
 
 BETAS = (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
@@ -63,7 +64,8 @@ def mechanism_runs(options: ccik.SolveOptions) -> tuple[CaseRun, ...]:
         CaseRun("jacobian, start bending away", "jacobian",
                 traced_run("jacobian", options, *away),
                 perturbed_runs(robot, target, "jacobian", options, *away)),
-        CaseRun("vvl, straight start, lengths L/3", "vvl", traced_run("vvl", options),
+        CaseRun(f"vvl, straight start, lengths {length_ratio_text(options.vvl.length_ratio)}",
+                "vvl", traced_run("vvl", options),
                 perturbed_runs(robot, target, "vvl", options)),
     )
 

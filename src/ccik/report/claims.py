@@ -433,7 +433,8 @@ def claim_validation(case: ValidationCase) -> list[Claim]:
               + share_rule("end coiled and not converged"),
               share_verdict(dead, len(away.around)), _fraction(dead, len(away.around))),
         Claim("validation", THIRTY_CLAIM,
-              f"vvl at beta = {case.beta:g}, runs from {len(vvl.around)} starts around the "
+              f"{vvl.label.split(', ')[-1].replace('lengths', 'vvl with lengths')} at beta = "
+              f"{case.beta:g}, runs from {len(vvl.around)} starts around the "
               f"straight one: within 30 iterations in {share(fast, len(vvl.around))}; "
               f"{_spread(vvl.around)}. The unperturbed run: {_its(vvl.result)}",
               share_rule("converge within 30 iterations"),

@@ -35,6 +35,7 @@ from ccik.report.numbers import signed
 from ccik.report.writer import REPORT_FILE, claims_table
 from ccik.study.data import StudyData
 from ccik.study.stats import mcnemar_detectable, mcnemar_power
+from ccik.study.storage import write_text_file
 from ccik.study.sweep import SweepPoint, SweepStore, open_sweep
 
 HEATMAP_FILE = "gain_heatmap.png"
@@ -143,7 +144,7 @@ def _write(store: SweepStore, outcomes: list[PointOutcome], figures: bool) -> Pa
                   f"targets; a dot marks a significant difference (McNemar, p < 0.01).", ""]
     lines += _every_claim(outcomes)
     path = store.root / REPORT_FILE
-    path.write_text("\n".join(lines))
+    write_text_file(path, "\n".join(lines))
     return path
 
 

@@ -31,6 +31,7 @@ from ccik.report.figures.success_curves import success_curves
 from ccik.report.figures.workspace import workspace_failures
 from ccik.study.chunks import plan
 from ccik.study.data import StudyData
+from ccik.study.storage import write_text_file
 from ccik.study.summary import summarize_store
 
 REPORT_FILE = "report.md"
@@ -420,5 +421,5 @@ def _write_report(root: Path, figures: bool, data: StudyData, runs: ReportRuns) 
               "tolerance was met, so it is exactly what a run stopped at that limit would give.",
               ""]
     path = root / REPORT_FILE
-    path.write_text("\n".join(lines))
+    write_text_file(path, "\n".join(lines))
     return path

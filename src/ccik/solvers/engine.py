@@ -29,7 +29,13 @@ from ccik._kernels.drivers.solve_batch import Outputs, Problem, solve_parallel, 
 from ccik._kernels.solve import convergence as _bounds
 from ccik._kernels.solve import params as _layout
 from ccik._kernels.solve.workspace import workspace_size
-from ccik._validation import RIGID_TOLERANCE, int_option, project_rotations, segment_array
+from ccik._validation import (
+    RIGID_TOLERANCE,
+    bending_within_range,
+    int_option,
+    project_rotations,
+    segment_array,
+)
 from ccik.errors import InputTypeError, InvalidOptionError, InvalidTransformError, ShapeError
 from ccik.robot import MAX_TARGET_DISTANCE, Robot
 from ccik.solvers.methods import Method
@@ -211,6 +217,8 @@ class Engine:
                 raise ShapeError(f"{name} must have shape ({n},); got shape {arr.shape}")
             self._start[col:col + n] = arr
         self._start[2 * n:] = self.start_lengths
+        if kappa0 is not None:
+            bending_within_range(self._start[:n], self.start_lengths, "kappa0")
 
     def start(self) -> np.ndarray:
         """A copy of the start configuration (3n,) of :data:`START_GIVEN`."""
@@ -335,6 +343,8 @@ class Engine:
                                  f"got shape {arr.shape}")
             x0[:, col:col + n] = arr
         x0[:, 2 * n:] = self.start_lengths
+        if kappa0 is not None:
+            bending_within_range(x0[:, :n], self.start_lengths, "kappa0")
         return x0
 
     def outputs(self, n_targets: int, history: bool = False) -> Outputs:

@@ -306,3 +306,9 @@ class SolveOptions:
 
 DEFAULT_OPTIONS = SolveOptions()
 """ccik's defaults (``solve(..., options=None)`` uses them)."""
+
+
+def length_ratio_text(ratio: float) -> str:
+    """vvl's initial lengths as a fraction of L: ``L/3`` for 1/3, else ``0.4 L``."""
+    inverse = 1.0 / ratio
+    return f"L/{round(inverse)}" if abs(inverse - round(inverse)) < 1e-9 else f"{ratio:.3g} L"

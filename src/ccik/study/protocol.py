@@ -228,6 +228,10 @@ def _check(p: Protocol) -> None:
     int_option(p.rng_block, "rng_block", low=1)
     if not isinstance(p.options, SolveOptions):
         raise InvalidOptionError(f"options must be a ccik.SolveOptions; got {p.options!r}")
+    if p.options.max_iter < 1:
+        raise InvalidOptionError(f"the largest iteration limit (max_iter) must be at least 1: "
+                                 f"a study of runs that take no step measures nothing; got "
+                                 f"{p.options.max_iter}")
     if max(p.iteration_limits) != p.options.max_iter:
         raise InvalidOptionError(
             f"the largest iteration limit ({max(p.iteration_limits)}) must equal "

@@ -205,7 +205,8 @@ class ResultsStore:
                 f"written for another protocol than {self.root / PROTOCOL_FILE} ({diff}): it "
                 f"was changed after the chunks were written, or they come from another "
                 f"study. Nothing was changed; restore {PROTOCOL_FILE}, or move those chunks "
-                f"away.")
+                f"away. A study's protocol is fixed once it has chunks: for more trials or "
+                f"another setting, run ccik study with those options and a new --out.")
 
     def chunk_path(self, key: ChunkKey) -> Path:
         return self.chunk_dir / f"{key.name}.parquet"
@@ -332,6 +333,16 @@ def atomic_write(path: Path, data: bytes) -> None:
     finally:
         with contextlib.suppress(OSError):
             tmp.unlink()
+
+
+def write_text_file(path: Path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`atomic_write`); refuse
+    (:class:`StudyError`) a path that holds something other than a regular file (a FIFO
+    would wait for a reader, a device take the bytes), rather than replace it."""
+    if path.exists() and not path.is_file():
+        raise StudyError(f"{path} is not a regular file (a directory, device, FIFO or "
+                         f"socket); move it away, ccik writes it afresh")
+    atomic_write(path, text.encode("utf-8"))
 
 
 def checksum_path(path: Path) -> Path:

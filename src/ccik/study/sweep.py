@@ -29,7 +29,7 @@ from rich.console import Console
 from ccik._json import dataclass_fields, plain
 from ccik._validation import real_option
 from ccik.errors import InvalidOptionError, ProtocolMismatchError, StudyError
-from ccik.solvers.options import VVLOptions
+from ccik.solvers.options import VVLOptions, length_ratio_text
 from ccik.study.executors import DaskExecutor, LocalExecutor
 from ccik.study.protocol import Protocol
 from ccik.study.runner import StudyRun, run_stores
@@ -37,6 +37,7 @@ from ccik.study.storage import (
     LOCK_FILE,
     ResultsStore,
     atomic_write,
+    check_plan_size,
     prepare_directory,
     record_differences,
 )
@@ -75,10 +76,8 @@ class SweepPoint:
                 f"{ratio_text(self.length_ratio)}")
 
 
-def ratio_text(ratio: float) -> str:
-    """``L/3`` for 1/3, else ``0.4 L``."""
-    inverse = 1.0 / ratio
-    return f"L/{round(inverse)}" if abs(inverse - round(inverse)) < 1e-9 else f"{ratio:.3g} L"
+ratio_text = length_ratio_text
+"""``L/3`` for 1/3, else ``0.4 L`` (:func:`ccik.solvers.options.length_ratio_text`)."""
 
 
 @dataclass(frozen=True)
@@ -215,10 +214,12 @@ def load_sweep_record(path: Path) -> dict[str, Any]:
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:  # JSON, huge ints
         raise StudyError(f"{path} is unreadable ({exc}); move it away or choose another "
                          "--out") from exc
+    chunk = stored.get("chunk_trials") if isinstance(stored, dict) else None
     if not (isinstance(stored, dict) and isinstance(stored.get("grid"), dict)
-            and isinstance(stored.get("chunk_trials"), int)):
+            and isinstance(chunk, int) and not isinstance(chunk, bool) and chunk >= 1):
         raise StudyError(f"{path} is not a ccik sweep record (expected an object with 'grid' "
-                         "and 'chunk_trials'); move it away or choose another --out")
+                         f"and 'chunk_trials', an integer >= 1; got chunk_trials "
+                         f"{chunk!r:.40}); move it away or choose another --out")
     record: dict[str, Any] = stored
     return record
 
@@ -233,6 +234,10 @@ def open_sweep(root: Path) -> SweepStore:
         grid = SweepGrid.from_json(record["grid"])
     except (TypeError, ValueError, KeyError) as exc:
         raise StudyError(f"{path} holds a grid this ccik cannot read ({exc})") from exc
+    try:
+        check_plan_size(grid.base, record["chunk_trials"])
+    except InvalidOptionError as exc:
+        raise StudyError(f"{path}: {exc}; restore the file as ccik wrote it") from exc
     return SweepStore(Path(root), grid, record["chunk_trials"])
 
 

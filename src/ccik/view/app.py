@@ -454,7 +454,8 @@ def _status_text(robot: Robot, r: ccik.IKResult, seconds: float | None,
     if r.coiled:
         lines.append(f"**coiled**: a segment bends {r.max_bending:.3g} rad (> 2 pi)")
     if not r.physical:
-        lines.append("**not a configuration of the robot** (virtual lengths away from L)")
+        lines.append(f"**virtual lengths not converged**: vvl stopped {r.length_error:.3g} "
+                     f"{unit} from L; the pose shown is the robot's at L")
     return "\n\n".join(lines)
 
 
