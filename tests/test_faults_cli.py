@@ -353,7 +353,8 @@ def test_a_sweep_record_with_a_chunk_size_out_of_range_is_refused(
     (out / "sweep.json").write_text(json.dumps(record))
     assert ccik_main(["report", str(out), "--no-figures"]) == 2  # before: a report
     message = errors(capsys, "report")
-    assert "sweep.json" in message and ("chunk_trials" in message), message
+    assert "sweep.json" in message, message
+    assert "chunk_trials" in message, message
     assert not (out / "report.md").exists()
 
 

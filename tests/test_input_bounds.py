@@ -163,7 +163,7 @@ KINEMATICS: dict[str, Callable[..., Any]] = {
 def test_configurations_the_kinematics_cannot_evaluate_are_refused(
         call: str, kappa: list[float], lengths: list[float] | None,
         error: type[Exception]) -> None:
-    with pytest.raises(error, match="at most 1e.06 rad|must lie in"):
+    with pytest.raises(error, match=r"at most 1e\+06 rad|must lie in"):
         KINEMATICS[call](kappa, [0.0, 0.5, 1.0], lengths)
 
 
@@ -173,7 +173,8 @@ def test_configurations_up_to_the_bound_match_the_closed_form() -> None:
                            ([1e98, 2.0, 3e-91], [1e-93, 1.0, 1e90])):
         k, ell = np.array(kappa), np.array(lengths)
         T = ROBOT.fk(k, phi, ell)
-        assert np.isfinite(T).all() and np.isfinite(ROBOT.jacobian(k, phi, ell)).all()
+        assert np.isfinite(T).all()
+        assert np.isfinite(ROBOT.jacobian(k, phi, ell)).all()
         expected = fk_webster_jones(k, phi, ell)
         scale = float(np.sum(ell))
         assert np.allclose(T[:3, :3], expected[:3, :3], atol=1e-6)
@@ -191,7 +192,8 @@ def test_twists_whose_exponential_overflows_are_refused(twist: list[float]) -> N
 def test_twists_within_the_bound_keep_exp_and_its_jacobian_finite_and_rigid() -> None:
     xi = np.array([[9e5, 0.0, 0.0, 0.0, 0.0, 9e99], [0.0, 3.0, 4.0, 1e50, 0.0, 0.0]])
     T = ccik.se3.exp(xi)
-    assert np.isfinite(T).all() and np.isfinite(ccik.se3.left_jacobian(xi)).all()
+    assert np.isfinite(T).all()
+    assert np.isfinite(ccik.se3.left_jacobian(xi)).all()
     R = T[:, :3, :3]
     assert np.allclose(R @ np.swapaxes(R, -1, -2), np.eye(3), atol=1e-9)
     # rotation about x by 9e5 rad (numpy's own reduction of the angle)
@@ -209,13 +211,13 @@ def test_a_start_bent_beyond_the_bound_is_refused() -> None:
 
 
 def test_a_robot_name_is_a_label_of_bounded_length(tmp_path: Path) -> None:
-    with pytest.raises(ccik.InvalidOptionError, match="at most 200 characters"):
+    with pytest.raises(ccik.InvalidOptionError, match="at most 1000 characters"):
         ccik.Robot([1.0], name="r" * 100_000)  # before: ccik demo printed it for minutes
     path = tmp_path / "long.toml"
-    path.write_text(f'name = "{"r" * 201}"\nlengths = [1.0]\n')
-    with pytest.raises(ccik.RobotFileError, match="name must be at most 200"):
+    path.write_text(f'name = "{"r" * 1001}"\nlengths = [1.0]\n')
+    with pytest.raises(ccik.RobotFileError, match="name must be at most 1000"):
         ccik.Robot.from_file(path)
-    assert ccik.Robot([1.0], name="r" * 200).name == "r" * 200
+    assert ccik.Robot([1.0], name="r" * 1000).name == "r" * 1000
 
 
 def test_a_robot_file_is_not_written_into_a_fifo(tmp_path: Path) -> None:

@@ -356,10 +356,11 @@ def _robots(c: Cases, ws: Workspace) -> None:
     c.values("Robot actuators", acts, "ccik.Robot([1.0] * 4, actuators=x).fk(K4, P4)")
     for field_name in ("name", "unit"):
         for name, expr in {"string": "'abc'", "5": "5", "None": "None", "bytes": "b'x'",
-                           "long": "'x' * 100000", "list": "['a']"}.items():
-            c.add(f"Robot {field_name} = {name}", f"x = {expr}",
+                           "long": "'x' * 100000", "1000 characters": "'x' * 1000",
+                           "list": "['a']"}.items():
+            c.add(f"Robot {field_name} = {name}", f"x = {expr}",  # labels: <= MAX_LABEL
                   f"ccik.Robot([1.0], {field_name}=x)",
-                  GOOD if name in ("string", "long") else BAD)
+                  GOOD if name in ("string", "1000 characters") else BAD)
     _routing(c)
     _robot_dicts(c)
     robots = write_robot_files(ws.inputs / "api-robots")
@@ -474,7 +475,7 @@ def _options(c: Cases) -> None:
         "canonical": rule({"True", "np.bool_"}, ()),
         "criterion": rule(set(), ()),
         "task": rule(set(), ()),
-        "tols": rule({"[]", "array"}, ()),
+        "tols": rule({"[]"}, ()),  # "array" is np.array([1.0]): a tolerance in (0, 1)
         "dls": rule(set(), ()),
         "vvl": rule(set(), ()),
         "lm": rule(set(), ()),
@@ -801,6 +802,12 @@ def run_case(case: ApiCase, examples: str, namespace: dict[str, Any]) -> dict[st
     try:
         exec(case.setup, ns)
     except BaseException as exc:
+        import ccik
+
+        if isinstance(exc, ccik.CcikError):  # ccik refused the setup's input up front
+            outcome, detail = judge(case, exc, None)
+            return {"id": case.id, "outcome": outcome, "detail": f"(in the setup) {detail}",
+                    "seconds": 0.0}
         return {"id": case.id, "outcome": CAMPAIGN_ERROR,
                 "detail": f"setup raised {type(exc).__name__}: {exc}"[:300], "seconds": 0.0}
     raised: BaseException | None = None

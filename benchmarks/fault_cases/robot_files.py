@@ -36,7 +36,9 @@ def robot_files() -> dict[str, tuple[bytes, str]]:
         "max_bending 12.5 rad": (_robot(extra="max_bending = 12.5"), VALID),
         "per-segment bending": (_robot(extra="max_bending = [1.0, 2.0]"), VALID),
         "CRLF lines": (_robot().replace("\n", "\r\n"), VALID),
-        "long name": (_robot().replace("campaign robot", "r" * 100_000), VALID),
+        # a label has at most ccik.robot.MAX_LABEL characters (documented)
+        "long name": (_robot().replace("campaign robot", "r" * 100_000), INVALID),
+        "name of 1000 characters": (_robot().replace("campaign robot", "r" * 1000), VALID),
         "not UTF-8": (b'name = "\xff\xfe"\nlengths = [0.1, 0.1]\n', INVALID),
         "latin-1 comment": (b"# caf\xe9\nlengths = [0.1, 0.1]\n", INVALID),
         "binary": (bytes(range(256)) * 8, INVALID),

@@ -38,7 +38,7 @@ MAX_SEGMENTS = 1000
 """Most segments of a robot (continuum robots have a handful; the bound keeps a mistyped
 file from allocating for minutes)."""
 
-MAX_LABEL = 200
+MAX_LABEL = 1000
 """Most characters of a robot's ``name`` and ``unit`` (labels printed in tables, titles
 and reports)."""
 

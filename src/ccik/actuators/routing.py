@@ -117,8 +117,8 @@ class BoundRouting:
         n = lengths.size
         self.spec = spec
         self.n = n
-        if isinstance(spec.count, numbers.Integral) and not isinstance(spec.count, bool) \
-                and int(spec.count) == 2:
+        count: Any = spec.count  # any value a user passed, checked below
+        if not isinstance(count, bool) and isinstance(count, numbers.Integral) and count == 2:
             raise InvalidOptionError(f"{spec.kind}.count must be >= 3 (actuators per segment: "
                                      f"two evenly spaced ones are 180 degrees apart and leave "
                                      f"the bending plane undetermined); got 2")
