@@ -373,7 +373,7 @@ def test_a_report_that_cannot_be_written_is_a_one_line_error(
     assert ccik_main(["report", str(root), "--no-figures"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
-    assert "cannot write the report" in err[0], err
+    assert f"{root / 'report.md'} is not a regular file" in err[0], err
 
 
 # -- issue 26, items 12 and 13: files a user can hand ccik ------------------------------
