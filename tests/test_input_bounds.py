@@ -156,14 +156,15 @@ KINEMATICS: dict[str, Callable[..., Any]] = {
 @pytest.mark.parametrize(("kappa", "lengths", "error"), [
     ([1e308, 0.0, 0.0], None, ccik.InvalidConfigurationError),  # before: NaN poses
     ([1e200, 1.0, 0.0], None, ccik.InvalidConfigurationError),
-    ([1e110, 0.0, 0.0], [1e-100, 1.0, 1.0], ccik.InvalidConfigurationError),
+    ([1e210, 0.0, 0.0], [1e-100, 1.0, 1.0], ccik.InvalidConfigurationError),
+    ([1e101, 0.0, 0.0], None, ccik.InvalidConfigurationError),
     ([1.0, 1.0, 1.0], [1e308, 1.0, 1.0], ccik.InvalidLengthError),
     ([1.0, 1.0, 1.0], [1e200, 1.0, 1.0], ccik.InvalidLengthError),
 ])
 def test_configurations_the_kinematics_cannot_evaluate_are_refused(
         call: str, kappa: list[float], lengths: list[float] | None,
         error: type[Exception]) -> None:
-    with pytest.raises(error, match=r"at most 1e\+06 rad|must lie in"):
+    with pytest.raises(error, match=r"at most 1e\+100 rad|must lie in"):
         KINEMATICS[call](kappa, [0.0, 0.5, 1.0], lengths)
 
 
@@ -179,6 +180,10 @@ def test_configurations_up_to_the_bound_match_the_closed_form() -> None:
         scale = float(np.sum(ell))
         assert np.allclose(T[:3, :3], expected[:3, :3], atol=1e-6)
         assert np.allclose(T[:3, 3], expected[:3, 3], atol=1e-9 * scale)
+    # bent 1e99 rad (a diverged run of the paper's methods ends near 1e9): still evaluable
+    k = np.array([1e99, 1e-3, 0.0])
+    for call in KINEMATICS.values():
+        assert np.isfinite(call(k, phi)).all()
 
 
 @pytest.mark.parametrize("twist", [[1e155, 0, 0, 0, 0, 0], [0, 0, 0, 1e155, 0, 0],

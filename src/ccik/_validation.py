@@ -28,23 +28,30 @@ most this, as a rotation rounded to 6 decimals (about 1e-6) or stored in float32
 3e-8) does, are accepted and projected onto the nearest rotation; the result says so."""
 
 
-MAX_BENDING_ANGLE = 1e6
-"""Largest bending angle ``|kappa_i l_i|`` [rad] of a configuration (about 160,000 turns):
-beyond it no pose the kinematics forms is meaningful, and curvatures of 1e200 overflow
-their squares to NaN."""
+MAX_BENDING_ANGLE = 1e100
+"""Largest bending angle ``|kappa_i l_i|`` [rad] of a configuration that the kinematics
+(``fk``, ``jacobian``, ``frames``, ``backbone``) evaluates: beyond about 1e105 its
+products overflow double precision to NaN. (A diverged run of the paper's methods can
+end bent by 1e9 rad: such answers stay evaluable.)"""
+
+MAX_START_BENDING = 1e6
+"""Largest bending angle [rad] of a start configuration (``kappa0``) and largest rotation
+angle ``|omega|`` of a twist given to ``se3.exp`` / ``se3.left_jacobian`` (about 160,000
+turns): a solve started beyond it forms NaN steps, and the left Jacobian overflows from
+about 1e100 rad."""
 
 
 def bending_within_range(kappa: NDArray[np.float64], lengths: NDArray[np.float64],
-                         name: str = "kappa") -> None:
+                         name: str = "kappa", bound: float = MAX_BENDING_ANGLE) -> None:
     """Refuse (:class:`InvalidConfigurationError`) bending angles ``|kappa * lengths|``
-    (broadcast) above :data:`MAX_BENDING_ANGLE`."""
+    (broadcast) above ``bound`` [rad]."""
     theta = np.abs(kappa * lengths)
-    if not np.all(theta <= MAX_BENDING_ANGLE):
+    if not np.all(theta <= bound):
         i = np.unravel_index(np.argmax(np.where(np.isnan(theta), np.inf, theta)), theta.shape)
         raise InvalidConfigurationError(
             f"{name} bends a segment by |kappa * length| = {theta[i]:.3g} rad at index "
-            f"{tuple(int(j) for j in i)}; at most {MAX_BENDING_ANGLE:g} rad (beyond it no "
-            f"pose is meaningful in double precision)")
+            f"{tuple(int(j) for j in i)}; at most {bound:g} rad (beyond, the kinematics "
+            f"overflows double precision)")
 
 
 def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:

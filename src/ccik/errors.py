@@ -31,7 +31,8 @@ class InvalidLengthError(CcikError, ValueError):
 
 class InvalidConfigurationError(CcikError, ValueError):
     """A configuration bends a segment farther than the kinematics can evaluate in double
-    precision (``|kappa_i l_i|`` above ``ccik._validation.MAX_BENDING_ANGLE``)."""
+    precision (``|kappa_i l_i|`` above 1e100 rad; above 1e6 rad for a start ``kappa0``),
+    or a twist rotates by more than 1e6 rad."""
 
 
 class InvalidTransformError(CcikError, ValueError):

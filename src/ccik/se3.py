@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ccik._kernels.drivers import se3_batch
-from ccik._validation import MAX_BENDING_ANGLE, as_float_array, check_finite, transforms
+from ccik._validation import MAX_START_BENDING, as_float_array, check_finite, transforms
 from ccik.errors import InvalidConfigurationError, ShapeError
 
 __all__ = ["ad", "adjoint", "exp", "hat", "inverse", "left_jacobian", "log", "vee"]
@@ -41,16 +41,16 @@ MAX_TRANSLATION = 1e100
 
 
 def _bounded_twists(xi: ArrayLike) -> FloatArray:
-    """:func:`_twists`, with ``|omega| <= MAX_BENDING_ANGLE`` rad and ``|v| <=``
+    """:func:`_twists`, with ``|omega| <= MAX_START_BENDING`` rad and ``|v| <=``
     :data:`MAX_TRANSLATION` (beyond, ``exp`` and its Jacobian overflow to NaN)."""
     x = _twists(xi)
-    w = np.sqrt(np.sum((x[..., :3] / MAX_BENDING_ANGLE) ** 2, axis=-1))
+    w = np.sqrt(np.sum((x[..., :3] / MAX_START_BENDING) ** 2, axis=-1))
     v = np.sqrt(np.sum((x[..., 3:] / MAX_TRANSLATION) ** 2, axis=-1))
     if not (np.all(w <= 1.0) and np.all(v <= 1.0)):
         raise InvalidConfigurationError(
-            f"twists xi = [omega; v] must have |omega| <= {MAX_BENDING_ANGLE:g} rad and |v| <= "
+            f"twists xi = [omega; v] must have |omega| <= {MAX_START_BENDING:g} rad and |v| <= "
             f"{MAX_TRANSLATION:g} (beyond, the exponential overflows double precision); got "
-            f"|omega| up to {np.max(w) * MAX_BENDING_ANGLE:.3g} and |v| up to "
+            f"|omega| up to {np.max(w) * MAX_START_BENDING:.3g} and |v| up to "
             f"{np.max(v) * MAX_TRANSLATION:.3g}")
     return x
 

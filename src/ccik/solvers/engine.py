@@ -30,6 +30,7 @@ from ccik._kernels.solve import convergence as _bounds
 from ccik._kernels.solve import params as _layout
 from ccik._kernels.solve.workspace import workspace_size
 from ccik._validation import (
+    MAX_START_BENDING,
     RIGID_TOLERANCE,
     bending_within_range,
     int_option,
@@ -218,7 +219,8 @@ class Engine:
             self._start[col:col + n] = arr
         self._start[2 * n:] = self.start_lengths
         if kappa0 is not None:
-            bending_within_range(self._start[:n], self.start_lengths, "kappa0")
+            bending_within_range(self._start[:n], self.start_lengths, "kappa0",
+                                 MAX_START_BENDING)
 
     def start(self) -> np.ndarray:
         """A copy of the start configuration (3n,) of :data:`START_GIVEN`."""
@@ -344,7 +346,7 @@ class Engine:
             x0[:, col:col + n] = arr
         x0[:, 2 * n:] = self.start_lengths
         if kappa0 is not None:
-            bending_within_range(x0[:, :n], self.start_lengths, "kappa0")
+            bending_within_range(x0[:, :n], self.start_lengths, "kappa0", MAX_START_BENDING)
         return x0
 
     def outputs(self, n_targets: int, history: bool = False) -> Outputs:
