@@ -182,6 +182,29 @@ def _project(points: np.ndarray, position: np.ndarray, look_at: np.ndarray,
     return np.stack([(x + 1) / 2 * WIDTH, (1 - y) / 2 * HEIGHT], axis=1)
 
 
+def _screenshot(url: str, shot: Path, profile: Path) -> np.ndarray:
+    """An RGB image (HEIGHT, WIDTH, 3) of ``url`` as headless Chromium draws it."""
+    subprocess.run([str(BROWSER), "--headless", "--no-sandbox", "--use-angle=swiftshader",
+                    "--enable-unsafe-swiftshader", "--disable-background-networking",
+                    "--disable-component-update", "--no-first-run",
+                    f"--user-data-dir={profile}",
+                    f"--window-size={WIDTH},{HEIGHT}", "--virtual-time-budget=30000",
+                    f"--screenshot={shot}", url], check=True, timeout=120,
+                   capture_output=True)
+    return np.asarray(Image.open(shot).convert("RGB")).astype(int)
+
+
+def _drawn_fractions(image: np.ndarray, pixels: np.ndarray, segment: np.ndarray,
+                     inside: np.ndarray) -> np.ndarray:
+    """Per segment, the fraction of its visible (``inside``) backbone pixels in a tube's
+    colour."""
+    seen = pixels[inside].astype(int)
+    colours = image[seen[:, 1], seen[:, 0]]
+    saturated = colours.max(axis=1) - colours.min(axis=1) > 40  # the tubes' colours
+    return np.array([saturated[segment[inside] == i].mean()
+                     for i in np.unique(segment[inside])])
+
+
 @pytest.mark.skipif(BROWSER is None, reason="no headless Chromium (.ci/run installs "
                     "Debian's chromium-headless-shell)")
 def test_a_real_browser_draws_the_robot(viewer: object, tmp_path: Path) -> None:
@@ -193,27 +216,31 @@ def test_a_real_browser_draws_the_robot(viewer: object, tmp_path: Path) -> None:
     count = viewer.solution.count if viewer.solution else 0
     viewer.move_target(robot.fk(0.9 * kappa, phi, ell))
     assert viewer.wait_for_solution(count).result.success
-    shot = tmp_path / "view.png"
-    subprocess.run([str(BROWSER), "--headless", "--no-sandbox", "--use-angle=swiftshader",
-                    "--enable-unsafe-swiftshader", "--disable-background-networking",
-                    "--disable-component-update", "--no-first-run",
-                    f"--user-data-dir={tmp_path / 'profile'}",
-                    f"--window-size={WIDTH},{HEIGHT}", "--virtual-time-budget=30000",
-                    f"--screenshot={shot}", viewer.url], check=True, timeout=120,
-                   capture_output=True)
-    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
-    assert image.shape[:2] == (HEIGHT, WIDTH)
     c = viewer.configuration
-    backbone = robot.backbone(c.kappa, c.phi, c.lengths, points_per_segment=40).reshape(-1, 3)
+    per_segment = 40
+    backbone = robot.backbone(c.kappa, c.phi, c.lengths,
+                              points_per_segment=per_segment).reshape(-1, 3)
+    segment = np.repeat(np.arange(robot.n_segments), per_segment)
     cam = viewer.server.initial_camera
     pixels = _project(backbone, np.asarray(cam.position), np.asarray(cam.look_at), cam.fov)
     panel = WIDTH - 360  # the GUI panel covers the right side
-    seen = pixels[(pixels[:, 0] > 5) & (pixels[:, 0] < panel) & (pixels[:, 1] > 160)
-                  & (pixels[:, 1] < HEIGHT - 5)].astype(int)
-    assert len(seen) > 40
-    colours = image[seen[:, 1], seen[:, 0]]
-    saturated = colours.max(axis=1) - colours.min(axis=1) > 40  # the tubes' colours
-    assert saturated.mean() > 0.8
+    inside = ((pixels[:, 0] > 5) & (pixels[:, 0] < panel) & (pixels[:, 1] > 160)
+              & (pixels[:, 1] < HEIGHT - 5))
+    assert inside.sum() > 40
+    assert len(np.unique(segment[inside])) == robot.n_segments
+    # The page fades the scene in once its websocket messages arrive, which Chromium's
+    # virtual time does not wait for: on a busy machine a screenshot can catch the
+    # scene still pale (the light last segment then reads as grey; CI saw 0.74 of all
+    # points in colour). Wait for the observable event, every segment drawn in its
+    # colour, over a generous number of fresh page loads, then check the picture.
+    for attempt in range(8):
+        image = _screenshot(viewer.url, tmp_path / f"view{attempt}.png",
+                            tmp_path / f"profile{attempt}")
+        assert image.shape[:2] == (HEIGHT, WIDTH)
+        drawn = _drawn_fractions(image, pixels, segment, inside)
+        if drawn.min() > 0.8:
+            break
+    assert drawn.min() > 0.8, f"fraction of each segment drawn in its colour: {drawn}"
     # Away from the robot (points far from its projection), the background is plain.
     rng = np.random.default_rng(0)
     probes = np.stack([rng.integers(5, panel, 400), rng.integers(160, HEIGHT - 5, 400)], 1)
