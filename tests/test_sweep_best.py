@@ -51,7 +51,9 @@ def report(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> str:
     store = SweepStore(tmp_path, GRID, 10)
     store.open()
     monkeypatch.setattr(sweep_report, "measure", lambda _: outcomes)
-    return sweep_report.write_sweep_report(tmp_path, figures=False).read_text()
+    text = sweep_report.write_sweep_report(tmp_path, figures=False).read_text()
+    # The report names its directory, whose pytest name (pytest-0, ..._0) is no number.
+    return text.replace(str(tmp_path), "<dir>")
 
 
 def best_in_table(text: str, claim: str) -> str:
