@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 import ccik
+from ccik import _threads
+from ccik._kernels.drivers.kinematics_batch import frames_batch
 
 FIELDS = ("kappa", "phi", "lengths", "status", "iterations", "error", "length_error",
           "first_hit", "pose_first_hit", "max_bending", "position_error", "rotation_error")
@@ -32,12 +34,15 @@ def test_result_independent_of_batch_size_position_and_threads(method: str, n: i
     full = ccik.solve_batch(robot, targets, method, ccik.SolveOptions(tols=(1e-4, 1e-6)))
     one_thread = ccik.solve_batch(robot, targets, method, ccik.SolveOptions(tols=(1e-4, 1e-6)),
                                   threads=1)
+    two_threads = ccik.solve_batch(robot, targets, method,
+                                   ccik.SolveOptions(tols=(1e-4, 1e-6)), threads=2)
     rng = np.random.default_rng(0)
     order = rng.permutation(len(targets))
     shuffled = ccik.solve_batch(robot, targets[order], method, ccik.SolveOptions(tols=(1e-4, 1e-6)))
     chunk = ccik.solve_batch(robot, targets[40:45], method, ccik.SolveOptions(tols=(1e-4, 1e-6)))
     for i in range(len(targets)):
         assert_bitwise_equal(full, i, one_thread, i)
+        assert_bitwise_equal(full, i, two_threads, i)
         assert_bitwise_equal(full, order[i], shuffled, i)
     for j in range(5):
         assert_bitwise_equal(full, 40 + j, chunk, j)
@@ -76,3 +81,39 @@ def test_per_target_starts() -> None:
     for i in range(6):
         single = ccik.solve(robot, targets[i], "jacobian", kappa0=kappa0[i])
         assert single.kappa.tobytes() == batch.kappa[i].tobytes()
+
+
+def test_single_calls_never_touch_the_pool() -> None:
+    robot, targets = targets_for(4, 40, seed=5)
+    solver = ccik.Solver(robot)
+    before = _threads.pool_tasks()
+    ccik.solve(robot, targets[0])
+    solver.solve(targets[1])
+    solver.step(targets[2])
+    robot.fk(np.zeros(4), np.zeros(4))
+    robot.jacobian(np.zeros(4), np.zeros(4))
+    ccik.solve_batch(robot, targets[:1])
+    ccik.solve_batch(robot, targets[:_threads.SOLVES_SERIAL_BELOW - 1])
+    ccik.solve_batch(robot, targets, threads=1)
+    assert _threads.pool_tasks() == before
+    ccik.solve_batch(robot, targets, threads=2)
+    assert _threads.pool_tasks() == before + 1  # the calling thread and one worker
+    assert _threads.pool_starts() == 1
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3, 8])
+def test_kinematics_batches_independent_of_chunking(threads: int) -> None:
+    n = 3
+    robot = ccik.Robot(np.ones(n))
+    rng = np.random.default_rng(7)
+    count = _threads.SERIAL_BELOW + 37  # above the threshold: chunked over the pool
+    kappa, phi = rng.uniform(0, 1.5, (count, n)), rng.uniform(-np.pi, np.pi, (count, n))
+    frames = robot.frames(kappa, phi)
+    jac = robot.jacobian(kappa, phi, wrt_lengths=True)
+    for i in (0, 1, count // 2, count - 1):  # one at a time: on the calling thread
+        assert robot.frames(kappa[i], phi[i]).tobytes() == frames[i].tobytes()
+        assert robot.jacobian(kappa[i], phi[i], wrt_lengths=True).tobytes() == jac[i].tobytes()
+    out = np.empty((count, n, 4, 4))
+    x = np.ascontiguousarray(np.concatenate([kappa, phi, np.ones((count, n))], axis=1))
+    _threads.run_batch(frames_batch, (x, n, out), count, threads, "fk", round_robin=True)
+    assert out.tobytes() == frames.tobytes()

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import re
+import subprocess
+import sys
 import types
 from pathlib import Path
 
@@ -44,3 +48,18 @@ def test_a_change_in_a_kernel_subfolder_counts(tmp_path: Path) -> None:
     before = source_digest(src)
     (src / "solve" / "steps.py").write_text("x = 2\n")
     assert source_digest(src) != before
+
+
+def test_a_compile_says_what_and_how_long_a_cached_load_is_quiet(tmp_path: Path) -> None:
+    """A cold cache: the first fk says it compiles the forward kinematics and how long it
+    took; a second process loads it from the cache without a word."""
+    code = ("import numpy as np, ccik; "
+            "ccik.Robot(np.ones(2)).fk(np.zeros(2), np.zeros(2))")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    cold = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, check=True)
+    assert re.search(r"ccik: compiling the forward kinematics \(first use, cached "
+                     r"afterwards in .*\)\.\.\. \d+\.\d s\n", cold.stderr), cold.stderr
+    warm = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, check=True)
+    assert "compiling" not in warm.stderr, warm.stderr

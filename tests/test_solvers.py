@@ -277,9 +277,9 @@ def test_steps_along_failing_runs_match_numpy_pinv(method: str, n: int) -> None:
             x_next = np.concatenate([hist.kappa[i, k + 1], hist.phi[i, k + 1],
                                      hist.lengths[i, k + 1]])
             J = np.empty((1, 6, 3 * n))  # the kernel: virtual lengths may turn <= 0
-            jacobian_batch(x[None].copy(), n, 3 * n, J)
+            jacobian_batch(x[None].copy(), n, 3 * n, J, 0, 1, 1)
             frames = np.empty((1, n, 4, 4))
-            frames_batch(x[None].copy(), n, frames)
+            frames_batch(x[None].copy(), n, frames, 0, 1, 1)
             V = se3.log(targets[i] @ se3.inverse(frames[0, -1]))
             M = J[0, :, :2 * n]
             if method == "vvl":

@@ -1,13 +1,19 @@
-"""Tell the user, once, when numba is about to compile ccik's kernels.
+"""Tell the user when numba compiles one of ccik's kernels, and how long it took.
 
-Kernels are compiled on first use and cached on disk (``cache=True``), so
-only the very first call on a machine (or after an upgrade) pays the
-compilation; later processes load the cached machine code.
+Kernels are compiled on first use and cached on disk (``cache=True``), so only the very
+first call on a machine (or after an upgrade or an edit of a kernel) pays the
+compilation; later processes load the cached machine code, silently. A compile says
+on stderr what it compiles before it starts and how long it took when it is done::
+
+    ccik: compiling the IK solver (first use, cached afterwards in ...)... 12.3 s
 """
 
 from __future__ import annotations
 
+import contextlib
 import sys
+import time
+from collections.abc import Iterator
 from typing import Any
 
 _announced: set[str] = set()
@@ -24,17 +30,26 @@ def is_cached(dispatcher: Any) -> bool:
         return False
 
 
-def announce_compilation(dispatcher: Any, what: str) -> None:
-    """Print to stderr that ``what`` is being compiled, if it is not cached yet."""
-    name = getattr(dispatcher, "__name__", repr(dispatcher))
-    if name in _announced:
+@contextlib.contextmanager
+def compiling(dispatcher: Any, what: str) -> Iterator[None]:
+    """Around the first call of ``dispatcher`` in this process: when it is not cached
+    on disk, say on stderr that ``what`` is being compiled, and then how long it took."""
+    name = getattr(dispatcher, "__qualname__", repr(dispatcher))
+    key = f"{getattr(dispatcher, '__module__', '')}.{name}"
+    if key in _announced or is_cached(dispatcher):
+        _announced.add(key)
+        yield
         return
-    _announced.add(name)
-    if is_cached(dispatcher):
-        return
+    _announced.add(key)
     try:
         where = f" in {dispatcher._cache._cache_path}"
     except Exception:  # pragma: no cover
         where = ""
-    print(f"ccik: compiling {what} for first use (seconds to a minute, once); "
-          f"the machine code is then cached on disk{where}", file=sys.stderr, flush=True)
+    print(f"ccik: compiling {what} (first use, cached afterwards{where})...",
+          end="", file=sys.stderr, flush=True)
+    start = time.perf_counter()
+    try:
+        yield
+    finally:
+        print(f" {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ccik._kernels.drivers.se3_batch import pose_error_batch
+from ccik._threads import run_batch
 from ccik._validation import real_option, transforms
 from ccik.errors import ShapeError
 
@@ -38,7 +39,7 @@ def pose_error(target: ArrayLike, T: ArrayLike, *,
     a = np.ascontiguousarray(np.broadcast_to(TD, (*lead, 4, 4)).reshape(-1, 4, 4))
     b = np.ascontiguousarray(np.broadcast_to(Te, (*lead, 4, 4)).reshape(-1, 4, 4))
     out = np.empty(a.shape[0])
-    pose_error_batch(a, b, out)
+    run_batch(pose_error_batch, (a, b, out), a.shape[0], None, "the pose error")
     if not lead:
         return float(out[0])
     return out.reshape(lead)

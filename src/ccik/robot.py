@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ccik._jit import announce_compilation
 from ccik._kernels.drivers import kinematics_batch
+from ccik._threads import run_batch
 from ccik._validation import (
     as_float_array,
     bending_within_range,
@@ -341,8 +341,8 @@ class Robot:
         x, lead = self._flat(kappa, phi, lengths)
         n = self.n_segments
         out = np.empty((x.shape[0], n, 4, 4))
-        announce_compilation(kinematics_batch.frames_batch, "the forward kinematics")
-        kinematics_batch.frames_batch(x, n, out)
+        run_batch(kinematics_batch.frames_batch, (x, n, out), x.shape[0], None,
+                  "the forward kinematics")
         return out.reshape((*lead, n, 4, 4))
 
     def fk(self, kappa: ArrayLike, phi: ArrayLike,
@@ -363,8 +363,8 @@ class Robot:
         n = self.n_segments
         cols = 3 * n if bool_option(wrt_lengths, "wrt_lengths") else 2 * n
         out = np.empty((x.shape[0], 6, cols))
-        announce_compilation(kinematics_batch.jacobian_batch, "the Jacobian")
-        kinematics_batch.jacobian_batch(x, n, cols, out)
+        run_batch(kinematics_batch.jacobian_batch, (x, n, cols, out), x.shape[0], None,
+                  "the Jacobian")
         return out.reshape((*lead, 6, cols))
 
     def backbone(self, kappa: ArrayLike, phi: ArrayLike, lengths: ArrayLike | None = None,
@@ -379,8 +379,8 @@ class Robot:
         x, lead = self._flat(kappa, phi, lengths)
         n = self.n_segments
         out = np.empty((x.shape[0], n, pts, 3))
-        announce_compilation(kinematics_batch.backbone_batch, "the backbone points")
-        kinematics_batch.backbone_batch(x, n, pts, out)
+        run_batch(kinematics_batch.backbone_batch, (x, n, pts, out), x.shape[0], None,
+                  "the backbone points")
         return out.reshape((*lead, n, pts, 3))
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ccik._kernels.drivers import se3_batch
+from ccik._threads import run_batch
 from ccik._validation import MAX_START_BENDING, as_float_array, check_finite, transforms
 from ccik.errors import InvalidConfigurationError, ShapeError
 
@@ -89,7 +90,7 @@ def exp(xi: ArrayLike) -> FloatArray:
     x = _bounded_twists(xi)
     flat = np.ascontiguousarray(x.reshape(-1, 6))
     out = np.empty((flat.shape[0], 4, 4))
-    se3_batch.exp_batch(flat, out)
+    run_batch(se3_batch.exp_batch, (flat, out), flat.shape[0], None, "SE(3) exp")
     return out.reshape((*x.shape[:-1], 4, 4))
 
 
@@ -102,7 +103,7 @@ def log(T: ArrayLike) -> FloatArray:
     M = transforms(T, "T")
     flat = np.ascontiguousarray(M.reshape(-1, 4, 4))
     out = np.empty((flat.shape[0], 6))
-    se3_batch.log_batch(flat, out)
+    run_batch(se3_batch.log_batch, (flat, out), flat.shape[0], None, "SE(3) log")
     return out.reshape((*M.shape[:-2], 6))
 
 
@@ -122,7 +123,7 @@ def adjoint(T: ArrayLike) -> FloatArray:
     M = transforms(T, "T")
     flat = np.ascontiguousarray(M.reshape(-1, 4, 4))
     out = np.empty((flat.shape[0], 6, 6))
-    se3_batch.adjoint_batch(flat, out)
+    run_batch(se3_batch.adjoint_batch, (flat, out), flat.shape[0], None, "SE(3) adjoint")
     return out.reshape((*M.shape[:-2], 6, 6))
 
 
@@ -131,7 +132,7 @@ def ad(xi: ArrayLike) -> FloatArray:
     x = _twists(xi)
     flat = np.ascontiguousarray(x.reshape(-1, 6))
     out = np.empty((flat.shape[0], 6, 6))
-    se3_batch.ad_batch(flat, out)
+    run_batch(se3_batch.ad_batch, (flat, out), flat.shape[0], None, "SE(3) ad")
     return out.reshape((*x.shape[:-1], 6, 6))
 
 
@@ -144,5 +145,5 @@ def left_jacobian(xi: ArrayLike) -> FloatArray:
     x = _bounded_twists(xi)
     flat = np.ascontiguousarray(x.reshape(-1, 6))
     out = np.empty((flat.shape[0], 6, 6))
-    se3_batch.dexp_batch(flat, out)
+    run_batch(se3_batch.dexp_batch, (flat, out), flat.shape[0], None, "SE(3) dexp")
     return out.reshape((*x.shape[:-1], 6, 6))

@@ -14,8 +14,9 @@ Folders, bottom up (each imports only those before it):
 - ``solve/``: one IK solve: the loop (``loop.py``), the methods' steps, lm's rule and
   a map of its parts (``lm.py``), tasks, convergence, limits, restarts, lm's polish,
   the settings layout and the workspace;
-- ``drivers/``: entries for Python: one target through flat buffers, batches over
-  threads, batched FK/Jacobian and SE(3).
+- ``drivers/``: entries for Python: the IK solver for one target or a batch through flat
+  buffers, and batched FK/Jacobian and SE(3), each serial and nogil over a range of
+  items (batches run them in chunks on ccik's thread pool, :mod:`ccik._threads`).
 
 ``pointers.py`` (views without reference counts) and ``cache_guard.py`` (stale disk
 cache) serve them all.
@@ -27,7 +28,7 @@ from pathlib import Path
 
 from ccik._kernels import pointers
 from ccik._kernels.cache_guard import drop_stale
-from ccik._kernels.drivers import kinematics_batch, se3_batch, solve_batch, solve_flat
+from ccik._kernels.drivers import kinematics_batch, se3_batch, solve_flat
 from ccik._kernels.geometry import canonical, chain, rigid_check, se3, segment, series
 from ccik._kernels.linalg import damped, householder, jacobi_svd
 from ccik._kernels.solve import (
@@ -47,7 +48,7 @@ from ccik._kernels.solve import (
 
 KERNEL_MODULES = [canonical, chain, convergence, counter_rng, damped, householder, jacobi_svd,
                   kinematics_batch, limits, lm, loop, methods, params, pointers, polish, restarts,
-                  rigid_check, se3, se3_batch, segment, series, solve_batch, solve_flat,
+                  rigid_check, se3, se3_batch, segment, series, solve_flat,
                   steps, tasks, workspace]
 
 drop_stale(Path(__file__).parent, KERNEL_MODULES)

@@ -2,7 +2,7 @@
 
 numba invalidates a cached function only when *its own* file changes, not
 when a function it calls (in another file) does: after an edit of
-``steps.py`` a cached ``solve_parallel`` would run the old step silently.
+``steps.py`` a cached ``solve_flat`` would run the old step silently.
 At import, ccik hashes every kernel source; if the hash differs from the one
 recorded beside the cache, ccik's cached files there are deleted and
 recompiled on next use. A pip install rewrites every file, so released

@@ -4,7 +4,7 @@ An :class:`Engine` is one robot, one method and one set of options, checked once
 builds what the kernel is told (:func:`kernel_settings`: the problem, the options and
 the method), owns the buffers of one solve (two flat buffers, so a call unboxes two
 arrays: :mod:`ccik._kernels.drivers.solve_flat`), runs the kernel on one target or on a
-batch (:mod:`ccik._kernels.drivers.solve_batch`, the same compiled per-target solve),
+batch (the same compiled entry, in chunks on ccik's thread pool: :mod:`ccik._threads`),
 and builds the frozen results from the kernel's outputs, whose measures are named once,
 in :data:`MEASURES`.
 
@@ -17,18 +17,18 @@ thread at a time.
 from __future__ import annotations
 
 import os
+from collections import namedtuple
 from collections.abc import Mapping
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ccik._jit import announce_compilation
+from ccik._jit import compiling
 from ccik._kernels.drivers import solve_flat as _flat
-from ccik._kernels.drivers.solve_batch import Outputs, Problem, solve_parallel, solve_serial
 from ccik._kernels.solve import convergence as _bounds
 from ccik._kernels.solve import params as _layout
 from ccik._kernels.solve.workspace import workspace_size
+from ccik._threads import SOLVES_SERIAL_BELOW, run_batch
 from ccik._validation import (
     MAX_START_BENDING,
     RIGID_TOLERANCE,
@@ -53,6 +53,12 @@ from ccik.solvers.result import (
 from ccik.solvers.status import Status
 from ccik.solvers.targets import as_targets
 
+Outputs = namedtuple("Outputs",
+                     "x first_hit pose_first_hit history status iterations measures")
+"""Arrays filled per target: ``x`` (N, 3n); ``first_hit``, ``pose_first_hit`` (N, T);
+``history`` (N, max_iter + 1, 3n + 1) or (N, 0, 3n + 1) for none; ``status``,
+``iterations`` (N,); ``measures`` (N, 4) = [e_V, length, position, rotation errors]."""
+
 MEASURES = ("error", "length_error", "position_error", "rotation_error")
 """The result measures in the kernel's order (a row of ``Outputs.measures``; the flat
 buffer's measures add the largest bending angle |kappa_i l_i| after them)."""
@@ -64,9 +70,6 @@ START_STRAIGHT = _flat.START_STRAIGHT
 """Start mode: straight (zero curvatures and planes, the method's start lengths)."""
 START_WARM = _flat.START_WARM
 """Start mode: from the previous answer (a path's warm start)."""
-
-ITEMS_PER_THREAD = 16
-"""Work items per thread of the parallel batch (load balancing)."""
 
 # looked up once: a control loop's every tick passes here
 _solve_flat = _flat.solve_flat
@@ -236,10 +239,12 @@ class Engine:
         status code. A target that is not a rigid transform raises, saying why."""
         ibuf = self._ibuf
         ibuf[_I_START] = mode
-        if not self._compiled:
-            announce_compilation(_solve_flat, "the IK solver")
+        if self._compiled:
+            _solve_flat(self._fbuf, ibuf)
+        else:
+            with compiling(_solve_flat, "the IK solver"):
+                _solve_flat(self._fbuf, ibuf)
             self._compiled = True
-        _solve_flat(self._fbuf, ibuf)
         code: int = ibuf.item(_I_STATUS)
         if code == _NOT_RIGID:  # raises, saying what is wrong, or projects a near-rotation
             self._target[...] = self.one_target(self._target.copy())
@@ -356,15 +361,16 @@ class Engine:
         return Outputs(np.empty((N, 3 * n)), np.empty((N, T), dtype=np.int64),
                        np.empty((N, T), dtype=np.int64),
                        np.empty((N, self.options.max_iter + 1, 3 * n + 1)) if history
-                       else np.empty((1, 0, 3 * n + 1)),
+                       else np.empty((N, 0, 3 * n + 1)),
                        np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64),
                        np.empty((N, len(MEASURES))))
 
     def solve_batch(self, TD: np.ndarray, kappa0: ArrayLike | None, phi0: ArrayLike | None,
                     history: bool, threads: int | None,
                     projected: np.ndarray | None = None) -> BatchResult:
-        """Solve every target of ``TD`` (:meth:`targets`) on numba's threads (at most
-        ``threads``; one target on the calling thread); the batch result."""
+        """Solve every target of ``TD`` (:meth:`targets`) on ccik's thread pool (at most
+        ``threads``; a small batch on the calling thread: :mod:`ccik._threads`); the
+        batch result."""
         if threads is not None:
             threads = int_option(threads, "threads", low=1)
         if not isinstance(history, bool | np.bool_):
@@ -372,22 +378,35 @@ class Engine:
         N = TD.shape[0]
         if history:
             _check_history_memory(N, self.options.max_iter, self.n)
-        problem = Problem(self.robot.lengths, np.ascontiguousarray(TD),
-                          self.starts(N, kappa0, phi0))
-        out = self.outputs(N, bool(history))
-        if N == 1:
-            announce_compilation(solve_serial, "the IK solver")
-            solve_serial(problem, self.settings, out)
-        elif N > 1:
-            announce_compilation(solve_parallel, "the parallel IK solver")
-            previous = numba.get_num_threads()
-            limit = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
-            use = previous if threads is None else min(threads, limit)
-            numba.set_num_threads(use)
-            try:
-                solve_parallel(problem, self.settings, out, min(N, use * ITEMS_PER_THREAD))
-            finally:
-                numba.set_num_threads(previous)
+        n, T = self.n, self._T
+        H = self.options.max_iter + 1 if history else 0
+        (tg, s0, xo, me, hi, f_end), (fh, ph, st, it, i_end) = _flat.batch_offsets(N, n, T, H)
+        bf = np.empty(f_end)
+        bi = np.empty(i_end, dtype=np.int64)
+        bf[tg:s0] = np.ascontiguousarray(TD).ravel()
+        bf[s0:xo] = self.starts(N, kappa0, phi0).ravel()
+        out = Outputs(bf[xo:me].reshape(N, 3 * n), bi[fh:ph].reshape(N, T),
+                      bi[ph:st].reshape(N, T), bf[hi:f_end].reshape(N, H, 3 * n + 1),
+                      bi[st:it], bi[it:i_end], bf[me:hi].reshape(N, len(MEASURES)))
+        ibuf = self._ibuf.copy()
+        ibuf[_flat.I_BATCH] = N
+        ibuf[_flat.I_HISTORY] = H
+        ibuf[_flat.I_BATCH_F] = bf.ctypes.data
+        ibuf[_flat.I_BATCH_I] = bi.ctypes.data
+        fbuf = self._fbuf
+
+        def chunk(start: int, stop: int, step: int) -> None:
+            mine = ibuf.copy()
+            mine[_flat.I_FROM], mine[_flat.I_TO], mine[_flat.I_STEP] = start, stop, step
+            _solve_flat(fbuf, mine)
+
+        if not self._compiled:
+            with compiling(_solve_flat, "the IK solver"):
+                chunk(0, 0, 1)
+            self._compiled = True
+        if N:
+            run_batch(chunk, (), N, threads, "the IK solver", SOLVES_SERIAL_BELOW,
+                      round_robin=True)
         return self.batch_result(out, bool(history), projected)
 
     def rows(self, n_targets: int) -> ResultRows:

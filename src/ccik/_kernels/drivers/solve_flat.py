@@ -1,4 +1,4 @@
-"""One target through two flat buffers: the low-latency entry of :class:`ccik.Solver`.
+"""The one compiled IK solver for one and many targets, through two flat buffers.
 
 Passing a namedtuple of arrays to a compiled function costs about half a microsecond
 per array at every call (unboxing). A solver therefore packs its settings and one
@@ -20,10 +20,24 @@ copy in Python). A target that is not a finite rigid transform within the tolera
 (:func:`ccik._kernels.geometry.rigid_check.rigid_deviation`), or with a coordinate
 farther from the base than the buffer's bound, is not solved: status :data:`NOT_RIGID`,
 and the caller explains it.
+
+Many targets (a batch): with ``I_BATCH`` = N > 0 the same entry solves the targets
+``range(I_FROM, I_TO, I_STEP)`` of a batch held in two more buffers, given by their
+addresses (``I_BATCH_F``, ``I_BATCH_I``; the caller keeps them alive), laid out by
+:func:`batch_offsets`: float ``[targets (N, 4, 4), starts (N, 3n), x (N, 3n),
+measures (N, 4), history (N, H, 3n + 1)]``, int ``[first_hit (N, T), pose_first_hit
+(N, T), status (N), iterations (N)]`` (``I_HISTORY`` = H rows of history per target, or
+0), with one workspace per call; the targets were checked by the caller. Each target
+is solved by the same ``solve_one`` as a single target, so its result is bitwise
+independent of the batch, its position in it and how the batch is chunked over threads
+(:func:`ccik._threads.run_batch`: each chunk calls with its own copy of the int buffer).
+The entry is ``nogil``: chunks run in parallel on Python threads, and the first batch
+compiles nothing the first single solve has not.
 """
 
 from collections import namedtuple
 
+import numpy as np
 from numba import njit
 
 from ccik._kernels.geometry.rigid_check import rigid_deviation
@@ -31,7 +45,8 @@ from ccik._kernels.pointers import address, int_view, view
 from ccik._kernels.solve.convergence import N_BOUNDS
 from ccik._kernels.solve.limits import N_ACT, N_SEG
 from ccik._kernels.solve.loop import solve_one
-from ccik._kernels.solve.params import N_PARAMS, Settings
+from ccik._kernels.solve.params import N_PARAMS, PARAM_FREE_LENGTHS, Settings
+from ccik._kernels.solve.workspace import workspace_size
 
 I_METHOD = 0
 I_N = 1
@@ -40,7 +55,14 @@ I_K = 3
 I_START = 4
 I_STATUS = 5
 I_ITERATIONS = 6
-I_HITS = 7  # first_hit (T), then pose_first_hit (T)
+I_BATCH = 7  # 0: one target; N > 0: a batch of N targets
+I_FROM = 8
+I_TO = 9
+I_STEP = 10
+I_BATCH_F = 11
+I_BATCH_I = 12
+I_HISTORY = 13
+I_HITS = 14  # first_hit (T), then pose_first_hit (T)
 
 NOT_RIGID = -1
 
@@ -84,14 +106,33 @@ def layout(n, T, K):
 
 
 @njit(cache=True)
+def batch_offsets(N, n, T, H):
+    """Offsets of a batch's buffers (module doc): float ``(targets, starts, x, measures,
+    history, end)``, int ``(first_hit, pose_first_hit, status, iterations, end)``."""
+    starts = 16 * N
+    x = starts + 3 * n * N
+    measures = x + 3 * n * N
+    history = measures + 4 * N
+    pose_first_hit = T * N
+    status = pose_first_hit + T * N
+    iterations = status + N
+    return ((0, starts, x, measures, history, history + N * H * (3 * n + 1)),
+            (0, pose_first_hit, status, iterations, iterations + N))
+
+
+@njit(cache=True, nogil=True)
 def solve_flat(fbuf, ibuf):
-    """Solve the target in ``fbuf`` (layout in the module doc); writes the answer, its
-    measures, status, iterations and first hits into the buffers."""
+    """Solve the target in ``fbuf`` (layout in the module doc), or the batch's targets
+    of ``ibuf``'s range; writes the answer, its measures, status, iterations and first
+    hits into the buffers."""
     n = ibuf[I_N]
     T = ibuf[I_T]
     K = ibuf[I_K]
     th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, sl, ws = flat_offsets(n, T, K)
     f = address(fbuf)  # views without references (pointers): ~20 ns saved per part
+    if ibuf[I_BATCH] > 0:
+        _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln)
+        return
     target = view(f, tg, (4, 4))
     deviation = view(f, ck + 1, (1, 4))
     rigid_deviation(view(f, tg, (1, 4, 4)), deviation)
@@ -132,3 +173,36 @@ def solve_flat(fbuf, ibuf):
     for j in range(n):
         bending = max(bending, abs(x[j] * x[2 * n + j]))
     fbuf[ms + 4] = bending
+
+
+@njit(cache=True, inline="always")
+def _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln):
+    """The batch's targets ``range(I_FROM, I_TO, I_STEP)`` (module doc). Inlined: a
+    dispatcher of its own would be optimised again with all of ``solve_one`` linked in."""
+    settings = Settings(ibuf[I_METHOD], view(f, 0, (th,)), view(f, th, (T, N_BOUNDS)),
+                        view(f, sg, (n, N_SEG)), view(f, mx, (K, 3 * n)),
+                        view(f, bd, (K, N_ACT)), view(f, gr, (K, K)))
+    N = ibuf[I_BATCH]
+    H = ibuf[I_HISTORY]
+    W = 3 * n + 1
+    (tg, s0, xo, me, hi, _), (fh, ph, stt, its, _) = batch_offsets(N, n, T, H)
+    b = np.uint64(ibuf[I_BATCH_F])
+    bi = np.uint64(ibuf[I_BATCH_I])
+    size = workspace_size(ibuf[I_METHOD], n, fbuf[PARAM_FREE_LENGTHS] != 0.0, K)
+    scratch = np.empty(size)
+    lengths = view(f, ln, (n,))
+    status = int_view(bi, stt, (N,))
+    iterations = int_view(bi, its, (N,))
+    measures = view(b, me, (N, 4))
+    for t in range(ibuf[I_FROM], ibuf[I_TO], ibuf[I_STEP]):
+        history = view(b, hi + t * H * W, (H, W)) if H > 0 else view(f, 0, (0, W))
+        code, it, err, lerr, pos, rot = solve_one(
+            settings, lengths, view(b, tg + 16 * t, (4, 4)), view(b, s0 + 3 * n * t, (3 * n,)),
+            view(b, xo + 3 * n * t, (3 * n,)), int_view(bi, fh + T * t, (T,)),
+            int_view(bi, ph + T * t, (T,)), history, view(address(scratch), 0, (size,)))
+        status[t] = code
+        iterations[t] = it
+        measures[t, 0] = err
+        measures[t, 1] = lerr
+        measures[t, 2] = pos
+        measures[t, 3] = rot

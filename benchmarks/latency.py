@@ -1,0 +1,181 @@
+"""Latency tails of single calls and batch throughput: this tree against a baseline.
+
+Two warm worker processes, one importing this tree's ``ccik`` and one a baseline
+checkout's (``--baseline DIR``, its ``src`` on PYTHONPATH; its numba cache warmed
+first), take turns (A B B A ...) on blocks of calls, so the machine's load falls on both
+alike. Each process runs with default threads (numba's and ccik's defaults: every
+core). Cases, one call timed at a time with ``time.perf_counter_ns``:
+
+- ``fk``: ``Robot.fk`` of one configuration (n = 5);
+- ``jacobian``: ``Robot.jacobian`` of one configuration;
+- ``solve``: ``ccik.solve`` of one target (default method, from the straight start);
+- ``step``: ``Solver.step`` along a smooth path (warm starts);
+
+printed: p50 and p99 of each side [us] and p99 / p50 (the target: at most 3). Then the
+paired batch throughput: ``solve_batch`` of 200 study targets (n = 5, lm) on 2 threads,
+microseconds per solve, each side's median and the median of the paired ratios.
+``--load`` starts one CPU-bound process per core beside the benchmark for its whole
+run (a busy machine).
+
+    python benchmarks/latency.py --baseline /tmp/before-firstuse [--load] [--blocks 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parents[1]
+CASES = ("fk", "jacobian", "solve", "step")
+CALLS = {"fk": 2000, "jacobian": 2000, "solve": 300, "step": 1000}
+
+
+class Worker:
+    """A process of one side: runs a block on request (JSON lines in and out)."""
+
+    def __init__(self, src: Path) -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, __file__, "--worker"], stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(src)})
+
+    def ask(self, request: dict[str, Any]) -> Any:
+        assert self.proc.stdin is not None
+        assert self.proc.stdout is not None
+        self.proc.stdin.write(json.dumps(request) + "\n")
+        self.proc.stdin.flush()
+        return json.loads(self.proc.stdout.readline())
+
+    def close(self) -> None:
+        assert self.proc.stdin is not None
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def worker() -> None:  # pragma: no cover - runs in a subprocess
+    import time
+
+    import ccik
+    from ccik.bench.measure import study_targets
+
+    n = 5
+    robot = ccik.Robot(np.ones(n))
+    rng = np.random.default_rng(0)
+    kappa = rng.uniform(0.1, 1.0, n)
+    phi = rng.uniform(-np.pi, np.pi, n)
+    s = np.linspace(0.0, 1.0, 1001)[:, None]
+    path = robot.fk(kappa * (0.5 + 0.5 * s), phi + 0.3 * s)
+    target = path[500]
+    solver = ccik.Solver(robot)
+    batch_robot, batch_targets = study_targets(n, 200, 0)
+    tick = [0]
+
+    def call(case: str) -> None:
+        if case == "fk":
+            robot.fk(kappa, phi)
+        elif case == "jacobian":
+            robot.jacobian(kappa, phi)
+        elif case == "solve":
+            ccik.solve(robot, target)
+        else:
+            solver.step(path[tick[0] % len(path)])
+            tick[0] += 1
+
+    for case in CASES:  # warm: compiled or loaded from the cache
+        for _ in range(20):
+            call(case)
+    ccik.solve_batch(batch_robot, batch_targets, "lm", threads=2)
+    print(json.dumps("ready"), flush=True)
+    for line in sys.stdin:
+        request = json.loads(line)
+        case = request["case"]
+        if case == "batch":
+            start = time.perf_counter()
+            ccik.solve_batch(batch_robot, batch_targets, "lm", threads=2)
+            print(json.dumps(1e6 * (time.perf_counter() - start) / len(batch_targets)),
+                  flush=True)
+            continue
+        times = []
+        clock = time.perf_counter_ns
+        for _ in range(request["calls"]):
+            t0 = clock()
+            call(case)
+            times.append(clock() - t0)
+        print(json.dumps(times), flush=True)
+
+
+def burn() -> None:  # pragma: no cover - a CPU-bound load process
+    x = 0
+    while True:
+        x = (x * 1103515245 + 12345) % 2147483648
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--baseline", type=Path, required=True)
+    parser.add_argument("--load", action="store_true",
+                        help="one CPU-bound process per core beside the benchmark")
+    parser.add_argument("--blocks", type=int, default=20, help="blocks per case and side")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--burn", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        worker()
+        return
+    if args.burn:
+        burn()
+        return
+    sides = {"baseline": args.baseline.resolve() / "src", "new": HERE / "src"}
+    workers = {side: Worker(src) for side, src in sides.items()}
+    for w in workers.values():
+        assert w.ask is not None
+        assert w.proc.stdout is not None
+        json.loads(w.proc.stdout.readline())  # ready: compiled and warm
+    load = []
+    if args.load:
+        load = [subprocess.Popen([sys.executable, __file__, "--burn", "--baseline", "."])
+                for _ in range(os.cpu_count() or 1)]
+    try:
+        samples: dict[str, dict[str, list[int]]] = {s: {c: [] for c in CASES} for s in sides}
+        ratios: list[float] = []
+        batch: dict[str, list[float]] = {s: [] for s in sides}
+        for b in range(args.blocks):
+            order = list(sides) if b % 2 == 0 else list(reversed(sides))
+            for case in CASES:
+                for side in order:
+                    samples[side][case] += workers[side].ask({"case": case,
+                                                              "calls": CALLS[case]})
+            got = {side: workers[side].ask({"case": "batch"}) for side in order}
+            for side in sides:
+                batch[side].append(got[side])
+            ratios.append(got["new"] / got["baseline"])
+    finally:
+        for p in load:
+            p.kill()
+            p.wait()
+        for w in workers.values():
+            w.close()
+    print(f"single calls, default threads{', loaded machine' if args.load else ''} [us]")
+    print(f"{'case':10} {'side':9} {'p50':>9} {'p99':>9} {'p99/p50':>8}")
+    for case in CASES:
+        for side in sides:
+            t = np.array(samples[side][case]) / 1000.0
+            p50, p99 = np.percentile(t, 50), np.percentile(t, 99)
+            print(f"{case:10} {side:9} {p50:9.1f} {p99:9.1f} {p99 / p50:8.2f}")
+    print()
+    print("solve_batch, 200 targets n = 5 lm, threads=2 [us per solve]: "
+          f"baseline {statistics.median(batch['baseline']):.1f}, "
+          f"new {statistics.median(batch['new']):.1f}, paired new/baseline median "
+          f"{statistics.median(ratios):.3f} (IQR {np.percentile(ratios, 25):.3f}-"
+          f"{np.percentile(ratios, 75):.3f})")
+
+
+if __name__ == "__main__":
+    main()
