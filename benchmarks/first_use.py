@@ -9,8 +9,10 @@ robot), then the first ``ccik.solve_batch`` of 8 targets after it, then the firs
 ``Robot.fk``/``jacobian`` of a batch (already compiled by then or not, depending on
 the side). With ``--study``, the first ``ccik study`` of the smallest run (one group of
 five trials at n = 3, every method) in another fresh process with an empty cache.
-The sides alternate (baseline, this tree, baseline, ...) ``--repeats`` times; printed:
-each figure per side (the median over the repeats), and this tree over the baseline.
+In each of ``--repeats`` rounds the two sides run at the same time, one process each
+(so the machine's load falls on both alike; ``--one-at-a-time`` runs them in turn);
+printed: each figure per side (the median over the rounds), and this tree over the
+baseline.
 
     python benchmarks/first_use.py --baseline /tmp/before-firstuse [--repeats 1] [--study]
 """
@@ -25,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parents[1]
@@ -79,17 +82,25 @@ def main() -> None:
                         help="a checkout to compare against (its src goes on PYTHONPATH)")
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--study", action="store_true", help="also the first ccik study")
+    parser.add_argument("--one-at-a-time", action="store_true",
+                        help="run the sides in turn rather than at the same time")
     args = parser.parse_args()
     sides = {"baseline": args.baseline.resolve() / "src", "new": HERE / "src"}
     runs: dict[str, list[dict[str, float]]] = {side: [] for side in sides}
+
+    def measure(src: Path) -> dict[str, float]:
+        got = probe(src)
+        if args.study:
+            got["study"] = study(src)
+        return got
+
     for r in range(args.repeats):
-        for side, src in sides.items():
-            got = probe(src)
-            if args.study:
-                got["study"] = study(src)
+        with ThreadPoolExecutor(1 if args.one_at_a_time else len(sides)) as pool:
+            found = dict(zip(sides, pool.map(measure, sides.values()), strict=True))
+        for side, got in found.items():
             runs[side].append(got)
-            print(f"repeat {r + 1} {side}: " + ", ".join(f"{k} {v:.1f} s"
-                                                         for k, v in got.items()), flush=True)
+            print(f"round {r + 1} {side}: " + ", ".join(f"{k} {v:.1f} s"
+                                                        for k, v in got.items()), flush=True)
     print()
     print(f"{'first use (cold cache) [s]':34} {'baseline':>9} {'new':>9} {'new/base':>9}")
     rows = [("import ccik + first ccik.solve", "solve"), ("first solve_batch after it", "batch"),

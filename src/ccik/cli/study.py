@@ -91,7 +91,7 @@ class StudyCommand:
     workers: Int = None
     """Start a local Dask cluster with this many worker processes."""
     threads: Int = None
-    """Threads of the local kernel (default: numba's)."""
+    """Threads of the local kernel (default: every core, NUMBA_NUM_THREADS)."""
     report: bool = True
     """Compute the report's experiments (kept in DIR/experiments/) and write report.md
     and the figures after the run."""

@@ -60,7 +60,7 @@ class SweepCommand:
     workers: Int = None
     """Start a local Dask cluster with this many worker processes."""
     threads: Int = None
-    """Threads of the local kernel (default: numba's)."""
+    """Threads of the local kernel (default: every core, NUMBA_NUM_THREADS)."""
     report: bool = True
     """Compute each point's validation case (kept in its experiments/) and write
     report.md and the heat map after the run."""

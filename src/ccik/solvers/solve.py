@@ -53,8 +53,9 @@ def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD,
     """Solve the IK of ``robot`` for N targets in parallel.
 
     ``targets`` is (N, 4, 4) (for the ``"position"`` task also (N, 3)); ``kappa0``,
-    ``phi0`` are (n,) shared or (N, n) per target. ``threads`` caps numba's threads for
-    this call (default: all of numba's). Other arguments as in :func:`solve`. A
+    ``phi0`` are (n,) shared or (N, n) per target. ``threads`` caps the threads of
+    this call (default: every core, numba's ``NUMBA_NUM_THREADS``; fewer than 4
+    targets are solved on the calling thread). Other arguments as in :func:`solve`. A
     target's result is bitwise identical to :func:`solve` on it alone, whatever N, its
     position and the thread count. History costs O(N * max_iter) memory.
     """
