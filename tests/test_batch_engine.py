@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -117,3 +119,22 @@ def test_kinematics_batches_independent_of_chunking(threads: int) -> None:
     x = np.ascontiguousarray(np.concatenate([kappa, phi, np.ones((count, n))], axis=1))
     _threads.run_batch(frames_batch, (x, n, out), count, threads, "fk", round_robin=True)
     assert out.tobytes() == frames.tobytes()
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="POSIX fork")
+def test_a_forked_child_gets_a_pool_of_its_own() -> None:
+    robot, targets = targets_for(3, 12, seed=9)
+    want = ccik.solve_batch(robot, targets, threads=2)  # the parent's pool exists
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child
+        try:
+            got = ccik.solve_batch(robot, targets, threads=2)
+            ok = got.kappa.tobytes() == want.kappa.tobytes()
+            os.write(write, b"1" if ok else b"0")
+        finally:
+            os._exit(0)
+    os.close(write)
+    with os.fdopen(read, "rb") as answer:
+        assert answer.read() == b"1"  # no hang waiting for the parent's workers
+    os.waitpid(pid, 0)

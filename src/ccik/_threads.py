@@ -21,6 +21,7 @@ too): numba's ``NUMBA_NUM_THREADS``, the machine's cores unless set.
 from __future__ import annotations
 
 import itertools
+import os
 import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -53,6 +54,17 @@ def pool_tasks() -> int:
     """How many tasks this process handed to the pool so far (a batch on the calling
     thread hands none)."""
     return _tasks
+
+
+def _forget_pool() -> None:
+    """In a forked child: the parent's workers are gone; a new pool on next use."""
+    global _pool, _lock
+    _pool = None
+    _lock = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):  # pragma: no branch - POSIX
+    os.register_at_fork(after_in_child=_forget_pool)
 
 
 def _the_pool() -> ThreadPoolExecutor:
