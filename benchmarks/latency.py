@@ -12,7 +12,8 @@ core). Cases, one call timed at a time with ``time.perf_counter_ns``:
 - ``step``: ``Solver.step`` along a smooth path (warm starts);
 
 printed: p50 and p99 of each side [us] and p99 / p50 (the target: at most 3). Then the
-paired batch throughput: ``solve_batch`` of 200 study targets (n = 5, lm) on 2 threads,
+paired batch throughput: ``solve_batch`` of 200 study targets (n = 5, lm) on 2 threads
+(``--batch-threads``; ``--only-batch`` skips the single calls),
 microseconds per solve, each side's median and the median of the paired ratios.
 ``--load`` starts one CPU-bound process per core beside the benchmark for its whole
 run (a busy machine).
@@ -98,7 +99,7 @@ def worker() -> None:  # pragma: no cover - runs in a subprocess
         case = request["case"]
         if case == "batch":
             start = time.perf_counter()
-            ccik.solve_batch(batch_robot, batch_targets, "lm", threads=2)
+            ccik.solve_batch(batch_robot, batch_targets, "lm", threads=request["threads"])
             print(json.dumps(1e6 * (time.perf_counter() - start) / len(batch_targets)),
                   flush=True)
             continue
@@ -119,10 +120,13 @@ def burn() -> None:  # pragma: no cover - a CPU-bound load process
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baseline", type=Path, required=True)
+    parser.add_argument("--baseline", type=Path, required="--worker" not in sys.argv
+                        and "--burn" not in sys.argv)
     parser.add_argument("--load", action="store_true",
                         help="one CPU-bound process per core beside the benchmark")
     parser.add_argument("--blocks", type=int, default=20, help="blocks per case and side")
+    parser.add_argument("--batch-threads", type=int, default=2)
+    parser.add_argument("--only-batch", action="store_true", help="skip the single calls")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--burn", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -135,12 +139,11 @@ def main() -> None:
     sides = {"baseline": args.baseline.resolve() / "src", "new": HERE / "src"}
     workers = {side: Worker(src) for side, src in sides.items()}
     for w in workers.values():
-        assert w.ask is not None
         assert w.proc.stdout is not None
         json.loads(w.proc.stdout.readline())  # ready: compiled and warm
     load = []
     if args.load:
-        load = [subprocess.Popen([sys.executable, __file__, "--burn", "--baseline", "."])
+        load = [subprocess.Popen([sys.executable, __file__, "--burn"])
                 for _ in range(os.cpu_count() or 1)]
     try:
         samples: dict[str, dict[str, list[int]]] = {s: {c: [] for c in CASES} for s in sides}
@@ -148,11 +151,12 @@ def main() -> None:
         batch: dict[str, list[float]] = {s: [] for s in sides}
         for b in range(args.blocks):
             order = list(sides) if b % 2 == 0 else list(reversed(sides))
-            for case in CASES:
+            for case in () if args.only_batch else CASES:
                 for side in order:
                     samples[side][case] += workers[side].ask({"case": case,
                                                               "calls": CALLS[case]})
-            got = {side: workers[side].ask({"case": "batch"}) for side in order}
+            got = {side: workers[side].ask({"case": "batch", "threads": args.batch_threads})
+                   for side in order}
             for side in sides:
                 batch[side].append(got[side])
             ratios.append(got["new"] / got["baseline"])
@@ -164,13 +168,13 @@ def main() -> None:
             w.close()
     print(f"single calls, default threads{', loaded machine' if args.load else ''} [us]")
     print(f"{'case':10} {'side':9} {'p50':>9} {'p99':>9} {'p99/p50':>8}")
-    for case in CASES:
+    for case in () if args.only_batch else CASES:
         for side in sides:
             t = np.array(samples[side][case]) / 1000.0
             p50, p99 = np.percentile(t, 50), np.percentile(t, 99)
             print(f"{case:10} {side:9} {p50:9.1f} {p99:9.1f} {p99 / p50:8.2f}")
     print()
-    print("solve_batch, 200 targets n = 5 lm, threads=2 [us per solve]: "
+    print(f"solve_batch, 200 targets n = 5 lm, threads={args.batch_threads} [us per solve]: "
           f"baseline {statistics.median(batch['baseline']):.1f}, "
           f"new {statistics.median(batch['new']):.1f}, paired new/baseline median "
           f"{statistics.median(ratios):.3f} (IQR {np.percentile(ratios, 25):.3f}-"
