@@ -239,7 +239,7 @@ class Engine:
         status code. A target that is not a rigid transform raises, saying why."""
         ibuf = self._ibuf
         ibuf[_I_START] = mode
-        if self._compiled:
+        if self._compiled or _solve_flat.overloads:  # compiled (ccik.solve: a new engine)
             _solve_flat(self._fbuf, ibuf)
         else:
             with compiling(_solve_flat, "the IK solver"):

@@ -6,9 +6,10 @@ target's inputs and outputs into one float64 buffer and one int64 buffer, laid o
 :func:`flat_offsets`, so a call unboxes two arrays; :func:`solve_flat` takes views of
 them and runs :func:`ccik._kernels.solve.loop.solve_one`, the same code as every batch.
 
-Int buffer: ``[method, n, T, K, start, status, iterations, first_hit (T),
-pose_first_hit (T)]``. Float buffer: ``[params, thresholds (T, 4), segments
-(n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), lengths (n), target
+Int buffer: ``[method, n, T, K, start, status, iterations, batch, from, to, step,
+batch float address, batch int address, history rows, first_hit (T), pose_first_hit
+(T)]`` (the batch's fields are 0 for one target). Float buffer: ``[params, thresholds
+(T, 4), segments (n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), lengths (n), target
 (4, 4), start (3n), x (3n), measures (5), rigid tolerance, deviation (4), the farthest
 target coordinate, the straight start's lengths (n), the solve's workspace]``
 (:func:`ccik._kernels.solve.workspace.workspace_size`); the measures are ``[e_V, length
