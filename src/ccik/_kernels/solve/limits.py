@@ -371,8 +371,8 @@ def enforce_limits(x, anchor, L, limits, scratch):
     here).
     Displacement k moves by at most the sum over its segments s of
     ``SEG_ACT_W |dw_s| + SEG_ACT_L |dl_s|``, with
-    ``|dw_s| <= |d theta_s| + |theta_s| |d phi_s|`` (:func:`movement_reach`); while that
-    stays below its slack it is not evaluated."""
+    ``|dw_s|^2 <= d theta_s^2 + max(theta_s theta'_s, 0) d phi_s^2``
+    (:func:`movement_reach`); while that stays below its slack it is not evaluated."""
     n = L.shape[0]
     seg = limits.segments
     clamp_segments(x, n, seg)
@@ -471,14 +471,22 @@ def enforce_limits_from_straight(x, L, limits, scratch):
 def movement_reach(x, anchor, n, seg, reach):
     """``reach[s]`` = a bound on how far segments 0..s-1 move any displacement from
     ``anchor`` to ``x`` (prefix sums, so a row over segments a..b moves by at most
-    ``reach[b + 1] - reach[a]``)."""
+    ``reach[b + 1] - reach[a]``).
+
+    The bending vector ``w = theta (cos phi, sin phi)`` of a segment moves by
+    ``|dw|^2 = d theta^2 + 2 theta theta' (1 - cos d phi)``, and ``1 - cos t <= t^2 / 2``:
+    ``|dw| <= sqrt(d theta^2 + max(theta theta', 0) d phi^2)`` (at most ``|d theta| +
+    |theta| |d phi|``, and up to sqrt 2 less), with no sine or cosine. Its rounding
+    (relative ~1e-16) is far below the limits' margin."""
     reach[0] = 0.0
     for s in range(n):
         ta = anchor[s] * anchor[2 * n + s]
         tx = x[s] * x[2 * n + s]
-        reach[s + 1] = reach[s] + (
-            seg[s, SEG_ACT_W] * (abs(tx - ta) + abs(ta) * abs(x[n + s] - anchor[n + s]))
-            + seg[s, SEG_ACT_L] * abs(x[2 * n + s] - anchor[2 * n + s]))
+        dt = tx - ta
+        dp = x[n + s] - anchor[n + s]
+        dw = math.sqrt(dt * dt + max(ta * tx, 0.0) * (dp * dp))
+        reach[s + 1] = reach[s] + (seg[s, SEG_ACT_W] * dw
+                                   + seg[s, SEG_ACT_L] * abs(x[2 * n + s] - anchor[2 * n + s]))
 
 
 @njit(cache=True, inline="always")
