@@ -174,7 +174,8 @@ def test_the_movement_bound_that_skips_actuator_checks_holds():
     """While the iterate is far from its actuator bounds the kernel skips evaluating the
     displacements, trusting a bound per displacement on how far it can have moved; check
     those bounds against the displacements' true change (NumPy's actuator lengths) on
-    random moves."""
+    random moves, small to past a half turn of the planes and through straight (kappa
+    changing sign, where the bound's theta theta' < 0 branch applies)."""
     from ccik._kernels.solve.limits import ACT_FIRST, ACT_LAST, movement_reach
 
     robot = ccik.Robot([1.0, 1.0, 1.0], length_limits=[0.5, 1.5],
@@ -185,7 +186,7 @@ def test_the_movement_bound_that_skips_actuator_checks_holds():
     last = bounds[:, ACT_LAST].astype(int)
     reach = np.empty(4)
     rng = np.random.default_rng(8)
-    for scale in (1e-6, 1e-3, 0.1, 1.0):
+    for scale in (1e-6, 1e-3, 0.1, 1.0, 4.0):
         for _ in range(200):
             a = np.concatenate([rng.uniform(-2, 2, 3), rng.uniform(-4, 4, 3),
                                 rng.uniform(0.5, 1.5, 3)])
