@@ -257,6 +257,24 @@ class Engine:
         self._start[2 * n:] = self.start_lengths
         return self.result(self.run(START_GIVEN))
 
+    def target_in_buffer(self) -> np.ndarray:
+        """The target (4, 4) in the buffer (a view: the next :meth:`put_target` changes it)."""
+        return self._target
+
+    def load(self, x: np.ndarray, first_hit: np.ndarray, pose_first_hit: np.ndarray,
+             iterations: int, measures: np.ndarray) -> None:
+        """Make a converged answer found outside :meth:`run` (redundancy resolution) the
+        last run's: ``x`` (3n,), its first hits (T,) each, iterations and the
+        :data:`MEASURES` (4,); :meth:`result` then builds it, and it is the next warm start."""
+        n = self.n
+        T = self._T
+        self._x[:] = x
+        self._hits[:T] = first_hit
+        self._hits[T:2 * T] = pose_first_hit
+        self._ibuf[_flat.I_ITERATIONS] = iterations
+        self._measures[:_BENDING] = measures
+        self._measures[_BENDING] = float(np.abs(x[:n] * x[2 * n:]).max())
+
     def answer(self) -> np.ndarray:
         """A read-only copy of the last answer ``[kappa, phi, lengths]`` (3n,)."""
         x = self._x.copy()

@@ -10,35 +10,37 @@ the squared distance of the bending vectors from a reference's: :class:`LeastBen
 (r = 0: the sum of squared bending angles) or :class:`NearestTo` a configuration. In
 bending vectors h is smooth everywhere (a straight segment has no plane angle to wrap).
 
-Each iteration takes the gradient step ``-alpha (I - J^+ J) grad h`` (J the task's
-Jacobian over (kappa, phi), from the robot's analytic spatial Jacobian), then
-re-solves the task from there with the solver's kernel (the step leaves the solution
-manifold at second order); it is kept if that solve succeeds and h decreased, else alpha
-is halved. The returned configuration therefore meets the task's success criterion like
-the plain answer (the primary task is unaffected at convergence), with h no larger.
-Lengths stay as solved.
+The work is compiled (:func:`ccik._kernels.solve.nullspace.resolve_one`, its driver
+:func:`ccik._kernels.drivers.resolve_batch.resolve_serial`): each iteration takes the
+gradient step ``-alpha (I - J^+ J) grad h`` (J the task's analytic Jacobian over
+(kappa, phi)), then re-solves the task from there with the solver's kernel (the step
+leaves the solution manifold at second order); it is kept if that solve succeeds and h
+decreased, else alpha is halved. The returned configuration therefore meets the task's
+success criterion (and the robot's limits) like the plain answer, with h no larger.
+This module checks the objectives and calls the kernel.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ccik._jit import announce_compilation
+from ccik._kernels.drivers.resolve_batch import resolve_serial
+from ccik._kernels.solve.params import PARAM_BEST
 from ccik._validation import as_float_array, check_finite, int_option, segment_array
 from ccik.errors import InputTypeError, ShapeError
 from ccik.robot import Robot
 from ccik.solvers.bending import bending_vectors
-from ccik.solvers.result import COIL_ANGLE, BatchResult, IKResult
+from ccik.solvers.engine import CONVERGED, MEASURES
+from ccik.solvers.result import COIL_ANGLE, BatchResult, IKResult, frozen
 
 if TYPE_CHECKING:
     from ccik.solvers.engine import Engine
-
-MIN_GAIN = 1e-9
-"""Stop when an accepted iteration reduces h by less than this fraction."""
 
 
 @dataclass(frozen=True)
@@ -105,100 +107,71 @@ def objective(kappa: np.ndarray, phi: np.ndarray, lengths: np.ndarray,
     return float(((bending_vectors(kappa, phi, lengths) - reference) ** 2).sum())
 
 
-def _gradient(kappa: np.ndarray, phi: np.ndarray, lengths: np.ndarray,
-              reference: np.ndarray) -> np.ndarray:
-    """grad h over (kappa, phi) (2n,)."""
-    theta = kappa * lengths
-    c, s = np.cos(phi), np.sin(phi)
-    dx = theta * c - reference[:, 0]
-    dy = theta * s - reference[:, 1]
-    return np.concatenate([2 * lengths * (dx * c + dy * s),
-                           2 * theta * (-dx * s + dy * c)])
-
-
-def task_rows(robot: Robot, task: str, kappa: np.ndarray, phi: np.ndarray,
-              lengths: np.ndarray) -> np.ndarray:
-    """The task's Jacobian over (kappa, phi) (rows, 2n), from the robot's spatial
-    Jacobian ``[J_omega; J_v]``: the tip's velocity ``J_v - [p]x J_omega`` [length] and,
-    for poses, ``J_omega``; for pointing, the z axis's ``-[z]x J_omega``."""
-    J = robot.jacobian(kappa, phi, lengths)
-    T = robot.fk(kappa, phi, lengths)
-    J_omega, J_v = J[:3], J[3:]
-    rows = [J_v - np.cross(T[:3, 3], J_omega, axis=0)]
-    if task == "pose":
-        rows.append(J_omega)
-    elif task == "pointing":
-        rows.append(-np.cross(T[:3, 2], J_omega, axis=0))
-    return np.vstack(rows)
-
-
-def null_space(J: np.ndarray) -> np.ndarray:
-    """An orthonormal basis (2n, k) of J's null space (rank by a relative 1e-9)."""
-    _, s, Vt = np.linalg.svd(J)
-    rank = int((s > 1e-9 * max(s[0], 1e-300)).sum()) if s.size else 0
-    basis: np.ndarray = Vt[rank:].T
-    return basis
+def _run(engine: Engine, secondary: Secondary, targets: np.ndarray, todo: np.ndarray,
+         x: np.ndarray, first_hit: np.ndarray, pose_first_hit: np.ndarray,
+         measures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The compiled resolution of ``targets`` (N, 4, 4) marked ``todo`` (N,), in place on
+    their answers ``x`` (N, 3n), first hits (N, T) and measures (N, 4); returns the
+    accepted steps (N,) and the last accepted re-solve's iterations (N,)."""
+    settings = engine.settings
+    params = settings.params.copy()
+    params[PARAM_BEST] = 0.0  # the re-solves: a trial that does not converge is refused
+    accepted = np.empty(len(targets), dtype=np.int64)
+    iterations = np.empty(len(targets), dtype=np.int64)
+    announce_compilation(resolve_serial, "redundancy resolution")
+    lengths = engine.robot.lengths
+    resolve_serial(settings._replace(params=params), lengths, engine.start_lengths, targets,
+                   np.ascontiguousarray(secondary.reference(lengths)),
+                   secondary.iterations, todo, x, first_hit, pose_first_hit, measures,
+                   accepted, iterations)
+    return accepted, iterations
 
 
 def resolve(engine: Engine, secondary: Secondary | None, result: IKResult) -> IKResult:
     """Move the successful ``result`` of ``engine`` (its target in the engine's buffer)
-    along the solution set towards ``secondary``; the engine's next warm start is the
-    answer returned."""
+    along the solution set towards ``secondary``
+    (:func:`ccik._kernels.solve.nullspace.resolve_one`); the engine's next warm start is
+    the answer returned."""
     if secondary is None or not result.success:
         return result
-    robot = engine.robot
-    lengths = np.array(result.lengths)
-    reference = secondary.reference(robot.lengths)
-    best = result
-    h_best = objective(result.kappa, result.phi, lengths, reference)
-    alpha = 0.5
-    for _ in range(secondary.iterations):
-        kappa, phi = np.array(best.kappa), np.array(best.phi)
-        N = null_space(task_rows(robot, engine.options.task, kappa, phi, lengths))
-        if N.shape[1] == 0:
-            break
-        g = _gradient(kappa, phi, lengths, reference)
-        step = -(N @ (N.T @ g))
-        if not np.any(step):
-            break
-        accepted = False
-        while alpha > 1e-4:
-            x = np.concatenate([kappa, phi]) + alpha * step
-            trial = engine.solve_from(x[:kappa.size], x[kappa.size:])
-            h = objective(trial.kappa, trial.phi, lengths, reference)
-            if trial.success and h < h_best:
-                accepted = True
-                gain = (h_best - h) / max(h_best, 1e-300)
-                best, h_best = trial, h
-                alpha = min(2 * alpha, 1.0)
-                break
-            alpha *= 0.5
-        if not accepted or gain < MIN_GAIN:
-            break
-    engine.remember(np.concatenate([best.kappa, best.phi, best.lengths]))
-    return best
+    n, T = engine.n, len(engine.tols)
+    x = np.empty((1, 3 * n))
+    x[0, :n], x[0, n:2 * n], x[0, 2 * n:] = result.kappa, result.phi, result.lengths
+    hits = np.empty((2, 1, T), dtype=np.int64)  # overwritten by an accepted step
+    measures = np.empty((1, 4))
+    accepted, iterations = _run(engine, secondary, engine.target_in_buffer()[None],
+                                np.ones(1, dtype=np.bool_), x, hits[0], hits[1], measures)
+    if accepted[0] == 0:
+        engine.remember(x[0])
+        return result
+    engine.load(x[0], hits[0, 0], hits[1, 0], int(iterations[0]), measures[0])
+    return engine.result(CONVERGED)
 
 
 def resolve_batch(engine: Engine, secondary: Secondary, batch: BatchResult,
                   targets: np.ndarray) -> BatchResult:
     """:func:`resolve` for every successful target of ``batch`` (of ``targets``
-    (N, 4, 4))."""
-    arrays: dict[str, Any] = {name: np.array(getattr(batch, name)) for name in (
-        "kappa", "phi", "lengths", "error", "length_error", "position_error",
-        "rotation_error", "max_bending")}
-    actuators = None if batch.actuators is None else np.array(batch.actuators)
-    for i in np.flatnonzero(batch.success):
-        engine.put_target(targets[i])
-        item = batch[int(i)]
-        resolved = resolve(engine, secondary, item)
-        for name in arrays:
-            arrays[name][i] = getattr(resolved, name)
-        if actuators is not None and resolved.actuators is not None:
-            actuators[i] = resolved.actuators
-    for arr in arrays.values():
-        arr.flags.writeable = False
-    coiled = arrays["max_bending"] > COIL_ANGLE
-    coiled.flags.writeable = False
-    if actuators is not None:
-        actuators.flags.writeable = False
-    return dataclasses.replace(batch, coiled=coiled, actuators=actuators, **arrays)
+    (N, 4, 4)); the answers, their measures and actuators change, the plain solve's
+    iterations and first hits stay."""
+    n = engine.n
+    x = np.concatenate([batch.kappa, batch.phi, batch.lengths], axis=1)
+    measures = np.stack([np.array(getattr(batch, name)) for name in MEASURES], axis=1)
+    accepted, _ = _run(engine, secondary, np.ascontiguousarray(targets, dtype=np.float64),
+                       np.array(batch.success, dtype=np.bool_), x,
+                       np.array(batch.first_hit), np.array(batch.pose_first_hit), measures)
+    kappa, phi, lengths = x[:, :n], x[:, n:2 * n], x[:, 2 * n:]
+    max_bending = np.abs(kappa * lengths).max(axis=1) if len(x) else np.empty(0)
+    actuators = batch.actuators
+    routing = engine.robot.routing
+    if actuators is not None and routing is not None and accepted.any():
+        moved = accepted > 0
+        actuators = np.array(actuators)
+        actuators[moved] = routing.lengths(kappa[moved], phi[moved], lengths[moved])
+        actuators = frozen(actuators)
+    error, length_error, position_error, rotation_error = (
+        frozen(measures[:, k].copy()) for k in range(len(MEASURES)))
+    return dataclasses.replace(
+        batch, kappa=frozen(kappa), phi=frozen(phi), lengths=frozen(lengths), error=error,
+        length_error=length_error, position_error=position_error,
+        rotation_error=rotation_error, max_bending=frozen(max_bending),
+        coiled=frozen(max_bending > COIL_ANGLE), actuators=actuators)
