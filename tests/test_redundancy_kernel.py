@@ -14,6 +14,7 @@ import ccik
 from ccik._kernels.linalg.row_space import null_space_component
 from ccik._kernels.solve.nullspace import gradient, resolve_scratch, task_rows
 from ccik._kernels.solve.tasks import TASK_POINTING, TASK_POSE, TASK_POSITION
+from ccik.solvers.options import Task
 from ccik.solvers.redundancy import objective
 
 H = 1e-6
@@ -99,7 +100,7 @@ def _targets(robot: ccik.Robot, count: int, seed: int) -> np.ndarray:
 
 
 @pytest.mark.parametrize("task", ["pose", "position", "pointing"])
-def test_resolved_answers_keep_the_task_and_never_raise_h(task: str) -> None:
+def test_resolved_answers_keep_the_task_and_never_raise_h(task: Task) -> None:
     robot = ccik.Robot([0.3, 0.25, 0.2, 0.2, 0.15])
     targets = _targets(robot, 12, 4)
     if task == "position":
@@ -125,6 +126,8 @@ def test_resolved_answers_keep_the_task_and_never_raise_h(task: str) -> None:
             np.testing.assert_array_equal(one.phi, batch.phi[i])
             assert one.position_error == batch.position_error[i]
             assert one.success
+            assert one.position_tol is not None
+            assert one.rotation_tol is not None
             T = robot.fk(one.kappa, one.phi, one.lengths)
             p = target[:3, 3] if task != "position" else target
             assert np.linalg.norm(T[:3, 3] - p) <= one.position_tol
