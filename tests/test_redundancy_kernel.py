@@ -12,7 +12,7 @@ from scipy.optimize import minimize
 
 import ccik
 from ccik._kernels.linalg.row_space import null_space_component
-from ccik._kernels.solve.nullspace import gradient, resolve_scratch, task_rows
+from ccik._kernels.solve.nullspace import curvature, gradient, resolve_scratch, task_rows
 from ccik._kernels.solve.tasks import TASK_POINTING, TASK_POSE, TASK_POSITION
 from ccik.solvers.options import Task
 from ccik.solvers.redundancy import objective
@@ -90,6 +90,22 @@ def test_gradient_is_the_finite_difference_of_the_objective() -> None:
             hm = objective((x - e)[:n], (x - e)[n:2 * n], lengths, ref)
             fd[j] = (hp - hm) / (2 * H)
         np.testing.assert_allclose(g, fd, rtol=1e-6, atol=1e-8)
+
+
+def test_curvature_is_the_second_difference_of_the_objective() -> None:
+    n = 3
+    lengths = np.array([0.2, 0.3, 0.25])
+    rng = np.random.default_rng(4)
+    for ref in (np.zeros((n, 2)), rng.normal(size=(n, 2))):
+        x = np.concatenate([rng.uniform(-3, 3, n), rng.uniform(-7, 7, n), lengths])
+        step = rng.normal(size=2 * n)
+        t = 1e-4
+        e = np.concatenate([step, np.zeros(n)]) * t
+        h0 = objective(x[:n], x[n:2 * n], lengths, ref)
+        hp = objective((x + e)[:n], (x + e)[n:2 * n], lengths, ref)
+        hm = objective((x - e)[:n], (x - e)[n:2 * n], lengths, ref)
+        assert curvature(x, n, ref, step) == pytest.approx((hp - 2 * h0 + hm) / t**2,
+                                                           rel=1e-5)
 
 
 def _targets(robot: ccik.Robot, count: int, seed: int) -> np.ndarray:

@@ -21,7 +21,11 @@ task's whatever the weights; the null-space component by
 from there with the solver's own :func:`ccik._kernels.solve.loop.solve_one` (the step
 leaves the manifold at second order), at the straight start's lengths. The re-solved
 answer is kept if it converged and h (at its own lengths) decreased, else alpha is
-halved (down to :data:`MIN_ALPHA`); after an accepted step alpha doubles (at most 1).
+halved (down to :data:`MIN_ALPHA`). The first alpha of each step minimises h's
+quadratic model along it (:func:`curvature`: h is quadratic in the bending vectors, not
+in ``(kappa, phi)``), at most :data:`MAX_ALPHA` (the former fixed first alpha, 1/2 and
+doubled after an accepted step up to 1, reduced h by 26.2 % on the study's n = 5 targets
+in 34 re-solves per target, by 23.4 % when stopped at the same gain).
 It stops after ``iterations`` steps, when the null space is empty or the projected
 gradient zero, when no step is accepted, or when an accepted step gains less than
 :data:`MIN_GAIN` of h. The answer therefore meets the task's success criterion (and
@@ -46,10 +50,14 @@ from ccik._kernels.solve.params import PARAM_FREE_LENGTHS, PARAM_TASK
 from ccik._kernels.solve.tasks import task_jacobian
 from ccik._kernels.solve.workspace import workspace_size
 
-MIN_GAIN = 1e-9
-"""Stop when an accepted iteration reduces h by less than this fraction."""
+MIN_GAIN = 1e-3
+"""Stop when an accepted iteration reduces h by less than this fraction (on the study's
+n = 5 targets: 8.6 re-solves per target for a 27.8 % mean reduction; 1e-4: 16 for
+29.6 %; 1e-9: 34 for 30.2 %)."""
 MIN_ALPHA = 1e-4
 """The line search gives up below this step fraction."""
+MAX_ALPHA = 4.0
+"""The longest step fraction tried (where h's model along the step is not convex)."""
 
 Resolve = namedtuple("Resolve", "Rs ps cache Rseg pseg J local glob g step x0 xt hit phit "
                                 "history rows solve")
@@ -99,6 +107,28 @@ def gradient(x, n, reference, g):
 
 
 @njit(cache=True)
+def curvature(x, n, reference, step):
+    """``step^T (d^2 h) step`` at ``x`` (3n,) for ``step`` (2n,) over ``(kappa, phi)``:
+    ``sum_i 2 |dw_i|^2 + 2 (w_i - r_i) . d^2 w_i``, ``dw_i = l_i dkappa_i (c, s) +
+    theta_i dphi_i (-s, c)``, ``d^2 w_i = 2 l_i dkappa_i dphi_i (-s, c) - theta_i dphi_i^2
+    (c, s)``."""
+    q = 0.0
+    for i in range(n):
+        length = x[2 * n + i]
+        theta = x[i] * length
+        c = math.cos(x[n + i])
+        s = math.sin(x[n + i])
+        dk = length * step[i]
+        dp = step[n + i]
+        dx = theta * c - reference[i, 0]
+        dy = theta * s - reference[i, 1]
+        q += 2.0 * (dk * dk + theta * theta * dp * dp)
+        q += 2.0 * (dx * (-2.0 * dk * dp * s - theta * dp * dp * c)
+                    + dy * (2.0 * dk * dp * c - theta * dp * dp * s))
+    return q
+
+
+@njit(cache=True)
 def task_rows(x, n, task, rs):
     """The task's unweighted rows over ``(kappa, phi)`` at ``x`` into ``rs.J`` (6, 2n)."""
     chain_frames(x, n, rs.Rs, rs.ps, rs.cache, rs.Rseg, rs.pseg)
@@ -123,7 +153,6 @@ def resolve_one(settings, L, start_lengths, target, reference, iterations, x, fi
     task = int(settings.params[PARAM_TASK])
     T = first_hit.shape[0]
     h_best = objective(x, n, reference)
-    alpha = 0.5
     accepted = 0
     solve_iterations = 0
     g, step, x0, xt = rs.g, rs.step, rs.x0, rs.xt
@@ -133,12 +162,14 @@ def resolve_one(settings, L, start_lengths, target, reference, iterations, x, fi
         rank = null_space_component(rs.J, 6, m, g, step, rs.rows)
         if rank >= m:
             break
-        moves = False
+        slope = 0.0
         for j in range(m):
             step[j] = -step[j]
-            moves = moves or step[j] != 0.0
-        if not moves:
+            slope += g[j] * step[j]
+        if slope >= 0.0:  # no descent left (a zero projected gradient)
             break
+        q = curvature(x, n, reference, step)
+        alpha = min(-slope / q, MAX_ALPHA) if q > 0.0 else MAX_ALPHA
         gain = 0.0
         found = False
         while alpha > MIN_ALPHA:
@@ -165,7 +196,6 @@ def resolve_one(settings, L, start_lengths, target, reference, iterations, x, fi
                     measures[3] = rot
                     accepted += 1
                     solve_iterations = it
-                    alpha = min(2.0 * alpha, 1.0)
                     break
             alpha *= 0.5
         if not found or gain < MIN_GAIN:
