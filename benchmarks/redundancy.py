@@ -16,6 +16,9 @@ figure and of the per-pass ratio baseline / new.
 
     python benchmarks/redundancy.py [--baseline /tmp/before-redundancy/src] [--passes 3]
 
+The table is printed after every pass (the baseline takes 15-60 s per pass on a busy
+machine).
+
 (the baseline: ``git worktree add /tmp/before-redundancy main``).
 """
 
@@ -100,38 +103,41 @@ def main() -> None:
         return
     new_src = str(Path(__file__).resolve().parents[1] / "src")
     runs: dict[str, list[dict[str, dict[str, float]]]] = {"new": [], "base": []}
+
+    def report() -> None:
+        def med(label: str, case: str, key: str) -> float:
+            return float(np.median([r[case][key] for r in runs[label]]))
+
+        def ratio(case: str, key: str) -> float:
+            return float(np.median([b[case][key] / a[case][key]
+                                    for a, b in zip(runs["new"], runs["base"], strict=True)]))
+
+        print(f"Redundancy resolution, {len(runs['new'])} paired pass(es) (medians), baseline "
+              f"{args.baseline}\n")
+        print("| case | targets | baseline ms/target | new ms/target | ratio | reduction "
+              "baseline | reduction new | never higher | success |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for name, n, count in CASES:
+            case = f"{name} n={n}"
+            new = runs["new"][0][case]
+            print(f"| {case} | {count} | {med('base', case, 'batch_ms'):.2f} | "
+                  f"{med('new', case, 'batch_ms'):.3f} | {ratio(case, 'batch_ms'):.0f}x | "
+                  f"{runs['base'][0][case]['reduction']:.1%} | {new['reduction']:.1%} | "
+                  f"{bool(new['never_higher'])} | {new['success']:.1%} |")
+        case = "LeastBending n=5"
+        print(f"\nof which the plain solve_batch (n = 5): {med('new', case, 'plain_ms'):.3f} "
+              f"ms/target (new checkout), {med('base', case, 'plain_ms'):.3f} (baseline)")
+        print(f"Solver.solve one by one, LeastBending n = 5 ({SINGLE} targets): baseline "
+              f"{med('base', 'single', 'solve_ms'):.2f} ms, new "
+              f"{med('new', 'single', 'solve_ms'):.3f} ms per call "
+              f"({ratio('single', 'solve_ms'):.0f}x)")
+
     for p in range(args.passes):
         order = [("new", new_src), ("base", args.baseline)]
         for label, src in order if p % 2 == 0 else order[::-1]:
             runs[label].append(run(src))
         print(f"pass {p + 1}/{args.passes} done", file=sys.stderr, flush=True)
-
-    def med(label: str, case: str, key: str) -> float:
-        return float(np.median([r[case][key] for r in runs[label]]))
-
-    def ratio(case: str, key: str) -> float:
-        return float(np.median([b[case][key] / a[case][key]
-                                for a, b in zip(runs["new"], runs["base"], strict=True)]))
-
-    print(f"Redundancy resolution, {args.passes} paired passes (medians), baseline "
-          f"{args.baseline}\n")
-    print("| case | targets | baseline ms/target | new ms/target | ratio | reduction "
-          "baseline | reduction new | never higher | success |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for name, n, count in CASES:
-        case = f"{name} n={n}"
-        new = runs["new"][0][case]
-        print(f"| {case} | {count} | {med('base', case, 'batch_ms'):.2f} | "
-              f"{med('new', case, 'batch_ms'):.3f} | {ratio(case, 'batch_ms'):.0f}x | "
-              f"{runs['base'][0][case]['reduction']:.1%} | {new['reduction']:.1%} | "
-              f"{bool(new['never_higher'])} | {new['success']:.1%} |")
-    case = "LeastBending n=5"
-    print(f"\nof which the plain solve_batch (n = 5): {med('new', case, 'plain_ms'):.3f} "
-          f"ms/target (new checkout), {med('base', case, 'plain_ms'):.3f} (baseline)")
-    print(f"Solver.solve one by one, LeastBending n = 5 ({SINGLE} targets): baseline "
-          f"{med('base', 'single', 'solve_ms'):.2f} ms, new "
-          f"{med('new', 'single', 'solve_ms'):.3f} ms per call "
-          f"({ratio('single', 'solve_ms'):.0f}x)")
+        report()
 
 
 if __name__ == "__main__":
