@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -33,8 +34,8 @@ from ccik._kernels.solve.limits import LimitArrays, enforce_limits, enforce_limi
 from ccik._kernels.solve.params import PARAM_LENGTH_UNIT
 from ccik._kernels.solve.workspace import LimitScratch
 
-KERNEL = "solve_parallel"  # the engine's batch kernel, timed in place
-ANNOUNCE = "announce_compilation"
+KERNEL = "_solve_flat"  # the engine's kernel, timed in place (every call of a batch)
+ANNOUNCE = "compiling"
 
 
 @njit(cache=False)
@@ -94,29 +95,30 @@ def per_target(n: int, repeats: int) -> dict[str, tuple[float, float]]:
              "unlimited": free}
     targets = np.repeat(free.fk(np.zeros(n), np.zeros(n))[None], 2000, axis=0)
     kernel = vars(engine_module)[KERNEL]
-    current = [""]
+    spent = [0.0]  # the kernel's time within one solve_batch (all its calls)
     best_kernel = dict.fromkeys(cases, np.inf)
 
     def timed(*args: Any) -> Any:
         t = time.perf_counter()
         result = kernel(*args)
-        best_kernel[current[0]] = min(best_kernel[current[0]], time.perf_counter() - t)
+        spent[0] += time.perf_counter() - t
         return result
 
     best_total = dict.fromkeys(cases, np.inf)
-    for name, robot in cases.items():
-        current[0] = name
+    for robot in cases.values():
         ccik.solve_batch(robot, targets, threads=1)
     announce = vars(engine_module)[ANNOUNCE]
     setattr(engine_module, KERNEL, timed)
-    setattr(engine_module, ANNOUNCE, lambda *args: None)  # it reads the kernel's cache
+    setattr(engine_module, ANNOUNCE,  # it reads the kernel's cache
+            lambda *args: contextlib.nullcontext())
     try:
         for _ in range(repeats):
             for name, robot in cases.items():
-                current[0] = name
+                spent[0] = 0.0
                 t = time.perf_counter()
                 ccik.solve_batch(robot, targets, threads=1)
                 best_total[name] = min(best_total[name], time.perf_counter() - t)
+                best_kernel[name] = min(best_kernel[name], spent[0])
     finally:
         setattr(engine_module, KERNEL, kernel)
         setattr(engine_module, ANNOUNCE, announce)

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ccik._jit import announce_compilation
+from ccik._jit import compiling
 from ccik._kernels.drivers.resolve_batch import resolve_serial
 from ccik._kernels.solve.params import PARAM_BEST
 from ccik._validation import as_float_array, check_finite, int_option, segment_array
@@ -118,12 +118,12 @@ def _run(engine: Engine, secondary: Secondary, targets: np.ndarray, todo: np.nda
     params[PARAM_BEST] = 0.0  # the re-solves: a trial that does not converge is refused
     accepted = np.empty(len(targets), dtype=np.int64)
     iterations = np.empty(len(targets), dtype=np.int64)
-    announce_compilation(resolve_serial, "redundancy resolution")
     lengths = engine.robot.lengths
-    resolve_serial(settings._replace(params=params), lengths, engine.start_lengths, targets,
-                   np.ascontiguousarray(secondary.reference(lengths)),
-                   secondary.iterations, todo, x, first_hit, pose_first_hit, measures,
-                   accepted, iterations)
+    with compiling(resolve_serial, "redundancy resolution"):
+        resolve_serial(settings._replace(params=params), lengths, engine.start_lengths,
+                       targets, np.ascontiguousarray(secondary.reference(lengths)),
+                       secondary.iterations, todo, x, first_hit, pose_first_hit, measures,
+                       accepted, iterations)
     return accepted, iterations
 
 
