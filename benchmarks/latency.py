@@ -16,9 +16,14 @@ paired batch throughput: ``solve_batch`` of 200 study targets (n = 5, lm) on 2 t
 (``--batch-threads``; ``--only-batch`` skips the single calls),
 microseconds per solve, each side's median and the median of the paired ratios.
 ``--load`` starts one CPU-bound process per core beside the benchmark for its whole
-run (a busy machine).
+run (a busy machine). Calls run back to back, or with ``--rate HZ`` as a control loop
+makes them: each call starts on its tick and the process sleeps in between (on a loaded
+machine, back-to-back calls share their core with a CPU-bound process in the scheduler's
+slices of milliseconds, so a call of tens of microseconds is cut by a switch once every
+few hundred calls, whatever the code).
 
-    python benchmarks/latency.py --baseline /tmp/before-firstuse [--load] [--blocks 20]
+    python benchmarks/latency.py --baseline /tmp/before-firstuse [--load] [--rate 1000]
+        [--blocks 20]
 """
 
 from __future__ import annotations
@@ -105,7 +110,14 @@ def worker() -> None:  # pragma: no cover - runs in a subprocess
             continue
         times = []
         clock = time.perf_counter_ns
+        period = request["period_ns"]
+        tick_at = clock()
         for _ in range(request["calls"]):
+            if period:  # a control loop: each call starts on its tick
+                tick_at += period
+                wait = tick_at - clock()
+                if wait > 0:
+                    time.sleep(wait / 1e9)
             t0 = clock()
             call(case)
             times.append(clock() - t0)
@@ -125,6 +137,9 @@ def main() -> None:
     parser.add_argument("--load", action="store_true",
                         help="one CPU-bound process per core beside the benchmark")
     parser.add_argument("--blocks", type=int, default=20, help="blocks per case and side")
+    parser.add_argument("--rate", type=float, default=0.0,
+                        help="calls per second, as a control loop makes them (each call "
+                             "starts on its tick, sleeping between); 0: back to back")
     parser.add_argument("--batch-threads", type=int, default=2)
     parser.add_argument("--only-batch", action="store_true", help="skip the single calls")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
@@ -145,6 +160,9 @@ def main() -> None:
     if args.load:
         load = [subprocess.Popen([sys.executable, __file__, "--burn"])
                 for _ in range(os.cpu_count() or 1)]
+    period_ns = int(1e9 / args.rate) if args.rate > 0 else 0
+    # paced: fewer calls per block, so a block takes about a second
+    calls = {c: min(k, max(50, int(args.rate))) if period_ns else k for c, k in CALLS.items()}
     try:
         samples: dict[str, dict[str, list[int]]] = {s: {c: [] for c in CASES} for s in sides}
         ratios: list[float] = []
@@ -153,8 +171,8 @@ def main() -> None:
             order = list(sides) if b % 2 == 0 else list(reversed(sides))
             for case in () if args.only_batch else CASES:
                 for side in order:
-                    samples[side][case] += workers[side].ask({"case": case,
-                                                              "calls": CALLS[case]})
+                    samples[side][case] += workers[side].ask(
+                        {"case": case, "calls": calls[case], "period_ns": period_ns})
             got = {side: workers[side].ask({"case": "batch", "threads": args.batch_threads})
                    for side in order}
             for side in sides:
@@ -166,7 +184,8 @@ def main() -> None:
             p.wait()
         for w in workers.values():
             w.close()
-    print(f"single calls, default threads{', loaded machine' if args.load else ''} [us]")
+    pace = f", {args.rate:g} calls/s" if period_ns else ", back to back"
+    print(f"single calls, default threads{', loaded machine' if args.load else ''}{pace} [us]")
     print(f"{'case':10} {'side':9} {'p50':>9} {'p99':>9} {'p99/p50':>8}")
     for case in () if args.only_batch else CASES:
         for side in sides:
