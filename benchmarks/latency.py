@@ -12,7 +12,8 @@ core). Cases, one call timed at a time with ``time.perf_counter_ns``:
 - ``step``: ``Solver.step`` along a smooth path (warm starts);
 
 printed: p50 and p99 of each side [us] and p99 / p50 (the target: at most 3). Then the
-paired batch throughput: ``solve_batch`` of 200 study targets (n = 5, lm) on 2 threads
+paired batch throughput: ``solve_batch`` of 200 study targets (``--batch-targets``;
+n = 5, lm) on 2 threads
 (``--batch-threads``; ``--only-batch`` skips the single calls),
 microseconds per solve, each side's median and the median of the paired ratios.
 ``--load`` starts one CPU-bound process per core beside the benchmark for its whole
@@ -47,10 +48,11 @@ CALLS = {"fk": 2000, "jacobian": 2000, "solve": 300, "step": 1000}
 class Worker:
     """A process of one side: runs a block on request (JSON lines in and out)."""
 
-    def __init__(self, src: Path) -> None:
+    def __init__(self, src: Path, batch_targets: int) -> None:
         self.proc = subprocess.Popen(
             [sys.executable, __file__, "--worker"], stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(src)})
+            stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(src),
+                                                    "CCIK_BENCH_BATCH": str(batch_targets)})
 
     def ask(self, request: dict[str, Any]) -> Any:
         assert self.proc.stdin is not None
@@ -80,7 +82,7 @@ def worker() -> None:  # pragma: no cover - runs in a subprocess
     path = robot.fk(kappa * (0.5 + 0.5 * s), phi + 0.3 * s)
     target = path[500]
     solver = ccik.Solver(robot)
-    batch_robot, batch_targets = study_targets(n, 200, 0)
+    batch_robot, batch_targets = study_targets(n, int(os.environ["CCIK_BENCH_BATCH"]), 0)
     tick = [0]
 
     def call(case: str) -> None:
@@ -103,6 +105,10 @@ def worker() -> None:  # pragma: no cover - runs in a subprocess
         request = json.loads(line)
         case = request["case"]
         if case == "batch":
+            # untimed first: the other side's numba OpenMP threads spin for a while after
+            # its batch and would slow this one's first batch (a bias against the second)
+            for _ in range(3):
+                ccik.solve_batch(batch_robot, batch_targets, "lm", threads=request["threads"])
             start = time.perf_counter()
             ccik.solve_batch(batch_robot, batch_targets, "lm", threads=request["threads"])
             print(json.dumps(1e6 * (time.perf_counter() - start) / len(batch_targets)),
@@ -141,6 +147,7 @@ def main() -> None:
                         help="calls per second, as a control loop makes them (each call "
                              "starts on its tick, sleeping between); 0: back to back")
     parser.add_argument("--batch-threads", type=int, default=2)
+    parser.add_argument("--batch-targets", type=int, default=200)
     parser.add_argument("--only-batch", action="store_true", help="skip the single calls")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--burn", action="store_true", help=argparse.SUPPRESS)
@@ -152,7 +159,7 @@ def main() -> None:
         burn()
         return
     sides = {"baseline": args.baseline.resolve() / "src", "new": HERE / "src"}
-    workers = {side: Worker(src) for side, src in sides.items()}
+    workers = {side: Worker(src, args.batch_targets) for side, src in sides.items()}
     for w in workers.values():
         assert w.proc.stdout is not None
         json.loads(w.proc.stdout.readline())  # ready: compiled and warm
@@ -193,7 +200,8 @@ def main() -> None:
             p50, p99 = np.percentile(t, 50), np.percentile(t, 99)
             print(f"{case:10} {side:9} {p50:9.1f} {p99:9.1f} {p99 / p50:8.2f}")
     print()
-    print(f"solve_batch, 200 targets n = 5 lm, threads={args.batch_threads} [us per solve]: "
+    print(f"solve_batch, {args.batch_targets} targets n = 5 lm, threads={args.batch_threads} "
+          "[us per solve]: "
           f"baseline {statistics.median(batch['baseline']):.1f}, "
           f"new {statistics.median(batch['new']):.1f}, paired new/baseline median "
           f"{statistics.median(ratios):.3f} (IQR {np.percentile(ratios, 25):.3f}-"

@@ -33,6 +33,9 @@ from ccik._jit import compiling
 
 CHUNKS_PER_THREAD = 16
 """Round-robin chunks per thread of a batch whose items cost different amounts."""
+MIN_CHUNK = 16
+"""Fewest items per round-robin chunk (each chunk is one call from Python, a few
+microseconds): a small batch has fewer chunks, at least one per thread."""
 
 _pool: ThreadPoolExecutor | None = None
 _lock = threading.Lock()
@@ -97,7 +100,8 @@ def run_batch(kernel: Callable[..., Any], args: tuple[Any, ...], n_items: int,
     Below ``serial_below`` items, or with one thread, one call on the calling thread.
     Otherwise on at most ``threads`` threads (None: :func:`max_threads`; more is capped
     there): contiguous chunks of about equal size, or with ``round_robin`` items dealt
-    to :data:`CHUNKS_PER_THREAD` chunks per thread (chunk k takes items k, k + c, ...),
+    to :data:`CHUNKS_PER_THREAD` chunks per thread of at least :data:`MIN_CHUNK` items
+(chunk k takes items k, k + c, ...),
     which the threads take from a shared counter.
     """
     overloads = getattr(kernel, "overloads", None)
@@ -111,7 +115,7 @@ def run_batch(kernel: Callable[..., Any], args: tuple[Any, ...], n_items: int,
         kernel(*args, 0, n_items, 1)
         return
     if round_robin:
-        n_chunks = min(n_items, use * CHUNKS_PER_THREAD)
+        n_chunks = min(n_items, use * CHUNKS_PER_THREAD, max(use, n_items // MIN_CHUNK))
         chunks = [(k, n_items, n_chunks) for k in range(n_chunks)]
     else:
         n_chunks = min(n_items, use)
