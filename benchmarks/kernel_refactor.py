@@ -33,33 +33,14 @@ from typing import Any
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.side_by_side import Worker
+
 HERE = Path(__file__).resolve().parents[1] / "src"
 METHODS = ("jacobian", "dls", "vvl", "lm")
 SIZES = range(2, 8)
 TARGETS = 200
 MIN_SECONDS = 0.03  # a sample repeats its batch until it takes at least this long
-
-
-class Worker:
-    """A process of one side: measures a case on request (JSON lines in and out)."""
-
-    def __init__(self, src: Path, env: dict[str, str] | None = None) -> None:
-        self.proc = subprocess.Popen(
-            [sys.executable, __file__, "--worker"], stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, text=True,
-            env={**(env or os.environ), "PYTHONPATH": str(src)})
-
-    def ask(self, request: dict[str, Any]) -> Any:
-        assert self.proc.stdin is not None
-        assert self.proc.stdout is not None
-        self.proc.stdin.write(json.dumps(request) + "\n")
-        self.proc.stdin.flush()
-        return json.loads(self.proc.stdout.readline())
-
-    def close(self) -> None:
-        assert self.proc.stdin is not None
-        self.proc.stdin.close()
-        self.proc.wait()
 
 
 def _case(key: tuple[Any, ...]) -> Any:
@@ -134,7 +115,7 @@ def paired(before: Path, after: Path, repeats: int, only: str) -> None:
     keys: list[tuple[Any, ...]] = [("batch", m, n) for m in METHODS for n in SIZES]
     keys += [("limits", n) for n in SIZES] + [("step",)]
     keys = [k for k in keys if only in " ".join(map(str, k))]
-    a, b = Worker(before / "src"), Worker(after)
+    a, b = Worker(__file__, before / "src"), Worker(__file__, after)
     print(f"| case | before [us] | after [us] | after / before: median [IQR] "
           f"({repeats} pairs) |")
     print("| --- | --- | --- | --- |")

@@ -36,35 +36,15 @@ import statistics
 import subprocess
 import sys
 from pathlib import Path
-from typing import Any
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.side_by_side import Worker
 
 HERE = Path(__file__).resolve().parents[1]
 CASES = ("fk", "jacobian", "solve", "step")
 CALLS = {"fk": 2000, "jacobian": 2000, "solve": 300, "step": 1000}
-
-
-class Worker:
-    """A process of one side: runs a block on request (JSON lines in and out)."""
-
-    def __init__(self, src: Path, batch_targets: int) -> None:
-        self.proc = subprocess.Popen(
-            [sys.executable, __file__, "--worker"], stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(src),
-                                                    "CCIK_BENCH_BATCH": str(batch_targets)})
-
-    def ask(self, request: dict[str, Any]) -> Any:
-        assert self.proc.stdin is not None
-        assert self.proc.stdout is not None
-        self.proc.stdin.write(json.dumps(request) + "\n")
-        self.proc.stdin.flush()
-        return json.loads(self.proc.stdout.readline())
-
-    def close(self) -> None:
-        assert self.proc.stdin is not None
-        self.proc.stdin.close()
-        self.proc.wait()
 
 
 def worker() -> None:  # pragma: no cover - runs in a subprocess
@@ -152,6 +132,12 @@ def main() -> None:
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--burn", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    for flag, value in (("--blocks", args.blocks), ("--batch-threads", args.batch_threads),
+                        ("--batch-targets", args.batch_targets)):
+        if value < 1:
+            parser.error(f"{flag} must be at least 1; got {value}")
+    if not 0 <= args.rate <= 1e6:
+        parser.error(f"--rate must be in [0, 1e6] calls per second; got {args.rate}")
     if args.worker:
         worker()
         return
@@ -159,7 +145,8 @@ def main() -> None:
         burn()
         return
     sides = {"baseline": args.baseline.resolve() / "src", "new": HERE / "src"}
-    workers = {side: Worker(src, args.batch_targets) for side, src in sides.items()}
+    env = {**os.environ, "CCIK_BENCH_BATCH": str(args.batch_targets)}
+    workers = {side: Worker(__file__, src, env) for side, src in sides.items()}
     for w in workers.values():
         assert w.proc.stdout is not None
         json.loads(w.proc.stdout.readline())  # ready: compiled and warm
