@@ -53,7 +53,7 @@ def test_null_space_component_is_the_finite_difference_tasks(task: int, n: int,
                                                              rank: int) -> None:
     robot = ccik.Robot(np.linspace(0.2, 0.3, n))
     engine = ccik.Solver(robot)._engine
-    rs = resolve_scratch(engine.settings, n)
+    rs = resolve_scratch(engine.settings, n, engine.workspace)
     rng = np.random.default_rng(n + 10 * task)
     for _ in range(3):
         x = np.concatenate([rng.uniform(0.5, 4.0, n), rng.uniform(-np.pi, np.pi, n),

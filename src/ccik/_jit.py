@@ -16,27 +16,41 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
+import numba
+
 _announced: set[str] = set()
 
 
-def is_cached(dispatcher: Any) -> bool:
-    """Whether ``dispatcher`` is compiled in this process or has a valid disk cache."""
-    if dispatcher.overloads:
+def signature(args: tuple[Any, ...]) -> tuple[Any, ...]:
+    """numba's argument types of a call with ``args`` (the key of its compiled overload)."""
+    return tuple(numba.typeof(a) for a in args)
+
+
+def is_cached(dispatcher: Any, args: tuple[Any, ...] | None = None) -> bool:
+    """Whether ``dispatcher`` (called with ``args``; None: with any arguments) is compiled
+    in this process or has a valid disk cache."""
+    sig = None if args is None else signature(args)
+    if sig in dispatcher.overloads if sig is not None else dispatcher.overloads:
         return True
     try:
-        # numba's index of cached overloads; empty when missing or stale.
-        return bool(dispatcher._cache._cache_file._load_index())
+        # numba's index of cached overloads, keyed by (signature, ...); empty when missing
+        # or stale.
+        index = dispatcher._cache._cache_file._load_index()
     except Exception:  # pragma: no cover - depends on numba internals
         return False
+    return any(key[0] == sig for key in index) if sig is not None else bool(index)
 
 
 @contextlib.contextmanager
-def compiling(dispatcher: Any, what: str) -> Iterator[None]:
-    """Around the first call of ``dispatcher`` in this process: when it is not cached
-    on disk, say on stderr that ``what`` is being compiled, and then how long it took."""
+def compiling(dispatcher: Any, what: str,
+              args: tuple[Any, ...] | None = None) -> Iterator[None]:
+    """Around the first call of ``dispatcher`` (with ``args``: of its overload for those
+    arguments) in this process: when it is not cached on disk, say on stderr that
+    ``what`` is being compiled, and then how long it took. Each ``what`` of a
+    dispatcher is announced once per process (say what differs between its overloads)."""
     name = getattr(dispatcher, "__qualname__", repr(dispatcher))
-    key = f"{getattr(dispatcher, '__module__', '')}.{name}"
-    if key in _announced or is_cached(dispatcher):
+    key = f"{getattr(dispatcher, '__module__', '')}.{name}: {what}"
+    if key in _announced or is_cached(dispatcher, args):
         _announced.add(key)
         yield
         return

@@ -27,6 +27,8 @@ from ccik._jit import compiling
 from ccik._kernels.drivers import solve_flat as _flat
 from ccik._kernels.solve import convergence as _bounds
 from ccik._kernels.solve import params as _layout
+from ccik._kernels.solve.variants import Variant, describe
+from ccik._kernels.solve.variants import variant as needed_variant
 from ccik._kernels.solve.workspace import workspace_size
 from ccik._threads import SOLVES_SERIAL_BELOW, run_batch
 from ccik._validation import (
@@ -79,6 +81,8 @@ _STATUS = {int(s): s for s in Status}
 CONVERGED = int(Status.CONVERGED)
 """The status code of a success, as a plain int (cheaper to compare than the enum)."""
 _IDENTITY = np.eye(4)
+_COMPILED: set[Variant] = set()
+"""The solver's variants called in this process (compiled or loaded from the cache)."""
 _POINT_SHAPES = {"pose": ("", ""), "pointing": ("", ""), "position": (" or (3,)", " or (N, 3)")}
 
 
@@ -121,9 +125,13 @@ class Engine:
 
     ``method`` is a registered :class:`~ccik.solvers.methods.Method`; ``options`` are
     taken as given (their task set). Raises if the method cannot solve the robot.
+    ``variant`` forces a compiled variant of the solver other than the one the settings
+    need (:mod:`ccik._kernels.solve.variants`; tests and benchmarks: the general
+    ``(True, True)`` solves everything).
     """
 
-    def __init__(self, robot: Robot, method: Method, options: SolveOptions) -> None:
+    def __init__(self, robot: Robot, method: Method, options: SolveOptions,
+                 variant: Variant | None = None) -> None:
         self.robot = robot
         self.method = method
         self.options = options
@@ -146,8 +154,17 @@ class Engine:
         T = thresholds.shape[0]
         K = matrix.shape[0]
         at = _flat.layout(n, T, K)
-        f = np.zeros(at.workspace + workspace_size(
-            method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]), K))
+        self.workspace = workspace_size(method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]),
+                                        K)
+        """The length of one solve's workspace (the buffer's last part)."""
+        needed = needed_variant(self.settings)
+        if variant is not None and any(need and not given
+                                       for need, given in zip(needed, variant, strict=True)):
+            raise ValueError(f"variant {variant} leaves out what these settings need "
+                             f"({needed})")
+        self.variant = needed if variant is None else variant
+        """The compiled variant this engine runs (:mod:`ccik._kernels.solve.variants`)."""
+        f = np.zeros(at.workspace + self.workspace)
         for start, part in ((0, params), (at.thresholds, thresholds), (at.segments, seg),
                             (at.matrix, matrix), (at.bounds, bounds), (at.gram, gram),
                             (at.lengths, robot.lengths), (at.straight, self.start_lengths)):
@@ -239,20 +256,30 @@ class Engine:
         status code. A target that is not a rigid transform raises, saying why."""
         ibuf = self._ibuf
         ibuf[_I_START] = mode
-        if self._compiled or _solve_flat.overloads:  # compiled (ccik.solve: a new engine)
-            _solve_flat(self._fbuf, ibuf)
+        limited, paper = self.variant
+        if self._compiled:
+            _solve_flat(self._fbuf, ibuf, limited, paper)
         else:
-            with compiling(_solve_flat, "the IK solver"):
-                _solve_flat(self._fbuf, ibuf)
-            self._compiled = True
+            self._compile(self._fbuf, ibuf)
         code: int = ibuf.item(_I_STATUS)
         if code == _NOT_RIGID:  # raises, saying what is wrong, or projects a near-rotation
             self._target[...] = self.one_target(self._target.copy())
-            _solve_flat(self._fbuf, ibuf)
+            _solve_flat(self._fbuf, ibuf, limited, paper)
             code = ibuf.item(_I_STATUS)
             if code == _NOT_RIGID:  # pragma: no cover - the checks above refuse it
                 raise ShapeError("target must be a finite rigid transform")
         return code
+
+    def _compile(self, fbuf: np.ndarray, ibuf: np.ndarray) -> None:
+        """The first call of this engine's variant: announced when it compiles."""
+        args = (fbuf, ibuf, *self.variant)
+        if self.variant in _COMPILED:  # by another engine of this process
+            _solve_flat(*args)
+        else:
+            with compiling(_solve_flat, f"the IK solver: {describe(self.variant)}", args):
+                _solve_flat(*args)
+            _COMPILED.add(self.variant)
+        self._compiled = True
 
     def solve_from(self, kappa: np.ndarray, phi: np.ndarray) -> IKResult:
         """The target in the buffer solved from ``kappa``, ``phi`` (n,), unchecked."""
@@ -412,16 +439,17 @@ class Engine:
         ibuf[_flat.I_BATCH_F] = bf.ctypes.data
         ibuf[_flat.I_BATCH_I] = bi.ctypes.data
         fbuf = self._fbuf
+        limited, paper = self.variant
 
         def chunk(start: int, stop: int, step: int) -> None:
             mine = ibuf.copy()
             mine[_flat.I_FROM], mine[_flat.I_TO], mine[_flat.I_STEP] = start, stop, step
-            _solve_flat(fbuf, mine)
+            _solve_flat(fbuf, mine, limited, paper)
 
         if not self._compiled:
-            with compiling(_solve_flat, "the IK solver"):
-                chunk(0, 0, 1)
-            self._compiled = True
+            empty = ibuf.copy()
+            empty[_flat.I_FROM], empty[_flat.I_TO], empty[_flat.I_STEP] = 0, 0, 1
+            self._compile(fbuf, empty)
         if N:
             run_batch(chunk, (), N, threads, "the IK solver", SOLVES_SERIAL_BELOW,
                       round_robin=True)

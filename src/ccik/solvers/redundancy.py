@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike
 from ccik._jit import compiling
 from ccik._kernels.drivers.resolve_batch import resolve_serial
 from ccik._kernels.solve.params import PARAM_BEST
+from ccik._kernels.solve.variants import describe
 from ccik._validation import as_float_array, check_finite, int_option, segment_array
 from ccik.errors import InputTypeError, ShapeError
 from ccik.robot import Robot
@@ -119,11 +120,13 @@ def _run(engine: Engine, secondary: Secondary, targets: np.ndarray, todo: np.nda
     accepted = np.empty(len(targets), dtype=np.int64)
     iterations = np.empty(len(targets), dtype=np.int64)
     lengths = engine.robot.lengths
-    with compiling(resolve_serial, "redundancy resolution"):
-        resolve_serial(settings._replace(params=params), lengths, engine.start_lengths,
-                       targets, np.ascontiguousarray(secondary.reference(lengths)),
-                       secondary.iterations, todo, x, first_hit, pose_first_hit, measures,
-                       accepted, iterations)
+    args = (settings._replace(params=params), lengths, engine.start_lengths, targets,
+            np.ascontiguousarray(secondary.reference(lengths)), secondary.iterations, todo, x,
+            first_hit, pose_first_hit, measures, accepted, iterations, engine.workspace,
+            *engine.variant)
+    with compiling(resolve_serial, f"redundancy resolution: {describe(engine.variant)}",
+                   args):
+        resolve_serial(*args)
     return accepted, iterations
 
 

@@ -12,7 +12,7 @@ batch float address, batch int address, history rows, first_hit (T), pose_first_
 (T, 4), segments (n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), lengths (n), target
 (4, 4), start (3n), x (3n), measures (5), rigid tolerance, deviation (4), the farthest
 target coordinate, the straight start's lengths (n), the solve's workspace]``
-(:func:`ccik._kernels.solve.workspace.workspace_size`); the measures are ``[e_V, length
+(:func:`ccik._kernels.solve.workspace.workspace_size` long); the measures are ``[e_V, length
 error, position error, rotation error, largest |kappa_i l_i|]``. The start mode says
 where the solve starts: :data:`START_GIVEN` the start in the buffer,
 :data:`START_STRAIGHT` straight (zero curvatures and planes, the straight start's
@@ -46,8 +46,7 @@ from ccik._kernels.pointers import address, int_view, view
 from ccik._kernels.solve.convergence import N_BOUNDS
 from ccik._kernels.solve.limits import N_ACT, N_SEG
 from ccik._kernels.solve.loop import solve_one
-from ccik._kernels.solve.params import N_PARAMS, PARAM_FREE_LENGTHS, Settings
-from ccik._kernels.solve.workspace import workspace_size
+from ccik._kernels.solve.params import N_PARAMS, Settings
 
 I_METHOD = 0
 I_N = 1
@@ -122,17 +121,18 @@ def batch_offsets(N, n, T, H):
 
 
 @njit(cache=True, nogil=True)
-def solve_flat(fbuf, ibuf):
+def solve_flat(fbuf, ibuf, limited, paper):
     """Solve the target in ``fbuf`` (layout in the module doc), or the batch's targets
     of ``ibuf``'s range; writes the answer, its measures, status, iterations and first
-    hits into the buffers."""
+    hits into the buffers. ``limited`` and ``paper`` (None or True) choose the compiled
+    variant (:mod:`ccik._kernels.solve.variants`)."""
     n = ibuf[I_N]
     T = ibuf[I_T]
     K = ibuf[I_K]
     th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, sl, ws = flat_offsets(n, T, K)
     f = address(fbuf)  # views without references (pointers): ~20 ns saved per part
     if ibuf[I_BATCH] > 0:
-        _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln)
+        _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln, ws, limited, paper)
         return
     target = view(f, tg, (4, 4))
     deviation = view(f, ck + 1, (1, 4))
@@ -163,7 +163,8 @@ def solve_flat(fbuf, ibuf):
     history = view(f, 0, (0, 3 * n + 1))
     status, it, err, lerr, pos, rot = solve_one(
         settings, view(f, ln, (n,)), target, x0, x, int_view(i, I_HITS, (T,)),
-        int_view(i, I_HITS + T, (T,)), history, view(f, ws, (fbuf.shape[0] - ws,)))
+        int_view(i, I_HITS + T, (T,)), history, view(f, ws, (fbuf.shape[0] - ws,)), limited,
+        paper)
     ibuf[I_STATUS] = status
     ibuf[I_ITERATIONS] = it
     fbuf[ms] = err
@@ -177,9 +178,10 @@ def solve_flat(fbuf, ibuf):
 
 
 @njit(cache=True, inline="always")
-def _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln):
-    """The batch's targets ``range(I_FROM, I_TO, I_STEP)`` (module doc). Inlined: a
-    dispatcher of its own would be optimised again with all of ``solve_one`` linked in."""
+def _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln, ws, limited, paper):
+    """The batch's targets ``range(I_FROM, I_TO, I_STEP)`` (module doc), with a workspace
+    as long as the single target's (``fbuf[ws:]``). Inlined: a dispatcher of its own
+    would be optimised again with all of ``solve_one`` linked in."""
     settings = Settings(ibuf[I_METHOD], view(f, 0, (th,)), view(f, th, (T, N_BOUNDS)),
                         view(f, sg, (n, N_SEG)), view(f, mx, (K, 3 * n)),
                         view(f, bd, (K, N_ACT)), view(f, gr, (K, K)))
@@ -189,7 +191,7 @@ def _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln):
     (tg, s0, xo, me, hi, _), (fh, ph, stt, its, _) = batch_offsets(N, n, T, H)
     b = np.uint64(ibuf[I_BATCH_F])
     bi = np.uint64(ibuf[I_BATCH_I])
-    size = workspace_size(ibuf[I_METHOD], n, fbuf[PARAM_FREE_LENGTHS] != 0.0, K)
+    size = fbuf.shape[0] - ws
     scratch = np.empty(size)
     lengths = view(f, ln, (n,))
     status = int_view(bi, stt, (N,))
@@ -200,7 +202,8 @@ def _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln):
         code, it, err, lerr, pos, rot = solve_one(
             settings, lengths, view(b, tg + 16 * t, (4, 4)), view(b, s0 + 3 * n * t, (3 * n,)),
             view(b, xo + 3 * n * t, (3 * n,)), int_view(bi, fh + T * t, (T,)),
-            int_view(bi, ph + T * t, (T,)), history, view(address(scratch), 0, (size,)))
+            int_view(bi, ph + T * t, (T,)), history, view(address(scratch), 0, (size,)),
+            limited, paper)
         status[t] = code
         iterations[t] = it
         measures[t, 0] = err

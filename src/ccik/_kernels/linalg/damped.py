@@ -60,11 +60,11 @@ def damped_step(A, m, V, damping, H, R, tau, D, R2, tau2, b, y, dy):
             dy[j] = acc
         return True
     qr_of_transpose(A, m, H, R, tau)
-    qr_of_damped_transpose(R, 6, damping, D, R2, tau2)
+    qr_of_damped_transpose(R, R.shape[0], damping, D, R2, tau2)
     for i in range(6):
         b[i] = V[i]
         b[6 + i] = 0.0
-    apply_qt_damped(D, tau2, 6, b)
+    apply_qt_damped(D, tau2, R.shape[0], b)
     solve_upper(R2, b, y)
     apply_q(H, tau, m, y, dy)
     return False

@@ -101,7 +101,8 @@ lengths back) and whether a coiled answer counts as a success (the paper's)."""
 
 
 @njit(cache=True)
-def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, scratch):
+def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, scratch,
+              limited, paper):
     """Solve one target; returns ``(status, iterations, e_V, length error, position
     error, rotation error)`` of the returned configuration.
 
@@ -113,6 +114,9 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     ``[x, e_V]`` per iteration (NaN after the last), or shape (0, *) for none.
     ``scratch`` holds the solve's workspace (:func:`ccik._kernels.solve.workspace.carve_workspace`;
     at least :func:`~ccik._kernels.solve.workspace.workspace_size` long).
+    ``limited`` and ``paper`` (None or True) choose what is compiled
+    (:mod:`ccik._kernels.solve.variants`): None leaves out the limits (resp. the paper's
+    steps and VVL's virtual lengths), which the settings must then not ask for.
     """
     method, params, thresholds = settings.method, settings.params, settings.thresholds
     limits = LimitArrays(settings.segments, settings.matrix, settings.bounds, settings.gram)
@@ -122,9 +126,11 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     st = ws.state
     enter_units(L, target, x0, run.u, st, ws.pose)
     reset_records(first_hit, pose_first_hit, history, st)
-    on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
+    on_bound = False
+    if limited is not None:
+        on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
     status = STATUS_MAX_ITERATIONS
-    it = 0
+    it = np.int64(0)  # not a literal 0: the callees compile once, for int64
     while True:
         err, pos, rot, res = measure(st.x, run, ws.frames, ws.pose)
         lerr = length_error(st, seg, run.free) * run.u
@@ -133,19 +139,24 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         done = record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
         if run.keep_best:
             track_closest(run, thresholds, (err, pos, rot, lerr), res, st)
-        if done and run.virtual and not meets_on_robot(run, thresholds, lerr, st, ws):
+        if done and paper is not None and run.virtual and not meets_on_robot(
+                run, thresholds, lerr, st, ws):
             done = False  # the virtual robot is there, the robot at its lengths not yet
         if done or it >= run.max_iter:
             break
         if returns_to_earlier(st.polish, params, run.polish_from, it, res, st):
             # x is an earlier iterate: its actuator displacements afresh
-            on_bound = run.limited and enforce_limits_afresh(st.x, st.x, st.L, limits, ws.lim)
+            if limited is not None:
+                on_bound = run.limited and enforce_limits_afresh(st.x, st.x, st.L, limits,
+                                                                 ws.lim)
             it += 1
             continue
         polishing = st.polish[POLISH_ACTIVE] != 0.0
         if not polishing and restarts_on_stall(method, params) and stalled(st.stall, res, params):
             restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
-            on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
+            if limited is not None:
+                on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits,
+                                                                        ws.lim)
             it += 1
             continue
         jacobian_at(st.x, run, ws.frames, ws.jac, seg)
@@ -153,20 +164,20 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             newton_step(st.polish, st.x, run.task, ws.pose, ws.frames, ws.jac, ws.polish, st.dy)
         else:
             rule = step_rule(method, params, res, polishing, st.polish)
-            if run.limited:
-                step_within_limits(rule, on_bound, ws, limits)
+            if limited is not None and run.limited:
+                step_within_limits(rule, on_bound, ws, limits, paper)
             else:
-                take_step(rule, ws.jac.J, ws.pose.V, st.d, ws.step, st.dy, st.dl)
+                take_step(rule, ws.jac.J, ws.pose.V, st.d, ws.step, st.dy, st.dl, paper)
         if not advance(method, params, st.x, st.x_new, st.dy, st.dl, st.L):
             status = STATUS_NON_FINITE
             break
-        if run.limited:
+        if limited is not None and run.limited:
             on_bound = enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
         for j in range(st.x.shape[0]):
             st.x[j] = st.x_new[j]
         it += 1
     outcome, err, pos, rot, lerr = finish(run, thresholds, (err, pos, rot, lerr), res, ws,
-                                          limits)
+                                          limits, limited, paper)
     leave_units(st.x, run.u, x)
     if outcome != STATUS_MAX_ITERATIONS:
         status = outcome
@@ -224,7 +235,7 @@ def jacobian_at(x, run, frames, jac, seg):
 
 
 @njit(cache=True, inline="always")
-def step_within_limits(rule, on_bound, ws, limits):
+def step_within_limits(rule, on_bound, ws, limits, paper):
     """The step ``dy`` (and ``dl``) of ``rule`` (:func:`ccik._kernels.solve.steps.take_step`),
     again without the variables and actuator displacements a limit blocks (active sets,
     :mod:`ccik._kernels.solve.limits`) until none is newly blocked."""
@@ -235,7 +246,7 @@ def step_within_limits(rule, on_bound, ws, limits):
         descent_direction(J, V, m, st.dy)
         hold_actuators(J, st.x, st.dy, limits, lim, cache)
     while True:  # once, or again without variables blocked by a limit
-        take_step(rule, J, V, st.d, ws.step, st.dy, st.dl)
+        take_step(rule, J, V, st.d, ws.step, st.dy, st.dl, paper)
         blocked = freeze_blocked(J, st.x, st.dy, n, m, limits.segments)
         if on_bound and hold_actuators(J, st.x, st.dy, limits, lim, cache):
             blocked = True
@@ -344,13 +355,13 @@ def track_closest(run, thresholds, measures, res, state):
 
 
 @njit(cache=True)
-def finish(run, thresholds, measures, res, ws, limits):
+def finish(run, thresholds, measures, res, ws, limits, limited, paper):
     """Choose the returned configuration in ``ws.state.x`` (the last iterate, else the
     closest one; the robot's own lengths after virtual ones; canonical form); returns
     ``(outcome, its measures)``, ``outcome`` a ``STATUS_*``: converged, coiled (converged,
     but a segment without a bending limit is bent past a turn, when that is not a
     success) or max-iterations (not converged). ``state.x_new`` is scratch; the frames
-    and the pose are overwritten."""
+    and the pose are overwritten; ``limited``, ``paper`` as in :func:`solve_one`."""
     state, frames, pose = ws.state, ws.frames, ws.pose
     xn, x_best, x_raw, best = state.x, state.x_best, state.x_new, state.best
     n = xn.shape[0] // 3
@@ -361,10 +372,10 @@ def finish(run, thresholds, measures, res, ws, limits):
             xn[j] = x_best[j]
         err, pos, rot, lerr = best[1], best[2], best[3], best[4]
         success = succeeds(thresholds, run.main, err, pos, rot, lerr)
-    if run.virtual:  # the robot's configuration: its lengths, within its limits
-        for i in range(n):
+    if paper is not None and run.virtual:  # the robot's configuration: its lengths,
+        for i in range(n):                 # within its limits
             xn[2 * n + i] = state.L[i]
-        if run.limited:
+        if limited is not None and run.limited:
             enforce_limits_afresh(xn, xn, state.L, limits, ws.lim)
         err, pos, rot, _ = measure(xn, run, frames, pose)
         success = succeeds(thresholds, run.main, err, pos, rot, lerr)

@@ -46,9 +46,8 @@ from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
 from ccik._kernels.geometry.segment import N_CACHE
 from ccik._kernels.linalg.row_space import null_space_component
 from ccik._kernels.solve.loop import STATUS_CONVERGED, solve_one
-from ccik._kernels.solve.params import PARAM_FREE_LENGTHS, PARAM_TASK
+from ccik._kernels.solve.params import PARAM_TASK
 from ccik._kernels.solve.tasks import task_jacobian
-from ccik._kernels.solve.workspace import workspace_size
 
 MIN_GAIN = 1e-3
 """Stop when an accepted iteration reduces h by less than this fraction (on the study's
@@ -68,11 +67,11 @@ workspace of the re-solves."""
 
 
 @njit(cache=True)
-def resolve_scratch(settings, n):
-    """The :class:`Resolve` scratch of one target of ``n`` segments under ``settings``."""
+def resolve_scratch(settings, n, size):
+    """The :class:`Resolve` scratch of one target of ``n`` segments under ``settings``,
+    with a re-solve workspace of ``size``
+    (:func:`ccik._kernels.solve.workspace.workspace_size`)."""
     T = settings.thresholds.shape[0]
-    free = settings.params[PARAM_FREE_LENGTHS] != 0.0
-    size = workspace_size(settings.method, n, free, settings.matrix.shape[0])
     return Resolve(np.empty((n + 1, 3, 3)), np.empty((n + 1, 3)), np.empty((n, N_CACHE)),
                    np.empty((3, 3)), np.empty(3), np.empty((6, 2 * n)), np.empty((3, 6)),
                    np.empty(6), np.empty(2 * n), np.empty(2 * n), np.empty(3 * n),
@@ -138,12 +137,13 @@ def task_rows(x, n, task, rs):
 
 @njit(cache=True)
 def resolve_one(settings, L, start_lengths, target, reference, iterations, x, first_hit,
-                pose_first_hit, measures, rs):
+                pose_first_hit, measures, rs, limited, paper):
     """Reduce h from the converged answer ``x`` (3n,) of ``target`` (4, 4) (module doc).
 
     ``L`` (n,) the nominal lengths, ``start_lengths`` (n,) the lengths every re-solve
     starts from, ``reference`` (n, 2), ``iterations`` the bound on null-space steps,
-    ``rs`` the :func:`resolve_scratch`. On an accepted step ``x``, ``first_hit``,
+    ``rs`` the :func:`resolve_scratch`; ``limited``, ``paper`` the re-solves' variant
+    (:func:`ccik._kernels.solve.loop.solve_one`). On an accepted step ``x``, ``first_hit``,
     ``pose_first_hit`` (T,) and ``measures`` (4,) = [e_V, length, position, rotation
     errors] are overwritten with the re-solve's. Returns ``(accepted steps, iterations
     of the last accepted re-solve)``.
@@ -178,7 +178,8 @@ def resolve_one(settings, L, start_lengths, target, reference, iterations, x, fi
             for j in range(n):
                 x0[m + j] = start_lengths[j]
             status, it, err, lerr, pos, rot = solve_one(
-                settings, L, target, x0, xt, rs.hit, rs.phit, rs.history, rs.solve)
+                settings, L, target, x0, xt, rs.hit, rs.phit, rs.history, rs.solve, limited,
+                paper)
             if status == STATUS_CONVERGED:
                 h = objective(xt, n, reference)
                 if h < h_best:

@@ -128,23 +128,39 @@ def dls_apply(Ut, s, Vt, r, m, rhs, damping, out):
         out[j] = 0.0
     for k in range(r):
         sk = s[k]
-        coef = _dot_row(Ut, k, rhs, 6) * sk / (sk * sk + lam2)
+        coef = _dot_row(Ut, k, rhs, rhs.shape[0]) * sk / (sk * sk + lam2)
         for j in range(m):
             out[j] += coef * Vt[k, j]
 
 
-@njit(cache=True, inline="always")
-def take_step(rule, J, V, d, scratch, dy, dl):
+@njit(cache=True)
+def take_step(rule, J, V, d, scratch, dy, dl, paper):
     """The step of ``rule`` (:class:`StepRule`) for the Jacobian ``J`` and residual ``V``:
     ``dy`` (m,) and, for VVL, ``dl`` (n,) towards ``d = L - l`` (n,); ``scratch`` a
     :class:`ccik._kernels.solve.workspace.StepScratch`. :func:`wide_step` for m >= 6,
-    else :func:`augmented_pinv_step` (VVL) or :func:`tall_step`."""
-    if dy.shape[0] >= 6:
+    else :func:`augmented_pinv_step` (VVL) or :func:`tall_step`.
+
+    ``paper`` None compiles lm's steps only (damped: :func:`damped_wide_step` or
+    :func:`tall_step`), the same arithmetic as the general path for lm; True compiles
+    every method's (:mod:`ccik._kernels.solve.variants`)."""
+    if paper is None:
+        if dy.shape[0] >= 6:
+            damped_wide_step(rule, J, V, scratch.wide, dy)
+        else:
+            tall_step(rule, J, V, scratch.tall, dy)
+    elif dy.shape[0] >= 6:
         wide_step(rule, J, V, d, scratch.wide, scratch.reduced, dy, dl)
     elif rule.vvl:
         augmented_pinv_step(rule, J, V, d, scratch.aug, dy, dl)
     else:
         tall_step(rule, J, V, scratch.tall, dy)
+
+
+@njit(cache=True, inline="always")
+def damped_wide_step(rule, J, V, wide, dy):
+    """The damped step of ``rule`` for a wide Jacobian (:func:`damped_step`)."""
+    damped_step(J, dy.shape[0], V, rule.damping, wide.H, wide.R, wide.tau, wide.D, wide.Rh,
+                wide.w, wide.b, wide.z, dy)
 
 
 @njit(cache=True)
@@ -154,17 +170,17 @@ def wide_step(rule, J, V, d, wide, reduced, dy, dl):
 
     ``J`` (6, 2n or 3n) holds ``[A B]``; ``d`` (n,). ``wide`` is the scratch
     :class:`ccik._kernels.solve.workspace.Wide` ``(H (6, m), R, Rinv, Rh (6, 6), tau, w,
-    z (6,), C6 (6, 1), W6 (6, 6), D (6, 12), b (12,))``; ``reduced`` (VVL only) the
+    z (6,), c6 (6,), W6 (6, 6), D (6, 12), b (12,))``; ``reduced`` (VVL only) the
     scratch of :func:`reduced_vvl_step`. Writes ``dy`` (m,) and, for VVL, ``dl`` (n,).
     Returns True if the certified QR solution was used.
     """
-    H, R, Rinv, Rh, tau, w, z, C6, W6, D, b = wide
+    H, R, Rinv, Rh, tau, w, z, c6, W6, _, _ = wide
     m = dy.shape[0]
     n = d.shape[0]
     method_is_vvl = rule.vvl
     rcond = rule.rcond
     if rule.damped:
-        damped_step(J, m, V, rule.damping, H, R, tau, D, Rh, w, b, z, dy)
+        damped_wide_step(rule, J, V, wide, dy)
         return True
     qr_of_transpose(J, m, H, R, tau)
     inv_f = inverse_upper(R, Rinv)
@@ -213,9 +229,9 @@ def wide_step(rule, J, V, d, wide, reduced, dy, dl):
         return True
 
     if not method_is_vvl:
-        factor_rows(R, 6, W6, Rh, z)
-        transpose_pinv_apply(W6, Rh, z, 6, V, rcond * largest_singular_value(z, 6), C6[:, 0],
-                             w)
+        p = R.shape[0]  # 6, not a literal: one compiled specialisation per kernel
+        factor_rows(R, p, W6, Rh, z)
+        transpose_pinv_apply(W6, Rh, z, p, V, rcond * largest_singular_value(z, p), c6, w)
         apply_q(H, tau, m, w, dy)
         return False
     reduced_vvl_step(J, V, d, rcond, R, reduced, w, dl)
@@ -323,7 +339,7 @@ def reduced_vvl_step(J, V, d, rcond, R, reduced, u, dl):
         solve_upper_transpose(R2, y1, t)
         for i in range(6):
             Sh[k, i] = t[i]
-    factor_rows(Sh, 6, W6, G6, t)
+    factor_rows(Sh, Sh.shape[0], W6, G6, t)
     # sigma_max(G) lies between G's largest column norm and its Frobenius norm.
     low2 = 1.0
     fro2 = float(n)
@@ -344,7 +360,7 @@ def reduced_vvl_step(J, V, d, rcond, R, reduced, u, dl):
         if low2 * rcond * rcond < t[k] <= fro2 * rcond * rcond:
             smax = max(smax, sigma_max_g(S, C, n, xu, xl, y1, y2))
             break
-    transpose_pinv_apply(W6, G6, t, 6, wh, rcond * smax, c6, u)
+    transpose_pinv_apply(W6, G6, t, W6.shape[0], wh, rcond * smax, c6, u)
     # l = d + C^T (R2^T R2)^-1 (w0 - S u)
     for i in range(6):
         acc = w0[i]
@@ -394,11 +410,12 @@ def tall_step(rule, J, V, tall, dy):
     Q, W, norms, U, s, Vt = tall
     m = dy.shape[0]
     set_identity(Q, m)
-    r = thin_svd(J, 6, m, Q, W, norms, U, s, Vt)
+    p = J.shape[0]  # 6, not a literal: one compiled specialisation per kernel
+    r = thin_svd(J, p, m, Q, W, norms, U, s, Vt)
     if rule.damped:
         dls_apply(U, s, Vt, r, m, V, rule.damping, dy)
     else:
-        pinv_apply(U, s, Vt, r, 6, m, V, cutoff(s, r, rule.rcond), dy)
+        pinv_apply(U, s, Vt, r, p, m, V, cutoff(s, r, rule.rcond), dy)
 
 
 @njit(cache=True, inline="always")

@@ -6,9 +6,9 @@ per target (one allocation, not fifty) and :class:`ccik.Solver` keeps one. Shape
 depend on n and on whether the method varies the lengths (VVL); parts a method does not
 use are allocated at size 1.
 
-The shapes are written once, in :func:`_carve`: :func:`carve_workspace` runs it over a
-buffer's address and :func:`workspace_size` over address 0 (views never touched), taking
-only the length used, so the two cannot disagree.
+The shapes are written once, in :func:`_carve`: :func:`carve_workspace` runs it compiled
+over a buffer's address, and :func:`workspace_size` runs the same function body in Python
+with views that only count their length (nothing to compile), so the two cannot disagree.
 
 The views carry no reference count (:mod:`ccik._kernels.pointers`), so taking one out
 of these named tuples costs no reference update, and the loop's helpers take the tuples.
@@ -22,9 +22,9 @@ segment limits out once, and its per-iteration helpers that take tuples are
 freely.
 """
 
+import types
 from collections import namedtuple
 
-import numpy as np
 from numba import njit
 
 from ccik._kernels.geometry.segment import N_CACHE
@@ -94,13 +94,6 @@ def carve_workspace(method, n, free_lengths, n_actuators, buf):
     return _carve(method, n, free_lengths, n_actuators, address(buf))
 
 
-@njit(cache=True)
-def workspace_size(method, n, free_lengths, n_actuators):
-    """The length of the buffer :func:`carve_workspace` takes: :func:`_carve` at address 0
-    (its views are never touched)."""
-    return _carve(method, n, free_lengths, n_actuators, np.uint64(0))[1]
-
-
 @njit(cache=True, inline="always")
 def _carve(method, n, free_lengths, n_actuators, buf):
     """The workspace's one table of shapes: its views at address ``buf``, and the length."""
@@ -133,11 +126,11 @@ def _carve(method, n, free_lengths, n_actuators, buf):
     tau6, at = _vec(buf, at, 6)
     w6, at = _vec(buf, at, 6)
     z6, at = _vec(buf, at, 6)
-    C6, at = _mat(buf, at, 6, 1)
+    c6w, at = _vec(buf, at, 6)
     W6, at = _mat(buf, at, 6, 6)
     D6, at = _mat(buf, at, 6, 12)
     b12, at = _vec(buf, at, 12)
-    ws6 = Wide(H, R6, Rinv6, Rh6, tau6, w6, z6, C6, W6, D6, b12)
+    ws6 = Wide(H, R6, Rinv6, Rh6, tau6, w6, z6, c6w, W6, D6, b12)
     v0, at = _mat(buf, at, 6, 6 + nv)
     v1, at = _mat(buf, at, 6, 6 + nv)
     v2, at = _mat(buf, at, 6, 6)
@@ -209,3 +202,31 @@ def _carve(method, n, free_lengths, n_actuators, buf):
     polish = PolishScratch(pg0, pgp, pgm, pH, pA, pxt)
     step = StepScratch(ws6, wsv, tall, aug)
     return Workspace(frames, pose, jac, step, state, lim, polish), at
+
+
+def _length_vec(buf, at, k):
+    return None, at + k
+
+
+def _length_mat(buf, at, r, c):
+    return None, at + r * c
+
+
+def _length_cube(buf, at, a, r, c):
+    return None, at + a * r * c
+
+
+_carve_lengths = types.FunctionType(
+    _carve.py_func.__code__,
+    {**_carve.py_func.__globals__, "_vec": _length_vec, "_mat": _length_mat,
+     "_cube": _length_cube, "varies_lengths": varies_lengths.py_func},
+    "_carve_lengths")
+""":func:`_carve`'s body in Python over views that are only lengths."""
+
+
+def workspace_size(method: int, n: int, free_lengths: bool, n_actuators: int) -> int:
+    """The length of the buffer :func:`carve_workspace` takes for ``method``, n segments,
+    free lengths or not and ``n_actuators`` actuator limits: :func:`_carve`'s table of
+    shapes run in Python (no compile)."""
+    used: int = _carve_lengths(method, n, free_lengths, n_actuators, 0)[1]
+    return used

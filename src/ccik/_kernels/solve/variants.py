@@ -1,0 +1,37 @@
+"""Which compiled variant of the solver a solve runs: only what its settings can reach.
+
+:func:`ccik._kernels.solve.loop.solve_one` (and the entries that call it,
+:func:`ccik._kernels.drivers.solve_flat.solve_flat` and
+:func:`ccik._kernels.drivers.resolve_batch.resolve_serial`) take two arguments that are
+``None`` or ``True``: ``limited`` and ``paper``. numba removes a branch guarded by
+``X is not None`` before it compiles when ``X`` is None, so each pair is its own
+compiled (and cached) specialisation holding only the code it can reach:
+
+* ``limited`` None: no limits (start, steps and answers are not moved within limits);
+  only for settings without ``PARAM_LIMITED``;
+* ``paper`` None: lm's damped steps only, no pseudo-inverse steps and no virtual
+  lengths; only for lm. The paper's methods (benchmark Jacobian, DLS, VVL) take True.
+
+A user of the default method on a robot without limits compiles neither the limits
+nor the paper's steps (about half of the solver); a variant's results are bitwise
+those of the general one (``tests/test_variants.py``).
+"""
+
+from ccik._kernels.solve.methods import METHOD_LM
+from ccik._kernels.solve.params import PARAM_LIMITED, Settings
+
+Variant = tuple[bool | None, bool | None]
+
+
+def variant(settings: Settings) -> Variant:
+    """``(limited, paper)`` for ``settings``: None where the solve cannot reach the part."""
+    limited = True if settings.params[PARAM_LIMITED] != 0.0 else None
+    paper = None if int(settings.method) == METHOD_LM else True
+    return limited, paper
+
+
+def describe(chosen: Variant) -> str:
+    """What a variant compiles, for the compile announcement."""
+    limited, paper = chosen
+    steps = "every method's steps" if paper else "lm's steps"
+    return f"{steps}, {'with' if limited else 'without'} limits"
