@@ -22,6 +22,7 @@ segment limits out once, and its per-iteration helpers that take tuples are
 freely.
 """
 
+import functools
 import types
 from collections import namedtuple
 
@@ -224,9 +225,10 @@ _carve_lengths = types.FunctionType(
 """:func:`_carve`'s body in Python over views that are only lengths."""
 
 
+@functools.lru_cache(maxsize=1024)
 def workspace_size(method: int, n: int, free_lengths: bool, n_actuators: int) -> int:
     """The length of the buffer :func:`carve_workspace` takes for ``method``, n segments,
     free lengths or not and ``n_actuators`` actuator limits: :func:`_carve`'s table of
-    shapes run in Python (no compile)."""
-    used: int = _carve_lengths(method, n, free_lengths, n_actuators, 0)[1]
+    shapes run in Python (no compile; remembered, since every ``ccik.solve`` asks)."""
+    used: int = _carve_lengths(int(method), int(n), bool(free_lengths), int(n_actuators), 0)[1]
     return used
