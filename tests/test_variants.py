@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 import ccik
+from ccik._jit import is_cached
 from ccik._kernels.solve.variants import variant
-from ccik.solvers.engine import Engine
+from ccik.solvers.engine import Engine, _solve_flat
 from ccik.solvers.methods import get_method
 from ccik.solvers.options import SolveOptions
 from ccik.study.sampling import configurations_within
@@ -62,3 +63,15 @@ def test_a_variant_without_what_the_settings_need_is_refused() -> None:
         Engine(robot, get_method("vvl"), SolveOptions(), variant=(True, None))
     with pytest.raises(ValueError, match="leaves out"):
         Engine(robot, get_method("lm"), SolveOptions(), variant=(None, True))
+
+
+def test_a_variant_is_known_cached_by_its_own_signature() -> None:
+    """The compile announcement asks whether this variant's overload is compiled or on
+    disk, not whether any overload is (another variant's must not silence it)."""
+    robot = ROBOTS["plain-2"]()
+    ccik.solve(robot, robot.fk(np.full(2, 2.0), np.zeros(2)))  # compiles or loads it
+    engine = Engine(robot, get_method("lm"), SolveOptions())
+    args = (engine._fbuf, engine._ibuf, *engine.variant)
+    assert is_cached(_solve_flat, args)
+    never = (engine._fbuf.astype(np.float32), engine._ibuf, *engine.variant)
+    assert not is_cached(_solve_flat, never)

@@ -38,7 +38,13 @@ def is_cached(dispatcher: Any, args: tuple[Any, ...] | None = None) -> bool:
         index = dispatcher._cache._cache_file._load_index()
     except Exception:  # pragma: no cover - depends on numba internals
         return False
-    return any(key[0] == sig for key in index) if sig is not None else bool(index)
+    if sig is None:
+        return bool(index)
+    try:  # an entry for this machine's code generator (a shared cache may hold others)
+        magic = dispatcher.targetctx.codegen().magic_tuple()
+    except Exception:  # pragma: no cover - depends on numba internals
+        magic = None
+    return any(key[0] == sig and (magic is None or key[1] == magic) for key in index)
 
 
 @contextlib.contextmanager

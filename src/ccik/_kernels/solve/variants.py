@@ -9,8 +9,10 @@ compiled (and cached) specialisation holding only the code it can reach:
 
 * ``limited`` None: no limits (start, steps and answers are not moved within limits);
   only for settings without ``PARAM_LIMITED``;
-* ``paper`` None: lm's damped steps only, no pseudo-inverse steps and no virtual
-  lengths; only for lm. The paper's methods (benchmark Jacobian, DLS, VVL) take True.
+* ``paper`` None: lm's damped steps only: no QR or Jacobi-SVD pseudo-inverse step of a
+  wide Jacobian, no VVL augmented step, no virtual lengths (the thin SVD of a tall
+  Jacobian, n <= 2, is lm's too); only for lm. The paper's methods (benchmark Jacobian,
+  DLS, VVL) take True.
 
 A user of the default method on a robot without limits compiles neither the limits
 nor the paper's steps (about half of the solver); a variant's results are bitwise

@@ -40,9 +40,9 @@ Pose = namedtuple("Pose", "RD pD M3 V")
 error twist ``V`` (6,)."""
 Jac = namedtuple("Jac", "J local glob")
 """The Jacobian ``J`` (6, 2n or 3n) and the scratch of :func:`chain_jacobian`."""
-Wide = namedtuple("Wide", "H R Rinv Rh tau w z C6 W6 D b")
+Wide = namedtuple("Wide", "H R Rinv Rh tau w z c6 W6 D b")
 """Scratch of :func:`ccik._kernels.solve.steps.wide_step` (m >= 6): ``H`` (6, m), ``R``,
-``Rinv``, ``Rh`` (6, 6), ``tau``, ``w``, ``z`` (6,), ``C6`` (6, 1), ``W6`` (6, 6), ``D``
+``Rinv``, ``Rh`` (6, 6), ``tau``, ``w``, ``z``, ``c6`` (6,), ``W6`` (6, 6), ``D``
 (6, 12), ``b`` (12,)."""
 Reduced = namedtuple("Reduced", "AC H2 R2 S Sh W6 G6 tau2 w0 wh t y1 xu c6 xl y2")
 """Scratch of VVL's :func:`ccik._kernels.solve.steps.reduced_vvl_step` (m >= 6)."""
