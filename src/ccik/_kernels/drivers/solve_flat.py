@@ -125,32 +125,82 @@ def solve_flat(fbuf, ibuf, limited, paper):
     """Solve the target in ``fbuf`` (layout in the module doc), or the batch's targets
     of ``ibuf``'s range; writes the answer, its measures, status, iterations and first
     hits into the buffers. ``limited`` and ``paper`` (None or True) choose the compiled
-    variant (:mod:`ccik._kernels.solve.variants`)."""
+    variant (:mod:`ccik._kernels.solve.variants`). ``solve_one`` is inlined at its one
+    call: as a dispatcher of its own, numba would optimise and emit the whole solver
+    twice (for it, then for this entry that links it)."""
     n = ibuf[I_N]
     T = ibuf[I_T]
     K = ibuf[I_K]
     th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, sl, ws = flat_offsets(n, T, K)
     f = address(fbuf)  # views without references (pointers): ~20 ns saved per part
-    if ibuf[I_BATCH] > 0:
-        _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln, ws, limited, paper)
-        return
-    target = view(f, tg, (4, 4))
-    deviation = view(f, ck + 1, (1, 4))
-    rigid_deviation(view(f, tg, (1, 4, 4)), deviation)
-    if deviation[0, 0] != 0.0 or max(deviation[0, 1], deviation[0, 2],
-                                     deviation[0, 3]) > fbuf[ck]:
-        ibuf[I_STATUS] = NOT_RIGID
-        return
-    far = fbuf[ck + 5]
-    if abs(target[0, 3]) > far or abs(target[1, 3]) > far or abs(target[2, 3]) > far:
-        ibuf[I_STATUS] = NOT_RIGID
-        return
+    i = address(ibuf)
+    N = ibuf[I_BATCH]
+    if N == 0:  # one target: check it, set its start
+        target = view(f, tg, (4, 4))
+        deviation = view(f, ck + 1, (1, 4))
+        rigid_deviation(view(f, tg, (1, 4, 4)), deviation)
+        if deviation[0, 0] != 0.0 or max(deviation[0, 1], deviation[0, 2],
+                                         deviation[0, 3]) > fbuf[ck]:
+            ibuf[I_STATUS] = NOT_RIGID
+            return
+        far = fbuf[ck + 5]
+        if abs(target[0, 3]) > far or abs(target[1, 3]) > far or abs(target[2, 3]) > far:
+            ibuf[I_STATUS] = NOT_RIGID
+            return
+        _start(fbuf, view(f, st, (3 * n,)), view(f, xo, (3 * n,)), ibuf[I_START], n, sl)
     settings = Settings(ibuf[I_METHOD], view(f, 0, (th,)), view(f, th, (T, N_BOUNDS)),
                         view(f, sg, (n, N_SEG)), view(f, mx, (K, 3 * n)),
                         view(f, bd, (K, N_ACT)), view(f, gr, (K, K)))
-    x = view(f, xo, (3 * n,))
-    x0 = view(f, st, (3 * n,))
-    mode = ibuf[I_START]
+    H = ibuf[I_HISTORY]
+    W = 3 * n + 1
+    (btg, bs0, bxo, bme, bhi, _), (bfh, bph, bst, bit, _) = batch_offsets(N, n, T, H)
+    b = np.uint64(ibuf[I_BATCH_F])
+    bi = np.uint64(ibuf[I_BATCH_I])
+    size = fbuf.shape[0] - ws
+    scratch = np.empty(size if N > 0 else 0)  # a batch's chunk: a workspace of its own
+    lengths = view(f, ln, (n,))
+    first, stop, step = (ibuf[I_FROM], ibuf[I_TO], ibuf[I_STEP]) if N > 0 else (0, 1, 1)
+    for t in range(first, stop, step):
+        if N > 0:
+            target = view(b, btg + 16 * t, (4, 4))
+            x0 = view(b, bs0 + 3 * n * t, (3 * n,))
+            x = view(b, bxo + 3 * n * t, (3 * n,))
+            hits = int_view(bi, bfh + T * t, (T,))
+            pose_hits = int_view(bi, bph + T * t, (T,))
+            history = view(b, bhi + t * H * W, (H, W)) if H > 0 else view(f, 0, (0, W))
+            work = view(address(scratch), 0, (size,))
+        else:
+            target = view(f, tg, (4, 4))
+            x0 = view(f, st, (3 * n,))
+            x = view(f, xo, (3 * n,))
+            hits = int_view(i, I_HITS, (T,))
+            pose_hits = int_view(i, I_HITS + T, (T,))
+            history = view(f, 0, (0, W))
+            work = view(f, ws, (size,))
+        code, it, err, lerr, pos, rot = solve_one(settings, lengths, target, x0, x, hits,
+                                                  pose_hits, history, work, limited, paper)
+        if N > 0:
+            int_view(bi, bst, (N,))[t] = code
+            int_view(bi, bit, (N,))[t] = it
+            out = view(b, bme + 4 * t, (4,))
+        else:
+            ibuf[I_STATUS] = code
+            ibuf[I_ITERATIONS] = it
+            out = view(f, ms, (4,))
+            bending = 0.0
+            for j in range(n):
+                bending = max(bending, abs(x[j] * x[2 * n + j]))
+            fbuf[ms + 4] = bending
+        out[0] = err
+        out[1] = lerr
+        out[2] = pos
+        out[3] = rot
+
+
+@njit(cache=True, inline="always")
+def _start(fbuf, x0, x, mode, n, straight):
+    """The single target's start ``x0`` of start ``mode`` (module doc); ``x`` the previous
+    answer, ``fbuf[straight:]`` the straight start's lengths."""
     if mode == START_WARM:
         for j in range(3 * n):
             x0[j] = x[j]
@@ -158,55 +208,4 @@ def solve_flat(fbuf, ibuf, limited, paper):
         for j in range(2 * n):
             x0[j] = 0.0
         for j in range(n):
-            x0[2 * n + j] = fbuf[sl + j]
-    i = address(ibuf)
-    history = view(f, 0, (0, 3 * n + 1))
-    status, it, err, lerr, pos, rot = solve_one(
-        settings, view(f, ln, (n,)), target, x0, x, int_view(i, I_HITS, (T,)),
-        int_view(i, I_HITS + T, (T,)), history, view(f, ws, (fbuf.shape[0] - ws,)), limited,
-        paper)
-    ibuf[I_STATUS] = status
-    ibuf[I_ITERATIONS] = it
-    fbuf[ms] = err
-    fbuf[ms + 1] = lerr
-    fbuf[ms + 2] = pos
-    fbuf[ms + 3] = rot
-    bending = 0.0
-    for j in range(n):
-        bending = max(bending, abs(x[j] * x[2 * n + j]))
-    fbuf[ms + 4] = bending
-
-
-@njit(cache=True, inline="always")
-def _solve_batch(fbuf, ibuf, f, n, T, K, th, sg, mx, bd, gr, ln, ws, limited, paper):
-    """The batch's targets ``range(I_FROM, I_TO, I_STEP)`` (module doc), with a workspace
-    as long as the single target's (``fbuf[ws:]``). Inlined: a dispatcher of its own
-    would be optimised again with all of ``solve_one`` linked in."""
-    settings = Settings(ibuf[I_METHOD], view(f, 0, (th,)), view(f, th, (T, N_BOUNDS)),
-                        view(f, sg, (n, N_SEG)), view(f, mx, (K, 3 * n)),
-                        view(f, bd, (K, N_ACT)), view(f, gr, (K, K)))
-    N = ibuf[I_BATCH]
-    H = ibuf[I_HISTORY]
-    W = 3 * n + 1
-    (tg, s0, xo, me, hi, _), (fh, ph, stt, its, _) = batch_offsets(N, n, T, H)
-    b = np.uint64(ibuf[I_BATCH_F])
-    bi = np.uint64(ibuf[I_BATCH_I])
-    size = fbuf.shape[0] - ws
-    scratch = np.empty(size)
-    lengths = view(f, ln, (n,))
-    status = int_view(bi, stt, (N,))
-    iterations = int_view(bi, its, (N,))
-    measures = view(b, me, (N, 4))
-    for t in range(ibuf[I_FROM], ibuf[I_TO], ibuf[I_STEP]):
-        history = view(b, hi + t * H * W, (H, W)) if H > 0 else view(f, 0, (0, W))
-        code, it, err, lerr, pos, rot = solve_one(
-            settings, lengths, view(b, tg + 16 * t, (4, 4)), view(b, s0 + 3 * n * t, (3 * n,)),
-            view(b, xo + 3 * n * t, (3 * n,)), int_view(bi, fh + T * t, (T,)),
-            int_view(bi, ph + T * t, (T,)), history, view(address(scratch), 0, (size,)),
-            limited, paper)
-        status[t] = code
-        iterations[t] = it
-        measures[t, 0] = err
-        measures[t, 1] = lerr
-        measures[t, 2] = pos
-        measures[t, 3] = rot
+            x0[2 * n + j] = fbuf[straight + j]

@@ -100,7 +100,7 @@ starts (-1: never), whether the lengths are virtual (VVL: the answer takes the r
 lengths back) and whether a coiled answer counts as a success (the paper's)."""
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, scratch,
               limited, paper):
     """Solve one target; returns ``(status, iterations, e_V, length error, position
