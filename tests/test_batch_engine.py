@@ -138,3 +138,28 @@ def test_a_forked_child_gets_a_pool_of_its_own() -> None:
     with os.fdopen(read, "rb") as answer:
         assert answer.read() == b"1"  # no hang waiting for the parent's workers
     os.waitpid(pid, 0)
+
+
+def test_engines_of_one_problem_share_its_preparation_not_its_buffers() -> None:
+    """ccik.solve builds an engine per call from one cached preparation per (robot,
+    method, options): interleaved solvers give bitwise the answers of fresh ones, and
+    other options or another robot are prepared afresh."""
+    robot, targets = targets_for(5, 6, seed=3)
+    first, second = ccik.Solver(robot), ccik.Solver(robot)
+    assert first._engine.settings is second._engine.settings
+    answers = []
+    for k in range(3):
+        answers.append(first.solve(targets[2 * k]))
+        second.step(targets[2 * k + 1])
+    fresh = ccik.solve_batch(ccik.Robot(np.ones(5)), targets[::2])
+    for k in range(3):
+        a, b = answers[k], fresh[k]
+        assert a.status == b.status
+        assert a.iterations == b.iterations
+        assert a.kappa.tobytes() == b.kappa.tobytes()
+    capped = ccik.solve(robot, targets[0], options=ccik.SolveOptions(max_iter=2))
+    assert capped.iterations <= 2
+    assert not capped.success
+    longer = ccik.Robot(np.full(5, 2.0))
+    assert ccik.Solver(longer)._engine.settings is not first._engine.settings
+    assert ccik.solve(longer, longer.fk(np.full(5, 0.2), np.zeros(5))).success

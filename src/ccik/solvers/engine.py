@@ -19,6 +19,7 @@ from __future__ import annotations
 import os
 from collections import namedtuple
 from collections.abc import Mapping
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -120,6 +121,74 @@ def kernel_settings(robot: Robot, options: SolveOptions,
                             *robot.kernel_limits)
 
 
+class Prepared(NamedTuple):
+    """What every engine of one robot, method and options shares, built once
+    (:func:`prepared`): the kernel's settings, the flat buffers filled with them (each
+    engine copies them), and the facts the results report. Shared: read only."""
+
+    settings: _layout.Settings
+    start_lengths: np.ndarray
+    success_tolerances: tuple[float | None, float | None]
+    length_bound: float
+    farthest: float
+    workspace: int
+    variant: Variant
+    at: _flat.FlatLayout
+    fbuf: np.ndarray
+    ibuf: np.ndarray
+    hit_maps: dict[tuple[int, ...], tuple[Mapping[float, int | None],
+                                          Mapping[float, int | None]]]
+
+
+_PREPARED: dict[tuple[int, int, int], tuple[Robot, Method, SolveOptions, Prepared]] = {}
+_PREPARED_MAX = 64
+
+
+def prepared(robot: Robot, method: Method, options: SolveOptions) -> Prepared:
+    """The :class:`Prepared` part of an engine for ``robot``, ``method`` and ``options``:
+    built on first use and kept for the same three objects (robots, methods and options
+    are immutable; the cache holds them, so their ids stay theirs), so that
+    :func:`ccik.solve`, which builds an engine per call, checks and lays out a problem
+    once, not at every call. Raises if the method cannot solve the robot."""
+    key = (id(robot), id(method), id(options))
+    found = _PREPARED.get(key)
+    if found is not None and found[0] is robot and found[1] is method \
+            and found[2] is options:
+        return found[3]
+    ready = _prepare(robot, method, options)
+    if len(_PREPARED) >= _PREPARED_MAX:
+        _PREPARED.clear()
+    _PREPARED[key] = (robot, method, options, ready)
+    return ready
+
+
+def _prepare(robot: Robot, method: Method, options: SolveOptions) -> Prepared:
+    settings = kernel_settings(robot, options, method)
+    n = robot.n_segments
+    start_lengths = (options.vvl.length_ratio if method.uses_virtual_lengths
+                     else 1.0) * robot.lengths
+    method_id, params, thresholds, seg, matrix, bounds, gram = settings
+    T = thresholds.shape[0]
+    K = matrix.shape[0]
+    at = _flat.layout(n, T, K)
+    workspace = workspace_size(method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]), K)
+    f = np.zeros(at.workspace + workspace)
+    for start, part in ((0, params), (at.thresholds, thresholds), (at.segments, seg),
+                        (at.matrix, matrix), (at.bounds, bounds), (at.gram, gram),
+                        (at.lengths, robot.lengths), (at.straight, start_lengths)):
+        f[start:start + part.size] = part.ravel()
+    f[at.check] = RIGID_TOLERANCE
+    farthest = MAX_TARGET_DISTANCE * robot.total_length
+    f[at.check + 5] = farthest
+    i = np.zeros(_flat.I_HITS + 2 * T, dtype=np.int64)
+    i[_flat.I_METHOD], i[_flat.I_N], i[_flat.I_T], i[_flat.I_K] = method_id, n, T, K
+    length_bound = float(thresholds[int(params[_layout.PARAM_MAIN_TOL]),
+                                    _bounds.BOUND_LENGTHS])
+    return Prepared(settings, start_lengths, options.success_tolerances(robot),
+                    length_bound, farthest, workspace, needed_variant(settings), at, f, i,
+                    {})
+
+
 class Engine:
     """The kernel's buffers, calls and results for one robot, method and options.
 
@@ -135,55 +204,42 @@ class Engine:
         self.robot = robot
         self.method = method
         self.options = options
-        self.settings = kernel_settings(robot, options, method)
+        ready = prepared(robot, method, options)
+        self.settings = ready.settings
         self.n = n = robot.n_segments
-        self.start_lengths = (options.vvl.length_ratio if method.uses_virtual_lengths
-                              else 1.0) * robot.lengths
+        self.start_lengths = ready.start_lengths
         """Lengths (n,) every straight start takes: ``vvl.length_ratio * L`` for methods
-        with virtual lengths, else L."""
+        with virtual lengths, else L (shared between engines: read only)."""
         self.tols = options.recorded_tols
-        self.position_tol, self.rotation_tol = options.success_tolerances(robot)
-        self.length_bound = float(self.settings.thresholds[
-            int(self.settings.params[_layout.PARAM_MAIN_TOL]), _bounds.BOUND_LENGTHS])
+        self.position_tol, self.rotation_tol = ready.success_tolerances
+        self.length_bound = ready.length_bound
         """The success criterion's bound on ``max |l - L|`` [length]."""
+        self.workspace = ready.workspace
+        """The length of one solve's workspace (the buffer's last part)."""
+        self.farthest = ready.farthest
+        """The farthest target coordinate from the base the solver takes [length]."""
         self._point = options.task == "position"
         self._compiled = False
-        self._hit_maps: dict[tuple[int, ...], tuple[Mapping[float, int | None],
-                                                     Mapping[float, int | None]]] = {}
-        method_id, params, thresholds, seg, matrix, bounds, gram = self.settings
-        T = thresholds.shape[0]
-        K = matrix.shape[0]
-        at = _flat.layout(n, T, K)
-        self.workspace = workspace_size(method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]),
-                                        K)
-        """The length of one solve's workspace (the buffer's last part)."""
-        needed = needed_variant(self.settings)
+        self._hit_maps = ready.hit_maps
+        needed = ready.variant
         if variant is not None and any(need and not given
                                        for need, given in zip(needed, variant, strict=True)):
             raise ValueError(f"variant {variant} leaves out what these settings need "
                              f"({needed})")
         self.variant = needed if variant is None else variant
         """The compiled variant this engine runs (:mod:`ccik._kernels.solve.variants`)."""
-        f = np.zeros(at.workspace + self.workspace)
-        for start, part in ((0, params), (at.thresholds, thresholds), (at.segments, seg),
-                            (at.matrix, matrix), (at.bounds, bounds), (at.gram, gram),
-                            (at.lengths, robot.lengths), (at.straight, self.start_lengths)):
-            f[start:start + part.size] = part.ravel()
-        f[at.check] = RIGID_TOLERANCE
-        self.farthest = MAX_TARGET_DISTANCE * robot.total_length
-        """The farthest target coordinate from the base the solver takes [length]."""
-        f[at.check + 5] = self.farthest
-        i = np.zeros(_flat.I_HITS + 2 * T, dtype=np.int64)
-        i[_flat.I_METHOD], i[_flat.I_N], i[_flat.I_T], i[_flat.I_K] = method_id, n, T, K
+        f = ready.fbuf.copy()
+        i = ready.ibuf.copy()
+        at = ready.at
         self._fbuf, self._ibuf = f, i
         self._target = f[at.target:at.target + 16].reshape(4, 4)
         self._start = f[at.start:at.start + 3 * n]
         self._x = f[at.x:at.x + 3 * n]
         self._measures = f[at.measures:at.measures + len(MEASURES) + 1]
         self._hits = i[_flat.I_HITS:]
-        self._T = T
+        self._T = ready.settings.thresholds.shape[0]
         self._projected = False  # the target in the buffer had its rotation projected
-        self.set_start(None, None)
+        self._start[2 * n:] = self.start_lengths
 
     # -- one target: the flat buffers --------------------------------------------------
 
