@@ -14,6 +14,9 @@ Public API (shapes are documented on each function):
   (``step``), paths (``track`` -> :class:`TrackResult`), several solutions
   (``solve_all``) and redundancy resolution (:class:`LeastBending`, :class:`NearestTo`);
   :func:`solve_all` for one target.
+- :class:`Scene` of obstacles (:class:`Sphere`, :class:`Capsule`, :class:`Box`,
+  :class:`HalfSpace`; scene files) and the body's clearance (``Robot.clearance``,
+  ``Robot.closest``), the body being the tube of ``Robot.radius``.
 - :func:`pose_error`: the paper's ``e_V = |log(T_D T_e^-1)|``.
 - :mod:`ccik.se3`: SE(3) with twists ``[omega; v]``.
 - Exceptions derive from :class:`CcikError`.
@@ -33,12 +36,14 @@ from ccik.errors import (
     NonFiniteError,
     ProtocolMismatchError,
     RobotFileError,
+    SceneFileError,
     ShapeError,
     StudyError,
     UnknownMethodError,
 )
 from ccik.pose_error import pose_error
 from ccik.robot import Robot
+from ccik.scene import Box, Capsule, Closest, HalfSpace, Scene, Sphere
 from ccik.solvers.methods import METHODS, Method, get_method, method_names
 from ccik.solvers.options import DLSOptions, LMOptions, SolveOptions, VVLOptions
 from ccik.solvers.redundancy import LeastBending, NearestTo
@@ -56,10 +61,14 @@ __all__ = [
     "BatchHistory",
     "BatchResult",
     "Bellows",
+    "Box",
+    "Capsule",
     "CcikError",
+    "Closest",
     "ClusterConnectionError",
     "ConcurrentUseError",
     "DLSOptions",
+    "HalfSpace",
     "IKHistory",
     "IKResult",
     "InputTypeError",
@@ -75,9 +84,12 @@ __all__ = [
     "ProtocolMismatchError",
     "Robot",
     "RobotFileError",
+    "Scene",
+    "SceneFileError",
     "ShapeError",
     "SolveOptions",
     "Solver",
+    "Sphere",
     "Status",
     "Step",
     "StudyError",

@@ -51,6 +51,10 @@ class RobotFileError(CcikError, ValueError):
     """A robot description file is missing, malformed or describes an invalid robot."""
 
 
+class SceneFileError(CcikError, ValueError):
+    """A scene file is missing, malformed or describes an invalid obstacle."""
+
+
 class StudyError(CcikError):
     """Base of the errors of the statistical study (configuration, storage, executors)."""
 

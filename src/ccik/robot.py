@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ccik._kernels.drivers import kinematics_batch
+from ccik._kernels.drivers import clearance_batch, kinematics_batch
 from ccik._threads import run_batch
 from ccik._validation import (
     as_float_array,
@@ -30,6 +30,7 @@ from ccik.errors import (
 )
 from ccik.limits import SegmentLimits, kernel_arrays
 from ccik.robot_file import ACTUATOR_TABLES, ROBOT_KEYS, read_robot_data, write_robot_data
+from ccik.scene import CLEARANCE_TOLERANCE, Closest, Scene
 
 FloatArray = NDArray[np.float64]
 
@@ -87,11 +88,14 @@ class Robot:
     lengths and their displacement limits. IK results always lie within every
     limit; ``fk`` and ``jacobian`` accept any configuration. ``name`` labels the
     robot and ``unit`` names its length unit (a label: files, reports, the CLI).
+    ``radius`` (>= 0, scalar or one per segment, default 0) is the body's: the robot is
+    the tube of that radius around its backbone (:meth:`clearance`).
     """
 
     def __init__(self, lengths: ArrayLike, *, max_bending: Any = None,
                  max_curvature: Any = None, length_limits: Any = None,
-                 actuators: Routing | None = None, name: str = "", unit: str = "") -> None:
+                 actuators: Routing | None = None, radius: Any = 0.0, name: str = "",
+                 unit: str = "") -> None:
         L = positive_lengths(lengths, "lengths")
         if L.ndim != 1 or L.size == 0:
             raise ShapeError(
@@ -125,6 +129,7 @@ class Robot:
                                          f"label); got {len(value):,}: {value[:40]!r}...")
         self._name = name
         self._unit = unit
+        self._radius = _body_radius(radius, L.size)
         self._kernel_limits = kernel_arrays(L, self._length_unit, self._limits, self._actuators)
 
     @property
@@ -158,6 +163,11 @@ class Robot:
     def unit(self) -> str:
         """The name of the length unit ("" if not given); a label only."""
         return self._unit
+
+    @property
+    def radius(self) -> FloatArray:
+        """The body's radius per segment (n,) [length], read-only (0: the backbone only)."""
+        return self._radius
 
     @property
     def limits(self) -> SegmentLimits:
@@ -198,6 +208,9 @@ class Robot:
         if self._unit:
             out["unit"] = self._unit
         out.update(self._limits.to_dict())
+        if self._radius.any():
+            r = self._radius
+            out["radius"] = float(r[0]) if (r == r[0]).all() else r.tolist()
         if self._actuators is not None:
             out[self._actuators.spec.kind] = self._actuators.spec.to_dict()
         return out
@@ -384,11 +397,57 @@ class Robot:
         return out.reshape((*lead, n, pts, 3))
 
 
+    def clearance(self, kappa: ArrayLike, phi: ArrayLike, lengths: ArrayLike | None = None,
+                  *, scene: Scene) -> FloatArray:
+        """Signed distances from the body's surface to each obstacle's, shape (..., M)
+        for the M obstacles of ``scene`` (a :class:`ccik.Scene`) [length]: negative where
+        they overlap. The body is the tube of :attr:`radius` around the backbone's arcs,
+        which are checked whole, not at sample points (:mod:`ccik.scene`)."""
+        return self.closest(kappa, phi, lengths, scene=scene).distance
+
+    def closest(self, kappa: ArrayLike, phi: ArrayLike, lengths: ArrayLike | None = None,
+                *, scene: Scene) -> Closest:
+        """:meth:`clearance` with where it is attained: the :class:`ccik.scene.Closest`
+        signed distances (..., M), and for each obstacle the segment, the arc length from
+        that segment's base and the backbone point (..., M, 3) nearest to it."""
+        if not isinstance(scene, Scene):
+            raise InputTypeError(f"scene must be a ccik.Scene; got {type(scene).__name__}")
+        x, lead = self._flat(kappa, phi, lengths)
+        n = self.n_segments
+        N, M = x.shape[0], len(scene)
+        distance = np.empty((N, M))
+        segment = np.zeros((N, M), dtype=np.int64)
+        arc = np.zeros((N, M))
+        point = np.zeros((N, M, 3))
+        tol = CLEARANCE_TOLERANCE * self._total_length
+        run_batch(clearance_batch.clearance_batch,
+                  (x, n, self._radius, scene.rows, tol, distance, segment, arc, point),
+                  N, None, "the clearance queries")
+        return Closest.frozen(distance.reshape((*lead, M)), segment.reshape((*lead, M)),
+                              arc.reshape((*lead, M)), point.reshape((*lead, M, 3)))
+
+
 def _check_path(path: Any) -> None:
     """Refuse what is not a file path (a str or os.PathLike), saying what was given."""
     if isinstance(path, bool) or not isinstance(path, str | os.PathLike):
         raise InputTypeError(f"a robot file path must be a str or pathlib.Path; got "
                              f"{type(path).__name__} ({path!r:.60})")
+
+
+def _body_radius(value: Any, n: int) -> FloatArray:
+    """The body radius (n,): a scalar or one value per segment, finite and >= 0."""
+    arr = as_float_array(value, "radius")
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ShapeError(f"radius must be a scalar or one value per segment, shape ({n},); "
+                         f"got shape {arr.shape}")
+    check_finite(arr, "radius")
+    if (arr < 0.0).any():
+        raise InvalidOptionError(f"radius must be >= 0 (the body's radius); got "
+                                 f"{arr.tolist()}")
+    arr.flags.writeable = False
+    return arr
 
 
 def _extreme(L: FloatArray) -> str:

@@ -10,12 +10,17 @@ most one actuator table::
                                      # (or max_bending_deg = 90.0, in degrees)
     max_curvature = 20.0             # optional, 1/unit
     length_limits = [[0.05, 0.15], [0.05, 0.15], [0.05, 0.15]]  # optional: extensible
+    radius = 0.005                   # optional: the body's radius [unit] (default 0)
 
     [tendons]                        # or [bellows]
     radius = 0.042                   # routing radius [unit], scalar or per segment
     offsets = [0.0, 1.396, 0.698]    # angle of actuator 0 per segment [rad]
     count = 3                        # actuators per segment
     limits = [-0.02, 0.02]           # optional displacement range [unit]
+
+A robot file may also hold the robot's scene as ``[[obstacles]]`` tables
+(:mod:`ccik.scene_file`): the robot leaves them out, :meth:`ccik.Scene.from_file` reads
+them.
 
 Errors name the file and the key. This module reads and writes the plain description
 (:meth:`ccik.Robot.to_dict`); :meth:`ccik.Robot.from_file` and :meth:`~ccik.Robot.to_file`
@@ -36,11 +41,14 @@ from ccik.errors import RobotFileError
 
 MAX_FILE_BYTES = 1 << 20
 """Largest robot file read (1 MiB: thousands of segments)."""
-ROBOT_KEYS = ("name", "unit", "lengths", "max_bending", "max_curvature", "length_limits")
+ROBOT_KEYS = ("name", "unit", "lengths", "max_bending", "max_curvature", "length_limits",
+              "radius")
 FILE_KEYS = ("max_bending_deg",)
 """Keys of a file only: ``max_bending_deg`` is ``max_bending`` in degrees."""
 ACTUATOR_TABLES = ("tendons", "bellows")
 ACTUATOR_KEYS = ("radius", "offsets", "count", "limits")
+SCENE_KEY = "obstacles"
+"""A robot file's scene tables (``[[obstacles]]``), which the robot leaves out."""
 
 
 def read_robot_data(path: str | Path) -> dict[str, Any]:
@@ -63,6 +71,7 @@ def read_robot_data(path: str | Path) -> dict[str, Any]:
         raise RobotFileError(f"robot file {p} nests tables or arrays too deeply") from exc
     except tomllib.TOMLDecodeError as exc:
         raise RobotFileError(f"robot file {p} is not valid TOML: {exc}") from exc
+    data.pop(SCENE_KEY, None)  # the robot's scene: ccik.Scene.from_file reads it
     check_robot_data(data, str(p))
     if "max_bending_deg" in data:  # degrees in the file, radians in the robot
         if "max_bending" in data:

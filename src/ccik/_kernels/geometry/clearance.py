@@ -1,0 +1,345 @@
+"""Signed distances from a segment's circular arc to convex obstacles.
+
+A segment of curvature ``kappa`` and length ``l`` is the arc
+``c(s) = x(s) b + z(s) t`` (``0 <= s <= l``) from its base ``o``, with ``b`` the
+bending direction, ``t`` the tangent at the base, ``x(s) = (1 - cos kappa s) / kappa``
+and ``z(s) = sin(kappa s) / kappa`` (:func:`arc_point`: exact through kappa = 0). A
+point is described in the segment's frame ``(b, a, t)`` (``a = t x b``) by its
+coordinates ``(qx, qy, qz)``.
+
+Obstacles are rows of :data:`N_OBSTACLE` floats (:data:`KIND` first):
+
+- a sphere: centre (3), radius; a capsule: end points a, b (3 each), radius;
+- an oriented box: centre (3), half extents (3), rotation (9, row major: its columns
+  are the box's axes);
+- a half-space: a point on its plane (3), the unit normal pointing to the free side.
+
+The signed distance of a point to an obstacle is negative inside it. The distance from
+an arc to a sphere or a half-space is in closed form (:func:`point_arc`,
+:func:`plane_arc`). For a capsule or a box (signed distance functions that are convex
+and 1-Lipschitz) the arc is cut into pieces, each replaced by its chord: the chord lies
+within the piece's sagitta ``(1 - cos(kappa w / 2)) / |kappa|`` of the arc (w the
+piece's length) and the arc within it of the chord, so the piece's distance lies
+within the sagitta of the chord's, computed exactly (a capsule: two segments) or to a
+certified bound (a box: the distance is convex along the chord; golden-section search
+with a Lipschitz bound). A branch and bound halves the pieces whose lower bound may
+beat the best distance found at an arc point until the two agree to ``tol``: the
+result is never more than ``tol`` above the true distance and never below it.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+KIND = 0
+SPHERE = 0
+CAPSULE = 1
+BOX = 2
+HALF_SPACE = 3
+N_OBSTACLE = 16
+
+TWO_PI = 2.0 * math.pi
+PIECE_ANGLE = math.pi / 4  # the largest bending angle of a first piece
+FIRST_PIECES = 4  # the fewest first pieces of an arc
+MAX_DEPTH = 200  # halvings of a piece at most (its length reaches rounding long before)
+GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
+
+
+@njit(cache=True, inline="always")
+def _sinc(u):
+    if abs(u) < 1e-4:
+        return 1.0 - u * u / 6.0
+    return math.sin(u) / u
+
+
+@njit(cache=True)
+def arc_point(kappa, s):
+    """``(x(s), z(s))``: the point at arc length ``s`` in the bending plane."""
+    h = 0.5 * kappa * s
+    sh = _sinc(h)
+    return s * h * sh * sh, s * _sinc(kappa * s)
+
+
+@njit(cache=True)
+def point_arc(qx, qy, qz, kappa, length):
+    """``(distance, s)``: the distance from the point ``(qx, qy, qz)`` (segment frame)
+    to the arc and the arc length of its closest point, in closed form. The closest
+    point of the whole circle lies in the direction of the point's projection from the
+    circle's centre ``b / kappa``; if that angle is off the arc, the nearest end is
+    closest (the distance grows with the angle from it up to pi)."""
+    if kappa == 0.0:
+        s = qz
+    else:
+        t = math.atan2(kappa * qz, 1.0 - kappa * qx)
+        if kappa > 0.0 and t < 0.0:
+            t += TWO_PI
+        elif kappa < 0.0 and t > 0.0:
+            t -= TWO_PI
+        s = t / kappa
+    if 0.0 <= s <= length:
+        rho = math.hypot(1.0 - kappa * qx, kappa * qz)
+        # |q - centre| - 1/|kappa| in the plane, without cancellation as kappa -> 0
+        dp = (kappa * (qx * qx + qz * qz) - 2.0 * qx) / (rho + 1.0)
+        return math.sqrt(qy * qy + dp * dp), s
+    d0 = math.sqrt(qx * qx + qy * qy + qz * qz)
+    x1, z1 = arc_point(kappa, length)
+    d1 = math.sqrt((qx - x1) ** 2 + qy * qy + (qz - z1) ** 2)
+    if d0 <= d1:
+        return d0, 0.0
+    return d1, length
+
+
+@njit(cache=True)
+def plane_arc(h0, mb, mz, kappa, length):
+    """``(smallest value, s)`` of ``h0 + mb x(s) + mz z(s)`` over the arc: the signed
+    distance to a plane whose unit normal has components ``mb``, ``mz`` along b and t
+    and on which the base lies at ``h0``. Its derivative ``mb sin + mz cos`` of
+    ``kappa s`` vanishes at a minimum where ``kappa s = atan2(-mz, mb)`` (mod 2 pi,
+    mirrored for kappa < 0)."""
+    best = h0
+    best_s = 0.0
+    x1, z1 = arc_point(kappa, length)
+    end = h0 + mb * x1 + mz * z1
+    if end < best:
+        best, best_s = end, length
+    if kappa != 0.0:
+        k = abs(kappa)
+        b = mb if kappa > 0.0 else -mb  # x(s) is odd in kappa, z(s) even
+        t = math.atan2(-mz, b)
+        if t < 0.0:
+            t += TWO_PI
+        if t <= k * length:
+            s = t / k
+            x, z = arc_point(kappa, s)
+            v = h0 + mb * x + mz * z
+            if v < best:
+                best, best_s = v, s
+    return best, best_s
+
+
+@njit(cache=True, inline="always")
+def _local(q0, q1, q2, frame):
+    """Coordinates in the segment frame ``frame`` (4, 3) = (origin, b, a, t)."""
+    d0 = q0 - frame[0, 0]
+    d1 = q1 - frame[0, 1]
+    d2 = q2 - frame[0, 2]
+    return (d0 * frame[1, 0] + d1 * frame[1, 1] + d2 * frame[1, 2],
+            d0 * frame[2, 0] + d1 * frame[2, 1] + d2 * frame[2, 2],
+            d0 * frame[3, 0] + d1 * frame[3, 1] + d2 * frame[3, 2])
+
+
+@njit(cache=True)
+def arc_world(frame, kappa, s, out):
+    """The arc's point at arc length ``s`` in the world frame into ``out`` (3,)."""
+    x, z = arc_point(kappa, s)
+    for i in range(3):
+        out[i] = frame[0, i] + x * frame[1, i] + z * frame[3, i]
+
+
+@njit(cache=True)
+def point_sdf(row, p0, p1, p2):
+    """The signed distance of a world point to a capsule or box row."""
+    if row[KIND] == CAPSULE:
+        return _point_segment(p0, p1, p2, row[1], row[2], row[3], row[4], row[5],
+                              row[6]) - row[7]
+    # box: in its frame, |p| - h per axis
+    d0 = p0 - row[1]
+    d1 = p1 - row[2]
+    d2 = p2 - row[3]
+    outside = 0.0
+    inside = -math.inf
+    for k in range(3):
+        local = d0 * row[7 + k] + d1 * row[10 + k] + d2 * row[13 + k]
+        e = abs(local) - row[4 + k]
+        if e > 0.0:
+            outside += e * e
+        if e > inside:
+            inside = e
+    if outside > 0.0:
+        return math.sqrt(outside)
+    return inside
+
+
+@njit(cache=True)
+def _point_segment(p0, p1, p2, a0, a1, a2, b0, b1, b2):
+    e0, e1, e2 = b0 - a0, b1 - a1, b2 - a2
+    w0, w1, w2 = p0 - a0, p1 - a1, p2 - a2
+    ee = e0 * e0 + e1 * e1 + e2 * e2
+    u = 0.0
+    if ee > 0.0:
+        u = min(1.0, max(0.0, (w0 * e0 + w1 * e1 + w2 * e2) / ee))
+    return math.sqrt((w0 - u * e0) ** 2 + (w1 - u * e1) ** 2 + (w2 - u * e2) ** 2)
+
+
+@njit(cache=True)
+def segment_segment(P, Q, A, B):
+    """``(distance, u)``: the distance between the segments PQ and AB (3,) each and the
+    fraction along PQ of a closest point; exact (the clamped minimiser of a convex
+    quadratic in the two fractions: the optimum of each given the other, clamped)."""
+    d10, d11, d12 = Q[0] - P[0], Q[1] - P[1], Q[2] - P[2]
+    d20, d21, d22 = B[0] - A[0], B[1] - A[1], B[2] - A[2]
+    r0, r1, r2 = P[0] - A[0], P[1] - A[1], P[2] - A[2]
+    a = d10 * d10 + d11 * d11 + d12 * d12
+    e = d20 * d20 + d21 * d21 + d22 * d22
+    f = d20 * r0 + d21 * r1 + d22 * r2
+    if a <= 0.0 and e <= 0.0:
+        u = 0.0
+        v = 0.0
+    elif a <= 0.0:
+        u = 0.0
+        v = min(1.0, max(0.0, f / e))
+    else:
+        c = d10 * r0 + d11 * r1 + d12 * r2
+        if e <= 0.0:
+            v = 0.0
+            u = min(1.0, max(0.0, -c / a))
+        else:
+            b = d10 * d20 + d11 * d21 + d12 * d22
+            denom = a * e - b * b
+            u = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > 0.0 else 0.0
+            v = (b * u + f) / e
+            if v < 0.0:
+                v = 0.0
+                u = min(1.0, max(0.0, -c / a))
+            elif v > 1.0:
+                v = 1.0
+                u = min(1.0, max(0.0, (b - c) / a))
+    g0 = r0 + u * d10 - v * d20
+    g1 = r1 + u * d11 - v * d21
+    g2 = r2 + u * d12 - v * d22
+    return math.sqrt(g0 * g0 + g1 * g1 + g2 * g2), u
+
+
+@njit(cache=True)
+def _chord_box(row, P, Q, tol):
+    """``(lower bound, u)`` of the signed distance from the box ``row`` to the segment
+    PQ, ``u`` the fraction of its best point: the distance is convex along the segment
+    and ``|PQ|``-Lipschitz in the fraction, so golden-section search to a bracket of
+    width ``w`` bounds it below by the best value less ``|PQ| w``."""
+    D = Q - P
+    span = math.sqrt(D[0] * D[0] + D[1] * D[1] + D[2] * D[2])
+    lo, hi = 0.0, 1.0
+    u1 = hi - GOLDEN * (hi - lo)
+    u2 = lo + GOLDEN * (hi - lo)
+    f1 = point_sdf(row, P[0] + u1 * D[0], P[1] + u1 * D[1], P[2] + u1 * D[2])
+    f2 = point_sdf(row, P[0] + u2 * D[0], P[1] + u2 * D[1], P[2] + u2 * D[2])
+    while span * (hi - lo) > tol:
+        if f1 <= f2:
+            hi, u2, f2 = u2, u1, f1
+            u1 = hi - GOLDEN * (hi - lo)
+            f1 = point_sdf(row, P[0] + u1 * D[0], P[1] + u1 * D[1], P[2] + u1 * D[2])
+        else:
+            lo, u1, f1 = u1, u2, f2
+            u2 = lo + GOLDEN * (hi - lo)
+            f2 = point_sdf(row, P[0] + u2 * D[0], P[1] + u2 * D[1], P[2] + u2 * D[2])
+    f0 = point_sdf(row, P[0], P[1], P[2])
+    fq = point_sdf(row, Q[0], Q[1], Q[2])
+    best, u = (f1, u1) if f1 <= f2 else (f2, u2)
+    # the minimiser lies in [lo, hi] unless it is an end the bracket left behind
+    low = best - span * (hi - lo)
+    if f0 < best:
+        best, u = f0, 0.0
+    if fq < best:
+        best, u = fq, 1.0
+    return min(low, best), u
+
+
+@njit(cache=True)
+def _chord(row, P, Q, tol, A, B):
+    """Lower bound on the signed distance from a capsule or box to the segment PQ, and
+    the fraction of its best point."""
+    if row[KIND] == CAPSULE:
+        d, u = segment_segment(P, Q, A, B)
+        return d - row[7], u
+    return _chord_box(row, P, Q, tol)
+
+
+@njit(cache=True)
+def convex_arc(row, frame, kappa, length, tol):
+    """``(distance, s)`` from the arc (segment frame ``frame`` (4, 3)) to a capsule or
+    box ``row``, at most ``tol`` above the true distance and never below it, and the arc
+    length of the point where it is attained (branch and bound over chords)."""
+    # past one turn the arc repeats its points: its first turn is the whole set
+    span = length if abs(kappa) * length <= TWO_PI else TWO_PI / abs(kappa)
+    first = max(FIRST_PIECES, math.ceil(abs(kappa) * span / PIECE_ANGLE))
+    cap = first + MAX_DEPTH + 2
+    lo = np.empty(cap)
+    hi = np.empty(cap)
+    depth = np.empty(cap, dtype=np.int64)
+    top = 0
+    for k in range(first - 1, -1, -1):
+        lo[top] = span * k / first
+        hi[top] = span * (k + 1) / first
+        depth[top] = 0
+        top += 1
+    P = np.empty(3)
+    Q = np.empty(3)
+    X = np.empty(3)
+    A = np.empty(3)
+    B = np.empty(3)
+    for i in range(3):
+        A[i] = row[1 + i]
+        B[i] = row[4 + i]
+    best = math.inf
+    best_s = 0.0
+    while top > 0:
+        top -= 1
+        a, b, level = lo[top], hi[top], depth[top]
+        arc_world(frame, kappa, a, P)
+        arc_world(frame, kappa, b, Q)
+        lower, u = _chord(row, P, Q, 0.25 * tol, A, B)
+        w = b - a
+        c = 0.25 * kappa * w
+        sag = 0.125 * abs(kappa) * w * w * _sinc(c) ** 2
+        if lower - sag >= best - tol:
+            continue
+        # an arc point: the one closest to the chord's best point, on this piece
+        for i in range(3):
+            X[i] = P[i] + u * (Q[i] - P[i])
+        qx, qy, qz = _local(X[0], X[1], X[2], frame)
+        _, s = point_arc(qx, qy, qz, kappa, span)
+        s = min(b, max(a, s))
+        arc_world(frame, kappa, s, X)
+        value = point_sdf(row, X[0], X[1], X[2])
+        if value < best:
+            best, best_s = value, s
+        if lower - sag < best - tol and level < MAX_DEPTH and top + 2 <= cap:
+            m = 0.5 * (a + b)
+            if a < m < b:
+                lo[top], hi[top], depth[top] = m, b, level + 1
+                lo[top + 1], hi[top + 1], depth[top + 1] = a, m, level + 1
+                top += 2
+    return best, best_s
+
+
+@njit(cache=True)
+def segment_frame(R, p, phi, frame):
+    """The segment frame (4, 3) = (origin, b, a, t) of a segment with base frame
+    ``R`` (3, 3), ``p`` (3,) and bending-plane angle ``phi``."""
+    c = math.cos(phi)
+    s = math.sin(phi)
+    for i in range(3):
+        frame[0, i] = p[i]
+        frame[1, i] = R[i, 0] * c + R[i, 1] * s
+        frame[2, i] = -R[i, 0] * s + R[i, 1] * c
+        frame[3, i] = R[i, 2]
+
+
+@njit(cache=True)
+def arc_obstacle(row, frame, kappa, length, tol):
+    """``(signed distance, s)`` from the arc (its frame ``frame``) to the obstacle
+    ``row``: the backbone's distance (a body radius is subtracted by the caller)."""
+    kind = row[KIND]
+    if kind == SPHERE:
+        qx, qy, qz = _local(row[1], row[2], row[3], frame)
+        d, s = point_arc(qx, qy, qz, kappa, length)
+        return d - row[4], s
+    if kind == HALF_SPACE:
+        n0, n1, n2 = row[4], row[5], row[6]
+        h0 = ((frame[0, 0] - row[1]) * n0 + (frame[0, 1] - row[2]) * n1
+              + (frame[0, 2] - row[3]) * n2)
+        mb = frame[1, 0] * n0 + frame[1, 1] * n1 + frame[1, 2] * n2
+        mz = frame[3, 0] * n0 + frame[3, 1] * n1 + frame[3, 2] * n2
+        return plane_arc(h0, mb, mz, kappa, length)
+    return convex_arc(row, frame, kappa, length, tol)
