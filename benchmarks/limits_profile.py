@@ -63,7 +63,7 @@ def check_cost(n: int, count: int, repeats: int) -> tuple[float, int]:
     """ns per step of the displacement check on lm's iterates, and the steps replayed."""
     robot = robots(n)["tendons +-12 mm"][0]
     solver = ccik.Solver(robot)
-    _, params, _, seg, matrix, bounds, gram = solver._engine.settings
+    _, params, _, seg, matrix, bounds, gram, _ = solver._engine.settings
     u = params[PARAM_LENGTH_UNIT]
     runs = []
     for target in targets_for(robot, n, count):

@@ -126,10 +126,10 @@ class SegmentLimits:
 
 
 def kernel_arrays(nominal: FloatArray, unit: float, limits: SegmentLimits,
-                  routing: Any) -> Any:
+                  routing: Any, radius: FloatArray | None = None) -> Any:
     """The limits in kernel units (:class:`ccik._kernels.solve.limits.LimitArrays`), tightened
     by :data:`MARGIN`. ``routing`` is a :class:`ccik.actuators.routing.BoundRouting` or
-    None."""
+    None; ``radius`` (n,) the body's radius (the scenes' clearance)."""
     from ccik._kernels.solve import limits as k
 
     n = nominal.size
@@ -140,6 +140,8 @@ def kernel_arrays(nominal: FloatArray, unit: float, limits: SegmentLimits,
     seg[:, k.SEG_LMIN] = limits.length_limits[:, 0] / unit * (1.0 + MARGIN)
     seg[:, k.SEG_LMAX] = limits.length_limits[:, 1] / unit * shrink
     seg[:, k.SEG_FREE] = limits.extensible
+    if radius is not None:
+        seg[:, k.SEG_RADIUS] = radius / unit
     if routing is None or routing.limits is None:
         return k.LimitArrays(seg, np.zeros((0, 3 * n)), np.zeros((0, k.N_ACT)),
                              np.zeros((0, 0)))

@@ -130,7 +130,8 @@ class Robot:
         self._name = name
         self._unit = unit
         self._radius = _body_radius(radius, L.size)
-        self._kernel_limits = kernel_arrays(L, self._length_unit, self._limits, self._actuators)
+        self._kernel_limits = kernel_arrays(L, self._length_unit, self._limits, self._actuators,
+                                            self._radius)
 
     @property
     def lengths(self) -> FloatArray:

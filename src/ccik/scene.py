@@ -224,6 +224,17 @@ class Scene:
         """The obstacles as the kernel's rows (M, N_OBSTACLE), read-only."""
         return self._rows
 
+    def kernel_rows(self, unit: float) -> NDArray[np.float64]:
+        """The rows with every length divided by ``unit`` (the IK kernel's units: the
+        robot's ``length_unit``); directions and rotations stay."""
+        rows = np.array(self._rows)
+        for r in rows:
+            kind = int(r[_kernel.KIND])
+            count = {_kernel.SPHERE: 4, _kernel.CAPSULE: 7, _kernel.BOX: 6,
+                     _kernel.HALF_SPACE: 3}[kind]
+            r[1:1 + count] /= unit
+        return rows
+
     def __len__(self) -> int:
         return len(self._obstacles)
 

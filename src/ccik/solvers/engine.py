@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike
 
 from ccik._jit import compiling
 from ccik._kernels.drivers import solve_flat as _flat
+from ccik._kernels.geometry.clearance import N_OBSTACLE
 from ccik._kernels.solve import convergence as _bounds
 from ccik._kernels.solve import params as _layout
 from ccik._kernels.solve.variants import Variant, describe
@@ -42,6 +43,7 @@ from ccik._validation import (
 )
 from ccik.errors import InputTypeError, InvalidOptionError, InvalidTransformError, ShapeError
 from ccik.robot import MAX_TARGET_DISTANCE, Robot
+from ccik.scene import Scene
 from ccik.solvers.methods import Method
 from ccik.solvers.options import TASKS, SolveOptions
 from ccik.solvers.result import (
@@ -80,6 +82,7 @@ _I_START, _I_STATUS, _NOT_RIGID = _flat.I_START, _flat.I_STATUS, _flat.NOT_RIGID
 _FLOAT64 = np.dtype(np.float64)
 _STATUS = {int(s): s for s in Status}
 CONVERGED = int(Status.CONVERGED)
+_COLLISION = int(Status.COLLISION)
 """The status code of a success, as a plain int (cheaper to compare than the enum)."""
 _IDENTITY = np.eye(4)
 _COMPILED: set[Variant] = set()
@@ -87,12 +90,20 @@ _COMPILED: set[Variant] = set()
 _POINT_SHAPES = {"pose": ("", ""), "pointing": ("", ""), "position": (" or (3,)", " or (N, 3)")}
 
 
-def kernel_settings(robot: Robot, options: SolveOptions,
-                    method: Method) -> _layout.Settings:
+def kernel_settings(robot: Robot, options: SolveOptions, method: Method,
+                    scene: Scene | None = None) -> _layout.Settings:
     """What the kernel is told about a solve: the method's id, the options and the
     robot's facts (its length unit, whether it is limited, whether lengths are free) in
-    the ``PARAM_*`` layout, the convergence thresholds and the robot's limit arrays."""
+    the ``PARAM_*`` layout, the convergence thresholds, the robot's limit arrays and the
+    scene's obstacles (kernel units; a scene makes the solve limited: its clearance is
+    kept with the limits)."""
     method.check(robot)
+    obstacles = np.zeros((0, N_OBSTACLE)) if scene is None else scene.kernel_rows(
+        robot.length_unit)
+    if len(obstacles) and method.name != "lm":
+        raise InvalidOptionError(
+            f"method {method.name!r} does not keep clearance from a scene (the paper's "
+            f"methods have no constraints); use method 'lm' (or 'auto')")
     p = np.zeros(_layout.N_PARAMS)
     # the options
     p[_layout.PARAM_MAX_ITER] = options.max_iter
@@ -115,10 +126,12 @@ def kernel_settings(robot: Robot, options: SolveOptions,
     p[_layout.PARAM_WEIGHT_POSITION] = options.position_weight
     # the problem: the robot's facts
     p[_layout.PARAM_LENGTH_UNIT] = robot.length_unit
-    p[_layout.PARAM_LIMITED] = float(robot.has_limits)
+    p[_layout.PARAM_LIMITED] = float(robot.has_limits or len(obstacles) > 0)
     p[_layout.PARAM_FREE_LENGTHS] = float(bool(robot.extensible.any()))
-    return _layout.Settings(method.kernel_id, p, options.thresholds(robot),
-                            *robot.kernel_limits)
+    p[_layout.PARAM_MARGIN] = options.margin / robot.length_unit
+    seg, matrix, bounds, gram = robot.kernel_limits
+    return _layout.Settings(method.kernel_id, p, options.thresholds(robot), seg, matrix,
+                            bounds, gram, obstacles)
 
 
 class Prepared(NamedTuple):
@@ -140,48 +153,54 @@ class Prepared(NamedTuple):
                                           Mapping[float, int | None]]]
 
 
-_PREPARED: dict[tuple[int, int, int], tuple[Robot, Method, SolveOptions, Prepared]] = {}
+_PREPARED: dict[tuple[int, int, int, int],
+                tuple[Robot, Method, SolveOptions, Scene | None, Prepared]] = {}
 _PREPARED_MAX = 64
 
 
-def prepared(robot: Robot, method: Method, options: SolveOptions) -> Prepared:
+def prepared(robot: Robot, method: Method, options: SolveOptions,
+             scene: Scene | None = None) -> Prepared:
     """The :class:`Prepared` part of an engine for ``robot``, ``method`` and ``options``:
     built on first use and kept for the same three objects (robots, methods and options
     are immutable; the cache holds them, so their ids stay theirs), so that
     :func:`ccik.solve`, which builds an engine per call, checks and lays out a problem
     once, not at every call. Raises if the method cannot solve the robot."""
-    key = (id(robot), id(method), id(options))
+    key = (id(robot), id(method), id(options), id(scene))
     found = _PREPARED.get(key)
     if found is not None and found[0] is robot and found[1] is method \
-            and found[2] is options:
-        return found[3]
-    ready = _prepare(robot, method, options)
+            and found[2] is options and found[3] is scene:
+        return found[4]
+    ready = _prepare(robot, method, options, scene)
     if len(_PREPARED) >= _PREPARED_MAX:
         _PREPARED.clear()
-    _PREPARED[key] = (robot, method, options, ready)
+    _PREPARED[key] = (robot, method, options, scene, ready)
     return ready
 
 
-def _prepare(robot: Robot, method: Method, options: SolveOptions) -> Prepared:
-    settings = kernel_settings(robot, options, method)
+def _prepare(robot: Robot, method: Method, options: SolveOptions,
+             scene: Scene | None) -> Prepared:
+    settings = kernel_settings(robot, options, method, scene)
     n = robot.n_segments
     start_lengths = (options.vvl.length_ratio if method.uses_virtual_lengths
                      else 1.0) * robot.lengths
-    method_id, params, thresholds, seg, matrix, bounds, gram = settings
+    method_id, params, thresholds, seg, matrix, bounds, gram, obstacles = settings
     T = thresholds.shape[0]
     K = matrix.shape[0]
-    at = _flat.layout(n, T, K)
+    M = obstacles.shape[0]
+    at = _flat.layout(n, T, K, M)
     workspace = workspace_size(method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]), K)
     f = np.zeros(at.workspace + workspace)
     for start, part in ((0, params), (at.thresholds, thresholds), (at.segments, seg),
                         (at.matrix, matrix), (at.bounds, bounds), (at.gram, gram),
-                        (at.lengths, robot.lengths), (at.straight, start_lengths)):
+                        (at.obstacles, obstacles), (at.lengths, robot.lengths),
+                        (at.straight, start_lengths)):
         f[start:start + part.size] = part.ravel()
     f[at.check] = RIGID_TOLERANCE
     farthest = MAX_TARGET_DISTANCE * robot.total_length
     f[at.check + 5] = farthest
     i = np.zeros(_flat.I_HITS + 2 * T, dtype=np.int64)
     i[_flat.I_METHOD], i[_flat.I_N], i[_flat.I_T], i[_flat.I_K] = method_id, n, T, K
+    i[_flat.I_M] = M
     length_bound = float(thresholds[int(params[_layout.PARAM_MAIN_TOL]),
                                     _bounds.BOUND_LENGTHS])
     return Prepared(settings, start_lengths, options.success_tolerances(robot),
@@ -196,15 +215,18 @@ class Engine:
     taken as given (their task set). Raises if the method cannot solve the robot.
     ``variant`` forces a compiled variant of the solver other than the one the settings
     need (:mod:`ccik._kernels.solve.variants`; tests and benchmarks: the general
-    ``(True, True)`` solves everything).
+    ``(True, True)`` solves everything). ``scene``: the :class:`ccik.Scene` whose
+    clearance (``options.margin``) every answer keeps (lm only).
     """
 
     def __init__(self, robot: Robot, method: Method, options: SolveOptions,
-                 variant: Variant | None = None) -> None:
+                 variant: Variant | None = None, scene: Scene | None = None) -> None:
         self.robot = robot
         self.method = method
         self.options = options
-        ready = prepared(robot, method, options)
+        self.scene = None if scene is None or len(scene) == 0 else scene
+        """The scene whose clearance every answer keeps, or None."""
+        ready = prepared(robot, method, options, self.scene)
         self.settings = ready.settings
         self.n = n = robot.n_segments
         self.start_lengths = ready.start_lengths
@@ -390,6 +412,12 @@ class Engine:
         if routing is not None:
             actuators = routing.lengths(kappa, phi, lengths)
             actuators.flags.writeable = False
+        clearance = None
+        if self.scene is not None:
+            clearance = float(self.robot.clearance(kappa, phi, lengths,
+                                                   scene=self.scene).min())
+            if code == CONVERGED and clearance < self.options.margin:  # never: kept
+                code = _COLLISION  # pragma: no cover - the kernel keeps every iterate clear
         return IKResult.trusted({
             "method": self.method.name, "kappa": kappa, "phi": phi, "lengths": lengths,
             "success": code == CONVERGED, "status": _STATUS[code],
@@ -401,7 +429,7 @@ class Engine:
             "first_hit": first_hit, "pose_first_hit": pose_first_hit,
             "max_bending": bending, "coiled": bending > COIL_ANGLE, "history": None,
             "actuators": actuators, "physical": length_error < self.length_bound,
-            "projected": self._projected})
+            "projected": self._projected, "clearance": clearance})
 
     def _hit_mappings(self) -> tuple[Mapping[float, int | None], Mapping[float, int | None]]:
         """The read-only first-hit mappings ``(first_hit, pose_first_hit)`` of the buffer,
@@ -531,18 +559,27 @@ class Engine:
         measures = {name: frozen(out.measures[:, k].copy()) for k, name in enumerate(MEASURES)}
         opts = self.options
         routing = self.robot.routing
+        status = out.status
+        clearance = None
+        if self.scene is not None:
+            clearance = self.robot.clearance(kappa, phi, lengths, scene=self.scene).min(
+                axis=-1) if len(x) else np.empty(0)
+            kept = (status != CONVERGED) | (clearance >= opts.margin)
+            if not kept.all():  # pragma: no cover - the kernel keeps every iterate clear
+                status = np.where(kept, status, _COLLISION)
+            clearance = frozen(np.ascontiguousarray(clearance))
         return BatchResult(
             method=self.method.name, criterion=opts.criterion, tol=opts.tol,
             tols=self.tols, position_tol=self.position_tol, rotation_tol=self.rotation_tol,
             kappa=frozen(kappa), phi=frozen(phi), lengths=frozen(lengths),
-            success=frozen(out.status == Status.CONVERGED), status=frozen(out.status),
+            success=frozen(status == Status.CONVERGED), status=frozen(status),
             iterations=frozen(out.iterations), **measures, max_bending=frozen(max_bending),
             coiled=frozen(max_bending > COIL_ANGLE), first_hit=frozen(out.first_hit),
             pose_first_hit=frozen(out.pose_first_hit),
             physical=frozen(measures["length_error"] < self.length_bound),
             history=batch_history, projected=projected,
             actuators=None if routing is None
-            else frozen(routing.lengths(kappa, phi, lengths)))
+            else frozen(routing.lengths(kappa, phi, lengths)), clearance=clearance)
 
 
 class ResultRows:

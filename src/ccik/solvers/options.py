@@ -186,6 +186,10 @@ class SolveOptions:
     trade-off of the closest answer (a weighted pose)."""
     rotation_weight: float = 1.0
     """Weight (> 0) of the rotation rows [per rad]; see ``position_weight``."""
+    margin: float = 0.0
+    """Clearance (>= 0) [robot's length unit] the body keeps from a scene's obstacles
+    (``scene=``): every iterate and answer has a signed distance of at least this from
+    each; ignored without a scene."""
     dls: DLSOptions = field(default_factory=DLSOptions)
     """Options of ``"dls"``."""
     vvl: VVLOptions = field(default_factory=VVLOptions)
@@ -227,6 +231,7 @@ class SolveOptions:
                                      f"got {self.task!r}")
         for name in ("position_weight", "rotation_weight"):
             _set(self, name, real_option(getattr(self, name), name, low=0.0))
+        _set(self, "margin", real_option(self.margin, "margin", low=0.0, low_open=False))
         for name, kind in (("dls", DLSOptions), ("vvl", VVLOptions), ("lm", LMOptions)):
             if not isinstance(getattr(self, name), kind):
                 raise InputTypeError(f"{name} must be a ccik.{kind.__name__}; got "
@@ -291,6 +296,8 @@ class SolveOptions:
     def to_json(self) -> dict[str, Any]:
         """Plain-JSON form (nested parts as objects, tuples as lists)."""
         out: dict[str, Any] = plain(self)
+        if out.get("margin") == 0.0:  # added later: stored studies of before still match
+            del out["margin"]
         return out
 
     @classmethod

@@ -123,6 +123,10 @@ class IKResult:
     """The target's rotation was not orthonormal to 1e-9 but within 1e-5 (rounded to a
     few decimals, or float32) and was replaced by the nearest rotation (the polar factor
     of its SVD) before solving; the errors are measured to that rotation."""
+    clearance: float | None = None
+    """With a scene: the smallest signed distance from the body to an obstacle [length]
+    (:meth:`ccik.Robot.clearance`, exact), at least the ``margin`` of every answer the
+    solver returns from a clear start; None without a scene."""
 
     @classmethod
     def trusted(cls, fields: dict[str, Any]) -> IKResult:
@@ -200,6 +204,9 @@ class BatchResult:
     projected: BoolArray | None = None
     """(N,) which targets had a near-rotation projected onto the nearest rotation (see
     :attr:`IKResult.projected`); None when not recorded (a tracked path's rows)."""
+    clearance: FloatArray | None = None
+    """(N,) with a scene: the smallest signed distance from the body to an obstacle
+    [length] (see :attr:`IKResult.clearance`); None without a scene."""
 
     def __len__(self) -> int:
         return int(self.success.shape[0])
@@ -263,6 +270,7 @@ class BatchResult:
             actuators=None if self.actuators is None else frozen(self.actuators[i].copy()),
             physical=bool(self.physical[i]),
             projected=False if self.projected is None else bool(self.projected[i]),
+            clearance=None if self.clearance is None else float(self.clearance[i]),
         )
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 from numpy.typing import ArrayLike
 
 from ccik.robot import Robot
+from ccik.scene import Scene
 from ccik.solvers.methods import DEFAULT_METHOD
 from ccik.solvers.options import SolveOptions, Task
 from ccik.solvers.result import BatchResult, IKResult
@@ -15,7 +16,7 @@ from ccik.solvers.solver import Solver
 def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD,
           options: SolveOptions | None = None, *, task: Task | None = None,
           kappa0: ArrayLike | None = None, phi0: ArrayLike | None = None,
-          history: bool = False) -> IKResult:
+          history: bool = False, scene: Scene | None = None) -> IKResult:
     """Solve the IK of ``robot`` for one target.
 
     Parameters
@@ -34,6 +35,9 @@ def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD,
     kappa0, phi0 : (n,) start [1/length, rad], e.g. the previous solution to warm-start
         a path; default the straight configuration (zeros).
     history : record the configuration and e_V of every iteration.
+    scene : a :class:`ccik.Scene`: the whole body keeps ``options.margin`` from its
+        obstacles (lm only; :class:`ccik.Solver`), and the result reports its
+        ``clearance``.
 
     The kernel works in lengths divided by ``robot.length_unit``, so the run does not
     depend on the unit in which the robot is described; lengths in the result are in
@@ -42,14 +46,15 @@ def solve(robot: Robot, target: ArrayLike, method: str = DEFAULT_METHOD,
     configuration found (in the task's measure, within the robot's limits) with
     ``success=False`` and the remaining errors.
     """
-    return Solver(robot, method, options, task=task).solve(target, kappa0, phi0,
-                                                           history=history)
+    return Solver(robot, method, options, task=task, scene=scene).solve(
+        target, kappa0, phi0, history=history)
 
 
 def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD,
                 options: SolveOptions | None = None, *, task: Task | None = None,
                 kappa0: ArrayLike | None = None, phi0: ArrayLike | None = None,
-                history: bool = False, threads: int | None = None) -> BatchResult:
+                history: bool = False, threads: int | None = None,
+                scene: Scene | None = None) -> BatchResult:
     """Solve the IK of ``robot`` for N targets in parallel.
 
     ``targets`` is (N, 4, 4) (for the ``"position"`` task also (N, 3)); ``kappa0``,
@@ -57,17 +62,19 @@ def solve_batch(robot: Robot, targets: ArrayLike, method: str = DEFAULT_METHOD,
     this call (default: every core, numba's ``NUMBA_NUM_THREADS``; fewer than 4
     targets are solved on the calling thread). Other arguments as in :func:`solve`. A
     target's result is bitwise identical to :func:`solve` on it alone, whatever N, its
-    position and the thread count. History costs O(N * max_iter) memory.
+    position and the thread count. History costs O(N * max_iter) memory. ``scene`` as in
+    :func:`solve`.
     """
-    return Solver(robot, method, options, task=task).solve_batch(
+    return Solver(robot, method, options, task=task, scene=scene).solve_batch(
         targets, kappa0, phi0, history=history, threads=threads)
 
 
 def solve_all(robot: Robot | Solver, target: ArrayLike, seeds: int = 64, seed: int = 0, *,
               method: str = DEFAULT_METHOD, options: SolveOptions | None = None,
-              task: Task | None = None) -> tuple[IKResult, ...]:
+              task: Task | None = None, scene: Scene | None = None) -> tuple[IKResult, ...]:
     """Distinct solutions of ``target`` for ``robot`` (or a :class:`ccik.Solver`),
     least bending first; empty if no start succeeded (:meth:`Solver.solve_all`).
-    ``method``, ``options`` and ``task`` as in :func:`solve` (for a robot)."""
-    solver = robot if isinstance(robot, Solver) else Solver(robot, method, options, task=task)
+    ``method``, ``options``, ``task`` and ``scene`` as in :func:`solve` (for a robot)."""
+    solver = robot if isinstance(robot, Solver) else Solver(robot, method, options, task=task,
+                                                            scene=scene)
     return solver.solve_all(target, seeds, seed=seed)

@@ -16,8 +16,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ccik._validation import int_option
-from ccik.errors import ConcurrentUseError, InputTypeError
+from ccik.errors import ConcurrentUseError, InputTypeError, InvalidOptionError
 from ccik.robot import Robot
+from ccik.scene import Scene
 from ccik.solvers.engine import CONVERGED, START_GIVEN, START_STRAIGHT, START_WARM, Engine
 from ccik.solvers.methods import DEFAULT_METHOD, get_method
 from ccik.solvers.options import DEFAULT_OPTIONS, SolveOptions, Task
@@ -40,6 +41,9 @@ class Solver:
     secondary : a redundancy objective (:class:`ccik.LeastBending` or
         :class:`ccik.NearestTo`) pursued in the null space of the task after every
         successful solve, or None.
+    scene : a :class:`ccik.Scene` whose obstacles the whole body keeps clear of by
+        ``options.margin`` (lm only): every iterate and answer is clear, the start and
+        restarts are drawn clear, and results report their ``clearance``; or None.
 
     Everything is validated here, once; a bad robot, method, option or objective raises
     a :class:`ccik.CcikError` subclass. The solver keeps the buffers of one solve, so
@@ -49,7 +53,7 @@ class Solver:
 
     def __init__(self, robot: Robot, method: str = DEFAULT_METHOD,
                  options: SolveOptions | None = None, *, task: Task | None = None,
-                 secondary: Secondary | None = None) -> None:
+                 secondary: Secondary | None = None, scene: Scene | None = None) -> None:
         if not isinstance(robot, Robot):
             raise InputTypeError(f"robot must be a ccik.Robot; got {type(robot).__name__}")
         opts = DEFAULT_OPTIONS if options is None else options
@@ -57,8 +61,14 @@ class Solver:
             raise InputTypeError(f"options must be a ccik.SolveOptions or None; got "
                                  f"{type(options).__name__}")
         opts = opts if task is None else opts.replace(task=task)
-        self._engine = Engine(robot, get_method(method), opts)
+        if scene is not None and not isinstance(scene, Scene):
+            raise InputTypeError(f"scene must be a ccik.Scene or None; got "
+                                 f"{type(scene).__name__}")
+        self._engine = Engine(robot, get_method(method), opts, scene=scene)
         self._secondary = check_secondary(secondary, robot)
+        if self._secondary is not None and self._engine.scene is not None:
+            raise InvalidOptionError("a secondary objective with a scene is not supported "
+                                     "yet (its null-space steps do not keep clearance)")
         self._has_answer: bool = False
         self._busy = threading.Lock()  # held while solving: a second thread is refused
 
@@ -83,6 +93,11 @@ class Solver:
     @property
     def secondary(self) -> Secondary | None:
         return self._secondary
+
+    @property
+    def scene(self) -> Scene | None:
+        """The scene every answer keeps clear of (None: free space)."""
+        return self._engine.scene
 
     def __repr__(self) -> str:
         return (f"Solver({self.robot!r}, method={self.method!r}, task={self.task!r}, "

@@ -22,5 +22,10 @@ class Status(enum.IntEnum):
     not a success (``SolveOptions(coiled_success=True)``, the paper's convention, counts
     it as one)."""
 
+    COLLISION = _kernel.STATUS_COLLISION
+    """No start clear of the scene was found (the straight start and every restart drawn
+    collide; the configuration returned collides): the target was not attempted. An
+    answer that does not keep ``margin`` from the scene is never a success."""
+
     def __str__(self) -> str:
         return self.name

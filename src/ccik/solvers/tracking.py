@@ -71,7 +71,7 @@ def track(engine: Engine, secondary: Secondary | None, targets: ArrayLike,
         raise ShapeError(f"targets must be a non-empty path of shape (N, 4, 4); got shape "
                          f"{TD.shape}")
     warm = Engine(engine.robot, engine.method,
-                  engine.options.replace(lm=_no_restarts(engine.options)))
+                  engine.options.replace(lm=_no_restarts(engine.options)), scene=engine.scene)
     n = engine.n
     N = TD.shape[0]
     rows = warm.rows(N)

@@ -7,9 +7,10 @@ target's inputs and outputs into one float64 buffer and one int64 buffer, laid o
 them and runs :func:`ccik._kernels.solve.loop.solve_one`, the same code as every batch.
 
 Int buffer: ``[method, n, T, K, start, status, iterations, batch, from, to, step,
-batch float address, batch int address, history rows, first_hit (T), pose_first_hit
+batch float address, batch int address, history rows, M, first_hit (T), pose_first_hit
 (T)]`` (the batch's fields are 0 for one target). Float buffer: ``[params, thresholds
-(T, 4), segments (n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), lengths (n), target
+(T, 4), segments (n, N_SEG), matrix (K, 3n), bounds (K, N_ACT), gram (K, K), obstacles
+(M, N_OBSTACLE), lengths (n), target
 (4, 4), start (3n), x (3n), measures (5), rigid tolerance, deviation (4), the farthest
 target coordinate, the straight start's lengths (n), the solve's workspace]``
 (:func:`ccik._kernels.solve.workspace.workspace_size` long); the measures are ``[e_V, length
@@ -41,6 +42,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from ccik._kernels.geometry.clearance import N_OBSTACLE
 from ccik._kernels.geometry.rigid_check import rigid_deviation
 from ccik._kernels.pointers import address, int_view, view
 from ccik._kernels.solve.convergence import N_BOUNDS
@@ -62,7 +64,8 @@ I_STEP = 10
 I_BATCH_F = 11
 I_BATCH_I = 12
 I_HISTORY = 13
-I_HITS = 14  # first_hit (T), then pose_first_hit (T)
+I_M = 14  # obstacles of the scene
+I_HITS = 15  # first_hit (T), then pose_first_hit (T)
 
 NOT_RIGID = -1
 
@@ -72,9 +75,9 @@ START_WARM = 2
 
 
 @njit(cache=True)
-def flat_offsets(n, T, K):
+def flat_offsets(n, T, K, M):
     """Offsets of the float buffer's parts: ``(thresholds, segments, matrix, bounds,
-    gram, lengths, target, start, x, measures, check, straight, workspace)``; params
+    gram, obstacles, lengths, target, start, x, measures, check, straight, workspace)``; params
     start at 0; ``check`` holds the rigid tolerance and the target's deviation (4),
     and the farthest target coordinate allowed, ``straight`` the lengths of the straight
     start (n); the workspace runs to the end of the buffer."""
@@ -83,26 +86,28 @@ def flat_offsets(n, T, K):
     matrix = segments + n * N_SEG
     bounds = matrix + K * 3 * n
     gram = bounds + K * N_ACT
-    lengths = gram + K * K
+    obstacles = gram + K * K
+    lengths = obstacles + M * N_OBSTACLE
     target = lengths + n
     start = target + 16
     x = start + 3 * n
     measures = x + 3 * n
     check = measures + 5
     straight = check + 6
-    return (thresholds, segments, matrix, bounds, gram, lengths, target, start, x,
-            measures, check, straight, straight + n)
+    return (thresholds, segments, matrix, bounds, gram, obstacles, lengths, target, start,
+            x, measures, check, straight, straight + n)
 
 
-FlatLayout = namedtuple("FlatLayout", "thresholds segments matrix bounds gram lengths target "
-                                      "start x measures check straight workspace")
+FlatLayout = namedtuple("FlatLayout", "thresholds segments matrix bounds gram obstacles "
+                                      "lengths target start x measures check straight "
+                                      "workspace")
 """The float buffer's offsets by name (:func:`layout`); params start at 0."""
 
 
-def layout(n, T, K):
+def layout(n, T, K, M):
     """The :class:`FlatLayout` of :func:`flat_offsets` (for the Python side, which fills
     the buffer by name)."""
-    return FlatLayout(*flat_offsets(n, T, K))
+    return FlatLayout(*flat_offsets(n, T, K, M))
 
 
 @njit(cache=True)
@@ -131,7 +136,8 @@ def solve_flat(fbuf, ibuf, limited, paper):
     n = ibuf[I_N]
     T = ibuf[I_T]
     K = ibuf[I_K]
-    th, sg, mx, bd, gr, ln, tg, st, xo, ms, ck, sl, ws = flat_offsets(n, T, K)
+    M = ibuf[I_M]
+    th, sg, mx, bd, gr, ob, ln, tg, st, xo, ms, ck, sl, ws = flat_offsets(n, T, K, M)
     f = address(fbuf)  # views without references (pointers): ~20 ns saved per part
     i = address(ibuf)
     N = ibuf[I_BATCH]
@@ -150,7 +156,8 @@ def solve_flat(fbuf, ibuf, limited, paper):
         _start(fbuf, view(f, st, (3 * n,)), view(f, xo, (3 * n,)), ibuf[I_START], n, sl)
     settings = Settings(ibuf[I_METHOD], view(f, 0, (th,)), view(f, th, (T, N_BOUNDS)),
                         view(f, sg, (n, N_SEG)), view(f, mx, (K, 3 * n)),
-                        view(f, bd, (K, N_ACT)), view(f, gr, (K, K)))
+                        view(f, bd, (K, N_ACT)), view(f, gr, (K, K)),
+                        view(f, ob, (M, N_OBSTACLE)))
     H = ibuf[I_HISTORY]
     W = 3 * n + 1
     (btg, bs0, bxo, bme, bhi, _), (bfh, bph, bst, bit, _) = batch_offsets(N, n, T, H)

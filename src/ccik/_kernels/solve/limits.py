@@ -41,7 +41,8 @@ SEG_LMAX = 3
 SEG_FREE = 4
 SEG_ACT_W = 5  # the largest coefficient of the segment's bending vector in any actuator row
 SEG_ACT_L = 6  # and of its length change
-N_SEG = 7
+SEG_RADIUS = 7  # the body's radius (the scene's clearance: ccik._kernels.solve.collisions)
+N_SEG = 8
 
 ACT_LO = 0
 ACT_HI = 1

@@ -50,6 +50,15 @@ from numba import njit
 from ccik._kernels.geometry.canonical import canonicalize
 from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
 from ccik._kernels.geometry.se3 import error_twist
+from ccik._kernels.solve.collisions import (
+    DRAWS,
+    clear_start,
+    clearances,
+    contact_scratch,
+    hold_contacts,
+    keep_clear,
+    reset_contacts,
+)
 from ccik._kernels.solve.convergence import distance_to_success, record_hits, succeeds, tip_measures
 from ccik._kernels.solve.limits import (
     SEG_BENDING,
@@ -74,6 +83,7 @@ from ccik._kernels.solve.params import (
     PARAM_LIMITED,
     PARAM_LM_POLISH,
     PARAM_MAIN_TOL,
+    PARAM_MARGIN,
     PARAM_MAX_ITER,
 )
 from ccik._kernels.solve.polish import POLISH_ACTIVE, newton_step, reset_polish, returns_to_earlier
@@ -86,6 +96,7 @@ STATUS_CONVERGED = 0
 STATUS_MAX_ITERATIONS = 1
 STATUS_NON_FINITE = 2
 STATUS_COILED = 3
+STATUS_COLLISION = 4
 
 COIL_ANGLE = 2.0 * math.pi
 """A segment whose bending angle |kappa l| exceeds this has coiled onto itself."""
@@ -127,8 +138,21 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     enter_units(L, target, x0, run.u, st, ws.pose)
     reset_records(first_hit, pose_first_hit, history, st)
     on_bound = False
+    contact = False
+    collided = False
     if limited is not None:
+        obstacles = settings.obstacles
+        M = obstacles.shape[0] if run.limited else 0
+        margin = params[PARAM_MARGIN]
+        con = contact_scratch(M, L.shape[0])
         on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
+        if M > 0:  # the start, or a restart, clear of the scene
+            for j in range(st.x.shape[0]):
+                con.xs[j] = st.x[j]
+            clear, on_bound, contact = clear_start(st.stall, st.x, con.xs, st.L, params,
+                                                   limits, ws.lim, obstacles, margin,
+                                                   ws.frames, con, DRAWS)
+            collided = not clear
     status = STATUS_MAX_ITERATIONS
     it = np.int64(0)  # not a literal 0: the callees compile once, for int64
     while True:
@@ -142,21 +166,30 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         if done and paper is not None and run.virtual and not meets_on_robot(
                 run, thresholds, lerr, st, ws):
             done = False  # the virtual robot is there, the robot at its lengths not yet
-        if done or it >= run.max_iter:
+        if done or it >= run.max_iter or collided:
             break
         if returns_to_earlier(st.polish, params, run.polish_from, it, res, st):
             # x is an earlier iterate: its actuator displacements afresh
             if limited is not None:
                 on_bound = run.limited and enforce_limits_afresh(st.x, st.x, st.L, limits,
                                                                  ws.lim)
+                if M > 0:
+                    _, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
             it += 1
             continue
         polishing = st.polish[POLISH_ACTIVE] != 0.0
         if not polishing and restarts_on_stall(method, params) and stalled(st.stall, res, params):
+            if limited is not None and M > 0:
+                for j in range(st.x.shape[0]):
+                    con.xs[j] = st.x[j]  # clear: where to stay if no restart is
             restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
             if limited is not None:
                 on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits,
                                                                         ws.lim)
+                if M > 0:
+                    _, on_bound, contact = clear_start(st.stall, st.x, con.xs, st.L, params,
+                                                       limits, ws.lim, obstacles, margin,
+                                                       ws.frames, con, DRAWS)
             it += 1
             continue
         jacobian_at(st.x, run, ws.frames, ws.jac, seg)
@@ -165,7 +198,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         else:
             rule = step_rule(method, params, res, polishing, st.polish)
             if limited is not None and run.limited:
-                step_within_limits(rule, on_bound, ws, limits, paper)
+                step_within_limits(rule, on_bound, ws, limits, paper, contact, con, run.free)
             else:
                 take_step(rule, ws.jac.J, ws.pose.V, st.d, ws.step, st.dy, st.dl, paper)
         if not advance(method, params, st.x, st.x_new, st.dy, st.dl, st.L):
@@ -173,6 +206,12 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             break
         if limited is not None and run.limited:
             on_bound = enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
+            if M > 0:
+                moved, cut_on_bound, contact = keep_clear(st.x_new, st.x, st.L, limits,
+                                                          ws.lim, obstacles, margin,
+                                                          ws.frames, con)
+                if moved:
+                    on_bound = cut_on_bound
         for j in range(st.x.shape[0]):
             st.x[j] = st.x_new[j]
         it += 1
@@ -181,6 +220,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     leave_units(st.x, run.u, x)
     if outcome != STATUS_MAX_ITERATIONS:
         status = outcome
+    if collided:
+        status = STATUS_COLLISION
     return status, it, err, lerr, pos, rot
 
 
@@ -235,20 +276,29 @@ def jacobian_at(x, run, frames, jac, seg):
 
 
 @njit(cache=True, inline="always")
-def step_within_limits(rule, on_bound, ws, limits, paper):
+def step_within_limits(rule, on_bound, ws, limits, paper, contact, con, free):
     """The step ``dy`` (and ``dl``) of ``rule`` (:func:`ccik._kernels.solve.steps.take_step`),
-    again without the variables and actuator displacements a limit blocks (active sets,
-    :mod:`ccik._kernels.solve.limits`) until none is newly blocked."""
+    again without the variables, actuator displacements and obstacle contacts a limit or
+    the scene blocks (active sets, :mod:`ccik._kernels.solve.limits`,
+    :mod:`ccik._kernels.solve.collisions`) until none is newly blocked."""
     st, J, V, lim, cache = ws.state, ws.jac.J, ws.pose.V, ws.lim, ws.frames.cache
     n, m = st.L.shape[0], st.dy.shape[0]
-    if on_bound:  # hold the bounds the steepest descent J^T V pushes against
+    seg = limits.segments
+    if on_bound or contact:  # hold what the steepest descent J^T V pushes against
         reset_actuator_set(lim.active)
         descent_direction(J, V, m, st.dy)
-        hold_actuators(J, st.x, st.dy, limits, lim, cache)
+        if on_bound:
+            hold_actuators(J, st.x, st.dy, limits, lim, cache)
+        if contact:
+            reset_contacts(con)
+            hold_contacts(J, st.x, st.dy, free, seg, ws.frames, con, lim.active, lim.q)
     while True:  # once, or again without variables blocked by a limit
         take_step(rule, J, V, st.d, ws.step, st.dy, st.dl, paper)
-        blocked = freeze_blocked(J, st.x, st.dy, n, m, limits.segments)
+        blocked = freeze_blocked(J, st.x, st.dy, n, m, seg)
         if on_bound and hold_actuators(J, st.x, st.dy, limits, lim, cache):
+            blocked = True
+        if contact and hold_contacts(J, st.x, st.dy, free, seg, ws.frames, con, lim.active,
+                                     lim.q):
             blocked = True
         if not blocked:
             break

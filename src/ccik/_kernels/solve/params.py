@@ -10,10 +10,12 @@ and passed to every target's solve. ``params`` holds every numeric option at the
 
 from collections import namedtuple
 
-Settings = namedtuple("Settings", "method params thresholds segments matrix bounds gram")
+Settings = namedtuple("Settings",
+                      "method params thresholds segments matrix bounds gram obstacles")
 """``method`` (a ``METHOD_*`` id), ``params`` (N_PARAMS,), ``thresholds`` (T, 4),
-and the fields of a :class:`ccik._kernels.solve.limits.LimitArrays` (flat: numba's
-parallel driver cannot take nested tuples of arrays)."""
+the fields of a :class:`ccik._kernels.solve.limits.LimitArrays` (flat: one tuple of
+arrays) and the scene's ``obstacles`` (M, N_OBSTACLE) in kernel units
+(:mod:`ccik._kernels.solve.collisions`; M = 0 for none)."""
 
 PARAM_MAX_ITER = 0
 PARAM_BETA = 1
@@ -36,4 +38,5 @@ PARAM_WEIGHT_ROTATION = 17
 PARAM_WEIGHT_POSITION = 18
 PARAM_LM_POLISH = 19
 PARAM_COIL_SUCCESS = 20  # a coiled converged answer is a success (the paper's)
-N_PARAMS = 21
+PARAM_MARGIN = 21  # the clearance kept from the scene's obstacles [kernel length]
+N_PARAMS = 22

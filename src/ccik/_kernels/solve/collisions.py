@@ -1,0 +1,401 @@
+"""Keeping the body clear of a scene's obstacles during an IK solve.
+
+The scene is ``obstacles`` (M, N_OBSTACLE) rows (:mod:`ccik._kernels.geometry.clearance`)
+in kernel units; the body's radius per segment is the segment limits' ``SEG_RADIUS``
+column and the margin ``PARAM_MARGIN``. The clearance ``g_j`` of obstacle j is the
+smallest signed distance from the body's surface to it, less the margin; a
+configuration is clear when every ``g_j`` exceeds :data:`CERTIFY` (the branch and bound's
+tolerance: the clearance computed is within it of the true one).
+
+Every iterate is kept clear, like the limits keep every iterate within them:
+
+- the start and every restart are drawn until clear (:func:`clear_start`, at most
+  :data:`DRAWS` draws of lm's restart sequence; none clear: the solve stops with
+  ``STATUS_COLLISION``);
+- a step whose end is not clear is cut back along the straight line from the current
+  (clear) iterate by bisection, each trial moved within the limits
+  (:func:`keep_clear`);
+- an obstacle in contact (``g_j`` within :data:`BAND`) whose distance the step would
+  shrink is held (:func:`hold_contacts`): the gradient of ``g_j`` (the obstacle's outward
+  normal at the closest point times that point's Jacobian) is projected out of the
+  Jacobian, so the recomputed step slides along the obstacle (an active set, as for the
+  actuator limits).
+
+A segment far from an obstacle is not measured exactly: the arc lies within half its
+length of its chord's midpoint, and a signed distance is 1-Lipschitz, so the distance
+from the midpoint less half the length bounds it below (:func:`clearances`).
+"""
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from ccik._kernels.geometry.chain import chain_frames
+from ccik._kernels.geometry.clearance import (
+    CAPSULE,
+    HALF_SPACE,
+    KIND,
+    SPHERE,
+    arc_obstacle,
+    arc_world,
+    point_sdf,
+    segment_frame,
+)
+from ccik._kernels.geometry.se3 import adjoint_apply
+from ccik._kernels.geometry.segment import segment_columns
+from ccik._kernels.solve.limits import (
+    SEG_FREE,
+    SEG_RADIUS,
+    enforce_limits_afresh,
+    enforce_limits_from_straight,
+)
+from ccik._kernels.solve.restarts import restart
+
+CERTIFY = 1e-10  # the clearance's tolerance in the loop [kernel length]
+BAND = 1e-9  # a clearance within this of the margin is in contact [kernel length]
+AIM = 0.5 * (CERTIFY + BAND)  # where a correction puts a violated clearance
+BISECTIONS = 40
+CORRECTIONS = 4
+DRAWS = 200
+
+Contacts = namedtuple("Contacts", "g seg frac normal active q xt xs frame point c local glob")
+"""Scratch of the clearance constraints: per obstacle (M) its clearance ``g`` less the
+margin (a lower bound when far), the segment and arc-length fraction of its closest point,
+the obstacle's outward unit ``normal`` (M, 3) there, whether it is ``active`` (held) and its
+held direction ``q`` (M, 3n); ``xt``, ``xs`` (3n,), ``frame`` (4, 3), ``point`` (3,),
+``c`` (3n,), ``local`` (3, 6) and ``glob`` (6,) scratch."""
+
+
+@njit(cache=True)
+def contact_scratch(M, n):
+    return Contacts(np.empty(M), np.zeros(M), np.zeros(M), np.zeros((M, 3)), np.zeros(M),
+                    np.zeros((M, 3 * n)), np.empty(3 * n), np.empty(3 * n), np.empty((4, 3)),
+                    np.empty(3), np.empty(3 * n), np.empty((3, 6)), np.empty(6))
+
+
+@njit(cache=True)
+def outward_normal(row, p, out):
+    """The unit gradient of the obstacle's signed distance at the point ``p`` (3,) into
+    ``out``; zeros where it is not defined (``p`` on a sphere's centre, a capsule's axis)."""
+    kind = row[KIND]
+    if kind == HALF_SPACE:
+        for i in range(3):
+            out[i] = row[4 + i]
+        return
+    if kind == SPHERE:
+        for i in range(3):
+            out[i] = p[i] - row[1 + i]
+    elif kind == CAPSULE:
+        e0, e1, e2 = row[4] - row[1], row[5] - row[2], row[6] - row[3]
+        w0, w1, w2 = p[0] - row[1], p[1] - row[2], p[2] - row[3]
+        ee = e0 * e0 + e1 * e1 + e2 * e2
+        u = 0.0 if ee == 0.0 else min(1.0, max(0.0, (w0 * e0 + w1 * e1 + w2 * e2) / ee))
+        out[0], out[1], out[2] = w0 - u * e0, w1 - u * e1, w2 - u * e2
+    else:  # box: outside, towards p from its nearest point; inside, the nearest face's
+        local = np.empty(3)
+        d0, d1, d2 = p[0] - row[1], p[1] - row[2], p[2] - row[3]
+        for k in range(3):
+            local[k] = d0 * row[7 + k] + d1 * row[10 + k] + d2 * row[13 + k]
+        g = np.zeros(3)
+        outside = False
+        for k in range(3):
+            e = abs(local[k]) - row[4 + k]
+            if e > 0.0:
+                outside = True
+                g[k] = math.copysign(e, local[k])
+        if not outside:
+            best = 0
+            for k in range(1, 3):
+                if abs(local[k]) - row[4 + k] > abs(local[best]) - row[4 + best]:
+                    best = k
+            g[best] = math.copysign(1.0, local[best])
+        for i in range(3):
+            out[i] = row[7 + 3 * i] * g[0] + row[8 + 3 * i] * g[1] + row[9 + 3 * i] * g[2]
+    norm = math.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
+    for i in range(3):
+        out[i] = out[i] / norm if norm > 0.0 else 0.0
+
+
+@njit(cache=True)
+def clearances(x, obstacles, seg, margin, frames, con):
+    """Fill ``con`` with the clearances of ``x`` (3n,) (frames of ``x`` computed into
+    ``frames``); returns ``(clear, in_contact)``: every clearance above :data:`CERTIFY`,
+    and whether one is within :data:`BAND`."""
+    n = x.shape[0] // 3
+    Rs, ps = frames.Rs, frames.ps
+    chain_frames(x, n, Rs, ps, frames.cache, frames.Rseg, frames.pseg)
+    M = obstacles.shape[0]
+    g, frame, point = con.g, con.frame, con.point
+    for j in range(M):
+        g[j] = math.inf
+    for k in range(n):
+        kappa = x[k]
+        length = x[2 * n + k]
+        radius = seg[k, SEG_RADIUS]
+        segment_frame(Rs[k], ps[k], x[n + k], frame)
+        mid0 = 0.5 * (ps[k, 0] + ps[k + 1, 0])  # the chord's midpoint
+        mid1 = 0.5 * (ps[k, 1] + ps[k + 1, 1])
+        mid2 = 0.5 * (ps[k, 2] + ps[k + 1, 2])
+        for j in range(M):
+            row = obstacles[j]
+            kind = row[KIND]
+            if kind == SPHERE:
+                dx, dy, dz = mid0 - row[1], mid1 - row[2], mid2 - row[3]
+                bound = math.sqrt(dx * dx + dy * dy + dz * dz) - row[4]
+            elif kind == HALF_SPACE:
+                bound = ((mid0 - row[1]) * row[4] + (mid1 - row[2]) * row[5]
+                         + (mid2 - row[3]) * row[6])
+            else:
+                bound = point_sdf(row, mid0, mid1, mid2)
+            bound -= 0.5 * length + radius + margin
+            if bound >= g[j] or bound > BAND:
+                g[j] = min(g[j], bound)
+                continue
+            d, s = arc_obstacle(row, frame, kappa, length, CERTIFY)
+            d -= radius + margin
+            if d < g[j]:
+                g[j] = d
+                con.seg[j] = k
+                con.frac[j] = s / length
+                arc_world(frame, kappa, s, point)
+                outward_normal(row, point, con.normal[j])
+    clear = True
+    contact = False
+    for j in range(M):
+        if g[j] <= CERTIFY:
+            clear = False
+        if g[j] <= BAND:
+            contact = True
+    return clear, contact
+
+
+@njit(cache=True)
+def keep_clear(x_new, x, L, limits, lim, obstacles, margin, frames, con):
+    """Make ``x_new`` (within the limits) clear, given the clear iterate ``x``: first by
+    up to :data:`CORRECTIONS` Newton steps onto the most violated clearance (along its
+    gradient in the configuration, aimed just inside the contact band, each moved within
+    the limits: the step keeps its progress along the obstacle), else by bisection on
+    the straight line back towards ``x`` (each trial moved within the limits as
+    :func:`ccik._kernels.solve.limits.enforce_limits_afresh` does). Returns ``(changed,
+    on_bound, in_contact)``: whether it moved, the limits' on-bound flag of the final
+    point (valid only if it moved) and whether an obstacle is in contact (``con`` holds
+    the final point's clearances)."""
+    seg = limits.segments
+    clear, contact = clearances(x_new, obstacles, seg, margin, frames, con)
+    if clear:
+        return False, False, contact
+    n = L.shape[0]
+    m = x.shape[0]
+    g, c = con.g, con.c
+    for _ in range(CORRECTIONS):
+        j = 0
+        for h in range(g.shape[0]):
+            if g[h] < g[j]:
+                j = h
+        contact_gradient(x_new, n, m, j, False, seg, frames, con)
+        norm2 = 0.0
+        for i in range(n):
+            if seg[i, SEG_FREE] == 0.0:
+                c[2 * n + i] = 0.0  # an inextensible length stays
+        for v in range(m):
+            norm2 += c[v] * c[v]
+        if not norm2 > 0.0:
+            break
+        delta = (AIM - g[j]) / norm2
+        for v in range(m):
+            x_new[v] += delta * c[v]
+        on_bound = enforce_limits_afresh(x_new, x, L, limits, lim)
+        clear, contact = clearances(x_new, obstacles, seg, margin, frames, con)
+        if clear:
+            return True, on_bound, contact
+    # back towards x: regula falsi (Illinois) on the smallest clearance, bracketed by
+    # x (clear) and x_new (not), aimed inside the contact band, bisection once the
+    # bracket stops shrinking; lo stays clear
+    xt = con.xt
+    lo, hi = 0.0, 1.0
+    g_lo = math.nan  # x's clearance: not known here (the first trial bisects)
+    g_hi = _smallest(g)
+    for _ in range(BISECTIONS):
+        t = 0.5 * (lo + hi)
+        if g_lo > g_hi:  # False while g_lo is NaN
+            t = lo + (hi - lo) * (g_lo - AIM) / (g_lo - g_hi)
+            if not lo < t < hi:
+                t = 0.5 * (lo + hi)
+        for j in range(m):
+            xt[j] = x[j] + t * (x_new[j] - x[j])
+        enforce_limits_afresh(xt, x, L, limits, lim)
+        ok, _ = clearances(xt, obstacles, seg, margin, frames, con)
+        value = _smallest(g)
+        if ok:
+            lo, g_lo = t, value
+            if value <= BAND:
+                break
+            g_hi = 0.5 * (g_hi + AIM)  # Illinois: the stale end's weight halved
+        else:
+            hi, g_hi = t, value
+    for j in range(m):
+        x_new[j] = x[j] + lo * (x_new[j] - x[j])
+    on_bound = enforce_limits_afresh(x_new, x, L, limits, lim)
+    _, contact = clearances(x_new, obstacles, seg, margin, frames, con)
+    return True, on_bound, contact
+
+
+@njit(cache=True, inline="always")
+def _smallest(g):
+    out = math.inf
+    for j in range(g.shape[0]):
+        out = min(out, g[j])
+    return out
+
+
+@njit(cache=True)
+def clear_start(stall, x, fallback, L, params, limits, lim, obstacles, margin, frames, con,
+                draws):
+    """Make the start ``x`` (within the limits) clear: keep it if it is, else draw up to
+    ``draws`` of lm's restarts (within the limits) until one is, else take ``fallback``
+    (3n,; within the limits); returns ``(clear, on_bound, in_contact)`` of the result."""
+    seg = limits.segments
+    n = L.shape[0]
+    clear, contact = clearances(x, obstacles, seg, margin, frames, con)
+    if clear:
+        return True, enforce_limits_afresh(x, x, L, limits, lim), contact
+    for _ in range(draws):
+        restart(stall, x, n, L, params, seg)
+        on_bound = enforce_limits_from_straight(x, L, limits, lim)
+        clear, contact = clearances(x, obstacles, seg, margin, frames, con)
+        if clear:
+            return True, on_bound, contact
+    for j in range(3 * n):
+        x[j] = fallback[j]
+    on_bound = enforce_limits_afresh(x, x, L, limits, lim)
+    clear, contact = clearances(x, obstacles, seg, margin, frames, con)
+    return clear, on_bound, contact
+
+
+@njit(cache=True)
+def reset_contacts(con):
+    for j in range(con.active.shape[0]):
+        con.active[j] = 0.0
+
+
+@njit(cache=True)
+def hold_contacts(J, x, dy, free, seg, frames, con, held, held_q):
+    """Active set of the clearances: for every obstacle in contact whose clearance the
+    step ``dy`` (m,) shrinks to first order, project the clearance's gradient out of the
+    Jacobian ``J`` (6, m) (orthonormalised against the frozen variables, the contacts
+    already held and the actuator limits held, ``held`` (K,) flags of ``held_q`` (K, 3n)
+    rows), so the recomputed step slides along it; returns whether one was newly held.
+    ``frames`` must be those of ``x``."""
+    n = x.shape[0] // 3
+    m = dy.shape[0]
+    M = con.g.shape[0]
+    c, q, active = con.c, con.q, con.active
+    changed = False
+    for j in range(M):
+        if active[j] != 0.0 or con.g[j] > BAND:
+            continue
+        contact_gradient(x, n, m, j, free, seg, frames, con)
+        rate = 0.0
+        for v in range(m):
+            rate += c[v] * dy[v]
+        if rate >= 0.0:
+            continue
+        for v in range(m):  # frozen variables are held already
+            col = 0.0
+            for r in range(6):
+                col += abs(J[r, v])
+            if col == 0.0:
+                c[v] = 0.0
+        for h in range(held.shape[0]):
+            if held[h] != 0.0:
+                _remove(c, held_q[h], m)
+        for h in range(M):
+            if active[h] != 0.0:
+                _remove(c, q[h], m)
+        norm = 0.0
+        for v in range(m):
+            norm += c[v] * c[v]
+        norm = math.sqrt(norm)
+        active[j] = 1.0
+        if norm <= 1e-12:
+            continue
+        for v in range(m):
+            q[j, v] = c[v] / norm
+        for r in range(6):
+            acc = 0.0
+            for v in range(m):
+                acc += J[r, v] * q[j, v]
+            for v in range(m):
+                J[r, v] -= acc * q[j, v]
+        changed = True
+    return changed
+
+
+@njit(cache=True, inline="always")
+def _remove(c, q, m):
+    dot = 0.0
+    for v in range(m):
+        dot += q[v] * c[v]
+    for v in range(m):
+        c[v] -= dot * q[v]
+
+
+@njit(cache=True)
+def contact_gradient(x, n, m, j, free, seg, frames, con):
+    """The gradient of obstacle j's clearance with respect to the step's unknowns into
+    ``con.c`` (m,): ``(kappa, phi)`` (m = 2n) or, with free lengths, ``(theta, phi, l)``
+    (m = 3n, inextensible lengths 0). The closest point (segment k at the arc-length
+    fraction ``con.frac[j]``) moves with the spatial twist of every earlier segment's
+    variables and with segment k's own (its arc at a fixed fraction); its clearance by
+    the normal's component of that motion (the closest point's own motion along the
+    body does not change it to first order)."""
+    Rs, ps, cache = frames.Rs, frames.ps, frames.cache
+    c, local, glob, point, frame = con.c, con.local, con.glob, con.point, con.frame
+    nrm = con.normal[j]
+    k = int(con.seg[j])
+    frac = con.frac[j]
+    for v in range(m):
+        c[v] = 0.0
+    kappa = x[k]
+    length = x[2 * n + k]
+    s = frac * length
+    segment_frame(Rs[k], ps[k], x[n + k], frame)
+    arc_world(frame, kappa, s, point)
+    for i in range(k):
+        segment_columns(x[i], x[2 * n + i], cache[i], local[0], local[1], local[2])
+        for col in range(3 if m > 2 * n else 2):
+            adjoint_apply(Rs[i], ps[i], local[col], glob)
+            w0, w1, w2 = glob[0], glob[1], glob[2]
+            v0 = glob[3] + w1 * point[2] - w2 * point[1]
+            v1 = glob[4] + w2 * point[0] - w0 * point[2]
+            v2 = glob[5] + w0 * point[1] - w1 * point[0]
+            c[col * n + i] = nrm[0] * v0 + nrm[1] * v1 + nrm[2] * v2
+    # segment k's own variables, in the segment frame (b, a, t) of its base
+    t = kappa * s
+    if abs(t) < 1e-3:
+        dxk = s * s * (0.5 - t * t / 8.0 + t ** 4 / 144.0)
+        dzk = s * s * (-t / 3.0 + t ** 3 / 30.0)
+    else:
+        dxk = s * s * (math.sin(t) / t - (1.0 - math.cos(t)) / (t * t))
+        dzk = s * s * (t * math.cos(t) - math.sin(t)) / (t * t)
+    h = 0.5 * t
+    sh = 1.0 - h * h / 6.0 if abs(h) < 1e-4 else math.sin(h) / h
+    bend = s * h * sh * sh  # x(s)
+    nb = nrm[0] * frame[1, 0] + nrm[1] * frame[1, 1] + nrm[2] * frame[1, 2]
+    na = nrm[0] * frame[2, 0] + nrm[1] * frame[2, 1] + nrm[2] * frame[2, 2]
+    nt = nrm[0] * frame[3, 0] + nrm[1] * frame[3, 1] + nrm[2] * frame[3, 2]
+    c[k] = nb * dxk + nt * dzk
+    c[n + k] = na * bend
+    if m > 2 * n:
+        c[2 * n + k] = frac * (nb * math.sin(t) + nt * math.cos(t))
+    if free and m > 2 * n:  # to (theta, phi, l): at fixed theta a length change moves kappa
+        for i in range(n):
+            ell = x[2 * n + i]
+            ck = c[i]
+            c[i] = ck / ell
+            if seg[i, SEG_FREE] != 0.0:
+                c[2 * n + i] -= (x[i] / ell) * ck
+            else:
+                c[2 * n + i] = 0.0

@@ -1,0 +1,201 @@
+"""IK that keeps the body clear of a scene: the contact gradient against finite
+differences of the exact clearance, every answer clear (checked by the exact query), the
+start and restarts, margins, limits, batches, tracking and refusals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import ccik
+from ccik._kernels.geometry.chain import frames_workspace
+from ccik._kernels.solve import collisions
+from ccik._kernels.solve.limits import SEG_FREE
+from ccik._kernels.solve.workspace import Frames
+
+RADIUS = 0.05
+
+
+def crowded(robot: ccik.Robot, kappa: np.ndarray, phi: np.ndarray, count: int,
+            rng: np.random.Generator) -> ccik.Scene:
+    """``count`` spheres close around the body of a configuration, each clear of it."""
+    pts = robot.backbone(kappa, phi, points_per_segment=17).reshape(-1, 3)
+    out: list[ccik.scene.Obstacle] = []
+    while len(out) < count:
+        d = rng.normal(size=3)
+        r = rng.uniform(0.05, 0.25)
+        sphere = ccik.Sphere(pts[rng.integers(len(pts))]
+                             + d / np.linalg.norm(d) * (RADIUS + rng.uniform(0.02, 0.15) + r), r)
+        if robot.clearance(kappa, phi, scene=ccik.Scene([sphere]))[0] >= 0.01:
+            out.append(sphere)
+    return ccik.Scene(out)
+
+
+def problems(n: int, count: int, seed: int) -> list[tuple[ccik.Robot, np.ndarray, ccik.Scene]]:
+    rng = np.random.default_rng(seed)
+    robot = ccik.Robot(np.ones(n), radius=RADIUS)
+    out = []
+    for _ in range(count):
+        kappa = rng.uniform(0.0, np.pi / 2, n)
+        phi = rng.uniform(-np.pi, np.pi, n)
+        out.append((robot, robot.fk(kappa, phi), crowded(robot, kappa, phi, 10, rng)))
+    return out
+
+
+def moved_clearance(robot: ccik.Robot, x: np.ndarray, v: int, step: float, free: bool,
+                    scene: ccik.Scene) -> float:
+    """The clearance after moving unknown v of the step by ``step``: ``(kappa, phi)`` or,
+    with free lengths, ``(theta, phi, l)`` (a length change at fixed bending angle)."""
+    n = robot.n_segments
+    y = x.copy()
+    if free and v < n:
+        y[v] += step / y[2 * n + v]
+    elif free and v >= 2 * n:
+        i = v - 2 * n
+        theta = y[i] * y[v]
+        y[v] += step
+        y[i] = theta / y[v]
+    else:
+        y[v] += step
+    return float(robot.clearance(y[:n], y[n:2 * n], y[2 * n:], scene=scene)[0])
+
+
+@pytest.mark.parametrize("free", [False, True])
+def test_contact_gradient_matches_finite_differences(free: bool) -> None:
+    rng = np.random.default_rng(4)
+    n = 3
+    robot = ccik.Robot(np.ones(n), length_limits=[0.5, 1.5] if free else None)
+    for _ in range(5):
+        x = np.concatenate([rng.uniform(-1.5, 1.5, n), rng.uniform(-3, 3, n),
+                            rng.uniform(0.8, 1.2, n) if free else np.ones(n)])
+        obstacles = [ccik.Sphere(robot.backbone(x[:n], x[n:2 * n], x[2 * n:],
+                                                points_per_segment=5)[1, 2]
+                                 + rng.normal(0, 0.3, 3), 0.05),
+                     ccik.Box(rng.normal(0, 0.5, 3) + np.array([0, 0, 1.5]), [0.2, 0.3, 0.1],
+                              Rotation.random(random_state=rng).as_matrix()),
+                     ccik.HalfSpace([0, 0, rng.uniform(-0.5, 1.0)], rng.normal(0, 1, 3))]
+        scene = ccik.Scene(obstacles)
+        rows = scene.kernel_rows(1.0)
+        seg = np.zeros((n, 8))
+        seg[:, SEG_FREE] = 1.0 if free else 0.0
+        frames = Frames(*frames_workspace(n))
+        con = collisions.contact_scratch(len(rows), n)
+        # a margin beyond every distance: every obstacle "in contact", measured exactly
+        collisions.clearances(x, rows, seg, 1e9, frames, con)
+        m = 3 * n if free else 2 * n
+        for j in range(len(rows)):
+            collisions.contact_gradient(x, n, m, j, free, seg, frames, con)
+            got = con.c[:m].copy()
+            # central differences of the exact query in the step's unknowns
+            one = ccik.Scene([obstacles[j]])
+            want = np.array([(moved_clearance(robot, x, v, 1e-6, free, one)
+                              - moved_clearance(robot, x, v, -1e-6, free, one)) / 2e-6
+                             for v in range(m)])
+            np.testing.assert_allclose(got, want, rtol=1e-4, atol=1e-6,
+                                       err_msg=f"obstacle {j}")
+
+
+@pytest.mark.parametrize("n", [3, 5])
+def test_every_answer_is_clear_and_truthful(n: int) -> None:
+    solved = 0
+    cases = problems(n, 12, seed=n)
+    for robot, target, scene in cases:
+        res = ccik.solve(robot, target, scene=scene, options=ccik.SolveOptions(max_iter=1000))
+        exact = float(robot.clearance(res.kappa, res.phi, res.lengths, scene=scene).min())
+        assert res.clearance == pytest.approx(exact, abs=1e-12)
+        assert exact >= 0.0, res  # every answer, converged or not
+        T = robot.fk(res.kappa, res.phi)
+        if res.success:
+            assert np.linalg.norm(T[:3, 3] - target[:3, 3]) < 1e-8 * robot.total_length
+            solved += 1
+    assert solved >= len(cases) - 1  # the scenes are built around a clear solution
+
+
+def test_a_batch_is_bitwise_the_single_solves_and_keeps_clearance() -> None:
+    robot, _, scene = problems(4, 1, seed=11)[0]
+    rng = np.random.default_rng(0)
+    targets = robot.fk(rng.uniform(0, 1.5, (9, 4)), rng.uniform(-3, 3, (9, 4)))
+    batch = ccik.solve_batch(robot, targets, scene=scene)
+    assert batch.clearance is not None
+    assert (batch.clearance >= 0.0).all()
+    for k in range(len(targets)):
+        one = ccik.solve(robot, targets[k], scene=scene)
+        assert one.status == batch[k].status
+        assert one.kappa.tobytes() == batch[k].kappa.tobytes()
+        assert one.clearance == batch[k].clearance
+    assert not (batch.success & (batch.clearance < 0.0)).any()
+
+
+def test_margin_is_kept() -> None:
+    robot, target, scene = problems(5, 1, seed=2)[0]
+    res = ccik.solve(robot, target, scene=scene, options=ccik.SolveOptions(margin=0.005))
+    assert robot.clearance(res.kappa, res.phi, scene=scene).min() >= 0.005
+
+
+def test_a_target_inside_an_obstacle_returns_a_clear_configuration() -> None:
+    robot = ccik.Robot(np.ones(3), radius=RADIUS)
+    target = robot.fk([0.5, 0.3, 0.2], [0.0, 1.0, 2.0])
+    scene = ccik.Scene([ccik.Sphere(target[:3, 3], 0.3)])
+    res = ccik.solve(robot, target, scene=scene)
+    assert not res.success
+    assert res.clearance is not None
+    assert res.clearance >= 0.0
+    assert res.status in (ccik.Status.MAX_ITERATIONS, ccik.Status.CONVERGED) or res.iterations
+    assert robot.clearance(res.kappa, res.phi, scene=scene).min() >= 0.0
+
+
+def test_no_clear_start_is_a_collision_status() -> None:
+    robot = ccik.Robot(np.ones(2), radius=RADIUS)
+    scene = ccik.Scene([ccik.Sphere([0.0, 0.0, 0.0], 5.0)])  # swallows the whole robot
+    res = ccik.solve(robot, robot.fk([0.1, 0.1], [0.0, 0.0]), scene=scene)
+    assert res.status == ccik.Status.COLLISION
+    assert not res.success
+    assert res.clearance is not None
+    assert res.clearance < 0.0
+
+
+def test_limits_and_scene_together() -> None:
+    robot = ccik.Robot(np.full(3, 1.0), radius=RADIUS, max_bending=np.pi / 2,
+                       actuators=ccik.Tendons(radius=0.1, limits=[-0.12, 0.12]))
+    rng = np.random.default_rng(5)
+    kappa, phi = rng.uniform(0, 1.2, 3), rng.uniform(-3, 3, 3)
+    scene = crowded(robot, kappa, phi, 8, rng)
+    res = ccik.solve(robot, robot.fk(kappa, phi), scene=scene)
+    assert robot.within_limits(res.kappa, res.phi, res.lengths)
+    assert robot.clearance(res.kappa, res.phi, scene=scene).min() >= 0.0
+
+
+def test_tracking_and_all_solutions_keep_clearance() -> None:
+    robot, target, scene = problems(3, 1, seed=8)[0]
+    solver = ccik.Solver(robot, scene=scene)
+    for sol in solver.solve_all(target, seeds=8):
+        assert sol.clearance is not None
+        assert sol.clearance >= 0.0
+    rng = np.random.default_rng(1)
+    k0, p0 = rng.uniform(0.2, 1.0, 3), rng.uniform(-3, 3, 3)
+    s = np.linspace(0, 1, 20)[:, None]
+    path = robot.fk(k0 * (0.6 + 0.4 * s), p0 + 0.2 * s)
+    tracked = solver.track(path).batch
+    assert (robot.clearance(tracked.kappa, tracked.phi, scene=scene).min(axis=-1) >= 0).all()
+    assert tracked.clearance is not None
+    assert (tracked.clearance >= 0).all()
+
+
+def test_refusals_and_free_space() -> None:
+    robot = ccik.Robot(np.ones(2))
+    scene = ccik.Scene([ccik.Sphere([1.0, 0.0, 1.0], 0.1)])
+    target = robot.fk([0.3, 0.2], [0.0, 0.5])
+    for method in ("jacobian", "dls", "vvl"):
+        with pytest.raises(ccik.InvalidOptionError, match="clearance"):
+            ccik.solve(robot, target, method, scene=scene)
+    with pytest.raises(ccik.InvalidOptionError, match="secondary"):
+        ccik.Solver(robot, scene=scene, secondary=ccik.LeastBending())
+    with pytest.raises(ccik.InputTypeError, match="scene"):
+        ccik.Solver(robot, scene=[ccik.Sphere([1.0, 0.0, 1.0], 0.1)])  # type: ignore[arg-type]
+    with pytest.raises(ccik.InvalidOptionError, match="margin"):
+        ccik.SolveOptions(margin=-1.0)
+    plain, empty = ccik.solve(robot, target), ccik.solve(robot, target, scene=ccik.Scene())
+    assert plain.kappa.tobytes() == empty.kappa.tobytes()
+    assert plain.clearance is None
+    assert empty.clearance is None
