@@ -4,6 +4,9 @@ start and restarts, margins, limits, batches, tracking and refusals."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -199,3 +202,22 @@ def test_refusals_and_free_space() -> None:
     assert plain.kappa.tobytes() == empty.kappa.tobytes()
     assert plain.clearance is None
     assert empty.clearance is None
+
+
+def test_the_solve_command_takes_a_scene(tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    from ccik.cli.main import main
+
+    robot_file = tmp_path / "robot.toml"
+    ccik.Robot([0.1, 0.1], radius=0.005, unit="m").to_file(robot_file)
+    scene_file = tmp_path / "scene.toml"
+    ccik.Scene([ccik.Sphere([0.0, 0.0, 0.3], 0.01)]).to_file(scene_file)
+    args = ["solve", str(robot_file), "--position", "0.05", "0.0", "0.15", "--json"]
+    assert main([*args, "--scene", str(scene_file), "--margin", "0.001"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["clearance"] >= 0.001
+    scene_file.write_text('[[obstacles]]\nkind = "sphere"\ncenter = [0, 0]\nradius = 1\n')
+    assert main([*args, "--scene", str(scene_file)]) == 2
+    err = capsys.readouterr().err
+    assert "scene.toml" in err
+    assert "center" in err

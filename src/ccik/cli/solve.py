@@ -73,6 +73,8 @@ def result_dict(robot: ccik.Robot, res: ccik.IKResult, task: str) -> dict[str, A
         "bending": (res.kappa * res.lengths).tolist(),
         "within_limits": bool(robot.within_limits(res.kappa, res.phi, res.lengths)),
     }
+    if res.clearance is not None:
+        out["clearance"] = res.clearance
     if res.actuators is not None and robot.routing is not None:
         out["actuator_lengths"] = res.actuators.tolist()
         out["actuator_displacements"] = (res.actuators - robot.routing.nominal[:, None]).tolist()
@@ -85,7 +87,8 @@ def solve_command(robot: Annotated[Path, tyro.conf.Positional],
                   rotation_vector: tuple[float, float, float] | None = None,
                   direction: tuple[float, float, float] | None = None,
                   method: str = DEFAULT_METHOD, max_iter: int = DEFAULT_OPTIONS.max_iter,
-                  tol: float = DEFAULT_OPTIONS.tol,
+                  tol: float = DEFAULT_OPTIONS.tol, scene: Path | None = None,
+                  margin: float = DEFAULT_OPTIONS.margin,
                   json_output: Annotated[bool, tyro.conf.arg(name="json")] = False) -> int:
     """Solve the IK of one target for the robot of a TOML robot file: a pose (position
     and a rotation), a point and a direction for the tip's z axis (pointing), or a
@@ -101,11 +104,16 @@ def solve_command(robot: Annotated[Path, tyro.conf.Positional],
         method: IK method (auto = lm, or the paper's jacobian, dls, vvl).
         max_iter: maximum number of iterations.
         tol: relative tolerance (position: tol x the robot's total length; rotation: tol rad).
+        scene: a scene file (TOML [[obstacles]]; may be the robot file itself): the whole
+            body keeps --margin from its obstacles (method lm/auto).
+        margin: clearance kept from the scene's obstacles, in the robot's length unit.
         json_output: print the result as JSON.
     """
     r = ccik.Robot.from_file(robot)
     T, task = target_and_task(position, quaternion, rotation_vector, direction)
-    res = ccik.solve(r, T, method, ccik.SolveOptions(max_iter=max_iter, tol=tol, task=task))
+    obstacles = None if scene is None else ccik.Scene.from_file(scene)
+    res = ccik.solve(r, T, method, ccik.SolveOptions(max_iter=max_iter, tol=tol, task=task,
+                                                     margin=margin), scene=obstacles)
     data = result_dict(r, res, task)
     if json_output:
         print(json.dumps(data, indent=2))
@@ -118,7 +126,9 @@ def solve_command(robot: Annotated[Path, tyro.conf.Positional],
     console.print(f"{r.name or robot.name} ({task} task): {res.method}, {res.status.name} "
                   f"after {res.iterations} iterations; tip {res.position_error:.3g} {unit}"
                   f"{rotation} from the target; "
-                  f"{'within' if data['within_limits'] else 'OUTSIDE'} the limits",
+                  f"{'within' if data['within_limits'] else 'OUTSIDE'} the limits"
+                  + ("" if res.clearance is None else
+                     f"; body {res.clearance:.4g} {unit} from the nearest obstacle"),
                   markup=False, highlight=False)
     table = Table(title="solution")
     for col in ("segment", f"kappa [1/{unit}]", "phi [rad]", f"length [{unit}]",

@@ -54,25 +54,31 @@ from ccik._kernels.solve.limits import (
 from ccik._kernels.solve.restarts import restart
 
 CERTIFY = 1e-10  # the clearance's tolerance in the loop [kernel length]
-BAND = 1e-9  # a clearance within this of the margin is in contact [kernel length]
+BAND = 1e-6  # a clearance within this of the margin is in contact [kernel length]
 AIM = 0.5 * (CERTIFY + BAND)  # where a correction puts a violated clearance
 BISECTIONS = 40
 CORRECTIONS = 4
 DRAWS = 200
 
-Contacts = namedtuple("Contacts", "g seg frac normal active q xt xs frame point c local glob")
+Contacts = namedtuple("Contacts", "g seg frac normal active q xt xs frame point c local glob "
+                                   "table x_last Rs_last ps_last known")
 """Scratch of the clearance constraints: per obstacle (M) its clearance ``g`` less the
 margin (a lower bound when far), the segment and arc-length fraction of its closest point,
 the obstacle's outward unit ``normal`` (M, 3) there, whether it is ``active`` (held) and its
 held direction ``q`` (M, 3n); ``xt``, ``xs`` (3n,), ``frame`` (4, 3), ``point`` (3,),
-``c`` (3n,), ``local`` (3, 6) and ``glob`` (6,) scratch."""
+``c`` (3n,), ``local`` (3, 6) and ``glob`` (6,) scratch; the last evaluation's per
+segment and obstacle clearances (or lower bounds) ``table`` (n, M), configuration
+``x_last`` (3n,) and frames ``Rs_last`` (n + 1, 3, 3), ``ps_last`` (n + 1, 3), valid when
+``known[0]`` is 1 (:func:`clearances`)."""
 
 
 @njit(cache=True)
 def contact_scratch(M, n):
     return Contacts(np.empty(M), np.zeros(M), np.zeros(M), np.zeros((M, 3)), np.zeros(M),
                     np.zeros((M, 3 * n)), np.empty(3 * n), np.empty(3 * n), np.empty((4, 3)),
-                    np.empty(3), np.empty(3 * n), np.empty((3, 6)), np.empty(6))
+                    np.empty(3), np.empty(3 * n), np.empty((3, 6)), np.empty(6),
+                    np.empty((n, M)), np.empty(3 * n), np.empty((n + 1, 3, 3)),
+                    np.empty((n + 1, 3)), np.zeros(1))
 
 
 @njit(cache=True)
@@ -122,45 +128,67 @@ def outward_normal(row, p, out):
 def clearances(x, obstacles, seg, margin, frames, con):
     """Fill ``con`` with the clearances of ``x`` (3n,) (frames of ``x`` computed into
     ``frames``); returns ``(clear, in_contact)``: every clearance above :data:`CERTIFY`,
-    and whether one is within :data:`BAND`."""
+    and whether one is within :data:`BAND`.
+
+    A segment and obstacle are measured exactly only when a lower bound does not already
+    put them out of contact: the larger of the distance from the chord's midpoint less
+    half the segment's length, and the pair's value at the last evaluation less how far
+    any point of the segment can have moved since (:func:`segment_movement`)."""
     n = x.shape[0] // 3
     Rs, ps = frames.Rs, frames.ps
     chain_frames(x, n, Rs, ps, frames.cache, frames.Rseg, frames.pseg)
     M = obstacles.shape[0]
-    g, frame, point = con.g, con.frame, con.point
+    g, frame, point, table = con.g, con.frame, con.point, con.table
+    known = con.known[0] != 0.0
     for j in range(M):
         g[j] = math.inf
     for k in range(n):
         kappa = x[k]
         length = x[2 * n + k]
         radius = seg[k, SEG_RADIUS]
-        segment_frame(Rs[k], ps[k], x[n + k], frame)
+        move = segment_movement(x, k, Rs, ps, con) if known else math.inf
         mid0 = 0.5 * (ps[k, 0] + ps[k + 1, 0])  # the chord's midpoint
         mid1 = 0.5 * (ps[k, 1] + ps[k + 1, 1])
         mid2 = 0.5 * (ps[k, 2] + ps[k + 1, 2])
+        framed = False
         for j in range(M):
-            row = obstacles[j]
-            kind = row[KIND]
-            if kind == SPHERE:
-                dx, dy, dz = mid0 - row[1], mid1 - row[2], mid2 - row[3]
-                bound = math.sqrt(dx * dx + dy * dy + dz * dz) - row[4]
-            elif kind == HALF_SPACE:
-                bound = ((mid0 - row[1]) * row[4] + (mid1 - row[2]) * row[5]
-                         + (mid2 - row[3]) * row[6])
-            else:
-                bound = point_sdf(row, mid0, mid1, mid2)
-            bound -= 0.5 * length + radius + margin
+            bound = table[k, j] - move if known else -math.inf
+            if bound <= BAND:
+                row = obstacles[j]
+                kind = row[KIND]
+                if kind == SPHERE:
+                    dx, dy, dz = mid0 - row[1], mid1 - row[2], mid2 - row[3]
+                    near = math.sqrt(dx * dx + dy * dy + dz * dz) - row[4]
+                elif kind == HALF_SPACE:
+                    near = ((mid0 - row[1]) * row[4] + (mid1 - row[2]) * row[5]
+                            + (mid2 - row[3]) * row[6])
+                else:
+                    near = point_sdf(row, mid0, mid1, mid2)
+                bound = max(bound, near - (0.5 * length + radius + margin))
             if bound >= g[j] or bound > BAND:
+                table[k, j] = bound
                 g[j] = min(g[j], bound)
                 continue
-            d, s = arc_obstacle(row, frame, kappa, length, CERTIFY)
+            if not framed:
+                segment_frame(Rs[k], ps[k], x[n + k], frame)
+                framed = True
+            d, s = arc_obstacle(obstacles[j], frame, kappa, length, CERTIFY)
             d -= radius + margin
+            table[k, j] = d
             if d < g[j]:
                 g[j] = d
                 con.seg[j] = k
                 con.frac[j] = s / length
                 arc_world(frame, kappa, s, point)
-                outward_normal(row, point, con.normal[j])
+                outward_normal(obstacles[j], point, con.normal[j])
+    for j in range(3 * n):
+        con.x_last[j] = x[j]
+    for k in range(n + 1):
+        for i in range(3):
+            con.ps_last[k, i] = ps[k, i]
+            for c in range(3):
+                con.Rs_last[k, i, c] = Rs[k, i, c]
+    con.known[0] = 1.0
     clear = True
     contact = False
     for j in range(M):
@@ -169,6 +197,31 @@ def clearances(x, obstacles, seg, margin, frames, con):
         if g[j] <= BAND:
             contact = True
     return clear, contact
+
+
+@njit(cache=True, inline="always")
+def segment_movement(x, k, Rs, ps, con):
+    """A bound on how far any point of segment k moved from the last evaluation
+    (``con.x_last``, its frames) to ``x`` (frames ``Rs``, ``ps``). The point at arc-length
+    fraction f is ``o + R c(f l; kappa, phi)``, so it moved by at most
+    ``|do| + |dR|_F l + |dc|``, and along the straight line between the two
+    configurations ``|dc/dkappa| <= s^2 / 2``, ``|dc/dphi| = x(s) <= |kappa| s^2 / 2`` and
+    ``|dc/dl| <= f`` (``c(s) = int_0^s (sin, cos)(kappa u) du``), with ``s <= l`` and
+    kappa, l at their largest there."""
+    n = x.shape[0] // 3
+    xl, Rl, pl = con.x_last, con.Rs_last, con.ps_last
+    do = 0.0
+    dr = 0.0
+    for i in range(3):
+        do += (ps[k, i] - pl[k, i]) ** 2
+        for c in range(3):
+            dr += (Rs[k, i, c] - Rl[k, i, c]) ** 2
+    length = x[2 * n + k]
+    top = max(length, xl[2 * n + k])
+    curve = max(abs(x[k]), abs(xl[k]))
+    return (math.sqrt(do) + math.sqrt(dr) * length
+            + 0.5 * top * top * (abs(x[k] - xl[k]) + curve * abs(x[n + k] - xl[n + k]))
+            + abs(length - xl[2 * n + k]))
 
 
 @njit(cache=True)
