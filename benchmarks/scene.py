@@ -13,9 +13,10 @@ total length, rotation within 1e-8 rad) and the clearance by the exact query
 (``Robot.clearance`` >= margin). Every answer's reported ``clearance`` is compared with
 the query, and an answer flagged as success while colliding is counted (it must be 0).
 Beside it, plain lm without the scene on the same targets: how often its answer collides.
-Times are one solve at a time on one thread (``Solver.solve``, the scene's solver built
-before timing), per iteration and per solve (median), against the free-space solve of
-the same targets.
+Times are one solve at a time on one thread: the median of ``Solver.solve`` (the scene's
+solver built before timing; the result with its exact clearance included), and the
+kernel's cost per iteration (best of 5 runs of the compiled solve alone), each against
+the free-space solve of the same targets, timed in turns.
 
     python benchmarks/scene.py [--targets 200] [--n 2 3 4 5 6 7] [--spheres 5 10 20]
                                [--margin 0.0] [--max-iter 1000] [--seed 0]
@@ -30,6 +31,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 import ccik
+from ccik.solvers.engine import START_STRAIGHT
 
 RADIUS = 0.05
 
@@ -61,6 +63,20 @@ def scene_around(robot: ccik.Robot, kappa: np.ndarray, phi: np.ndarray, spheres:
     return ccik.Scene(out)
 
 
+def kernel_time(solver: ccik.Solver, target: np.ndarray, repeats: int = 5) -> float:
+    """Best of ``repeats`` of the kernel's solve alone (from the straight start, no result
+    built), seconds: the two sides taken in turns per target, so the machine's state
+    falls on both alike."""
+    engine = solver._engine
+    engine.put_target(target)
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        engine.run(START_STRAIGHT)
+        best = min(best, time.perf_counter() - t0)
+    return float(best)
+
+
 def run(n: int, spheres: int, targets: int, margin: float, max_iter: int,
         seed: int) -> dict[str, float]:
     robot = ccik.Robot(np.ones(n), radius=RADIUS)
@@ -74,6 +90,7 @@ def run(n: int, spheres: int, targets: int, margin: float, max_iter: int,
     t_scene: list[float] = []
     t_free: list[float] = []
     it_scene = it_free = 0
+    k_scene = k_free = 0.0
     for k in range(targets):
         scene = scene_around(robot, kappa[k], phi[k], spheres, rng)
         solver = ccik.Solver(robot, options=opts, scene=scene)
@@ -92,6 +109,8 @@ def run(n: int, spheres: int, targets: int, margin: float, max_iter: int,
             false_success += 1
         if res.success and clear and pos < ptol and rot < 1e-8:
             solved += 1
+        k_scene += kernel_time(solver, poses[k])
+        k_free += kernel_time(free_solver, poses[k])
         t0 = time.perf_counter()
         plain = free_solver.solve(poses[k])
         t_free.append(time.perf_counter() - t0)
@@ -101,8 +120,9 @@ def run(n: int, spheres: int, targets: int, margin: float, max_iter: int,
             plain_collides += 1
     return {"solved": solved / targets, "false_success": false_success,
             "misreported": misreported, "plain_collides": plain_collides / targets,
-            "us_per_it": 1e6 * sum(t_scene) / max(it_scene, 1),
-            "free_us_per_it": 1e6 * sum(t_free) / max(it_free, 1),
+            "kernel_ratio": (k_scene / max(it_scene, 1)) / (k_free / max(it_free, 1)),
+            "kernel_us": 1e6 * k_scene / max(it_scene, 1),
+            "kernel_free_us": 1e6 * k_free / max(it_free, 1),
             "median_ms": 1e3 * float(np.median(t_scene)),
             "free_median_ms": 1e3 * float(np.median(t_free)),
             "iterations": it_scene / targets}
@@ -120,14 +140,15 @@ def main() -> None:
     ccik.solve(ccik.Robot(np.ones(2)), np.eye(4), scene=ccik.Scene(
         [ccik.Sphere([5.0, 0.0, 0.0], 0.1)]))  # compile or load
     print("| n | spheres | verified success | collision as success | clearance misreported "
-          "| plain lm collides | us/iteration (free) | median ms (free) | iterations |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "| plain lm collides | kernel us/iteration (free) | ratio | median ms (free) "
+          "| iterations |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for n in args.n:
         for spheres in args.spheres:
             r = run(n, spheres, args.targets, args.margin, args.max_iter, args.seed)
             print(f"| {n} | {spheres} | {r['solved']:.1%} | {r['false_success']} | "
-                  f"{r['misreported']} | {r['plain_collides']:.1%} | {r['us_per_it']:.2f} "
-                  f"({r['free_us_per_it']:.2f}) | {r['median_ms']:.3f} "
+                  f"{r['misreported']} | {r['plain_collides']:.1%} | {r['kernel_us']:.2f} "
+                  f"({r['kernel_free_us']:.2f}) | {r['kernel_ratio']:.1f}x | {r['median_ms']:.3f} "
                   f"({r['free_median_ms']:.3f}) | {r['iterations']:.1f} |", flush=True)
 
 

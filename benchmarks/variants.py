@@ -37,17 +37,17 @@ def main() -> None:
     args = parser.parse_args()
     lm = get_method("lm")
     options = SolveOptions()
-    print("| n | robot | variant (limited, paper) | us/it | ratio to the lean variant |")
+    print("| n | robot | variant (limited, paper, scene) | us/it | ratio to the lean variant |")
     print("| --- | --- | --- | --- | --- |")
     for n in args.n:
         tendons, free = robots(n)["tendons +-12 mm"]
         targets = targets_for(tendons, n, args.targets)
         engines = {
             ("without limits", "its own"): Engine(free, lm, options),
-            ("without limits", "limited"): Engine(free, lm, options, variant=(True, None)),
-            ("without limits", "general"): Engine(free, lm, options, variant=(True, True)),
+            ("without limits", "limited"): Engine(free, lm, options, variant=(True, None, None)),
+            ("without limits", "general"): Engine(free, lm, options, variant=(True, True, None)),
             ("tendons", "its own"): Engine(tendons, lm, options),
-            ("tendons", "general"): Engine(tendons, lm, options, variant=(True, True)),
+            ("tendons", "general"): Engine(tendons, lm, options, variant=(True, True, None)),
         }
         TD = engines["without limits", "its own"].targets(targets)
         best = dict.fromkeys(engines, np.inf)

@@ -37,8 +37,8 @@ def test_lm_variant_is_bitwise_the_general_kernel(name: str) -> None:
     targets = _targets(robot, 24, 7)
     options = SolveOptions(max_iter=60)
     lean = Engine(robot, get_method("lm"), options)
-    general = Engine(robot, get_method("lm"), options, variant=(True, True))
-    assert lean.variant == (True if robot.has_limits else None, None)
+    general = Engine(robot, get_method("lm"), options, variant=(True, True, True))
+    assert lean.variant == (True if robot.has_limits else None, None, None)
     a = lean.solve_batch(targets, None, None, False, 1)
     b = general.solve_batch(targets, None, None, False, 1)
     assert a.success.mean() > 0.5  # the comparison covers converged runs
@@ -53,16 +53,21 @@ def test_each_method_runs_the_variant_it_needs() -> None:
         for robot in (plain, limited):
             engine = Engine(robot, get_method(method), SolveOptions())
             paper = None if engine.method.name == "lm" else True
-            assert engine.variant == (True if robot.has_limits else None, paper)
+            assert engine.variant == (True if robot.has_limits else None, paper, None)
             assert variant(engine.settings) == engine.variant
 
 
 def test_a_variant_without_what_the_settings_need_is_refused() -> None:
     robot = ROBOTS["tendons-3"]()
     with pytest.raises(ValueError, match="leaves out"):
-        Engine(robot, get_method("vvl"), SolveOptions(), variant=(True, None))
+        Engine(robot, get_method("vvl"), SolveOptions(), variant=(True, None, None))
     with pytest.raises(ValueError, match="leaves out"):
-        Engine(robot, get_method("lm"), SolveOptions(), variant=(None, True))
+        Engine(robot, get_method("lm"), SolveOptions(), variant=(None, True, None))
+    scene = ccik.Scene([ccik.Sphere([5.0, 0.0, 0.0], 0.1)])
+    with pytest.raises(ValueError, match="leaves out"):
+        Engine(robot, get_method("lm"), SolveOptions(), variant=(True, None, None), scene=scene)
+    assert Engine(robot, get_method("lm"), SolveOptions(), scene=scene).variant == (
+        True, None, True)
 
 
 def test_a_variant_is_known_cached_by_its_own_signature() -> None:

@@ -334,15 +334,15 @@ class Engine:
         status code. A target that is not a rigid transform raises, saying why."""
         ibuf = self._ibuf
         ibuf[_I_START] = mode
-        limited, paper = self.variant
+        limited, paper, scene = self.variant
         if self._compiled:
-            _solve_flat(self._fbuf, ibuf, limited, paper)
+            _solve_flat(self._fbuf, ibuf, limited, paper, scene)
         else:
             self._compile(self._fbuf, ibuf)
         code: int = ibuf.item(_I_STATUS)
         if code == _NOT_RIGID:  # raises, saying what is wrong, or projects a near-rotation
             self._target[...] = self.one_target(self._target.copy())
-            _solve_flat(self._fbuf, ibuf, limited, paper)
+            _solve_flat(self._fbuf, ibuf, limited, paper, scene)
             code = ibuf.item(_I_STATUS)
             if code == _NOT_RIGID:  # pragma: no cover - the checks above refuse it
                 raise ShapeError("target must be a finite rigid transform")
@@ -523,12 +523,12 @@ class Engine:
         ibuf[_flat.I_BATCH_F] = bf.ctypes.data
         ibuf[_flat.I_BATCH_I] = bi.ctypes.data
         fbuf = self._fbuf
-        limited, paper = self.variant
+        limited, paper, scene = self.variant
 
         def chunk(start: int, stop: int, step: int) -> None:
             mine = ibuf.copy()
             mine[_flat.I_FROM], mine[_flat.I_TO], mine[_flat.I_STEP] = start, stop, step
-            _solve_flat(fbuf, mine, limited, paper)
+            _solve_flat(fbuf, mine, limited, paper, scene)
 
         if not self._compiled:
             empty = ibuf.copy()

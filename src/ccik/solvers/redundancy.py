@@ -123,7 +123,7 @@ def _run(engine: Engine, secondary: Secondary, targets: np.ndarray, todo: np.nda
     args = (settings._replace(params=params), lengths, engine.start_lengths, targets,
             np.ascontiguousarray(secondary.reference(lengths)), secondary.iterations, todo, x,
             first_hit, pose_first_hit, measures, accepted, iterations, engine.workspace,
-            *engine.variant)
+            *engine.variant[:2])  # (limited, paper): no scene with a secondary objective
     with compiling(resolve_serial, f"redundancy resolution: {describe(engine.variant)}",
                    args):
         resolve_serial(*args)

@@ -126,11 +126,11 @@ def batch_offsets(N, n, T, H):
 
 
 @njit(cache=True, nogil=True)
-def solve_flat(fbuf, ibuf, limited, paper):
+def solve_flat(fbuf, ibuf, limited, paper, scene):
     """Solve the target in ``fbuf`` (layout in the module doc), or the batch's targets
     of ``ibuf``'s range; writes the answer, its measures, status, iterations and first
-    hits into the buffers. ``limited`` and ``paper`` (None or True) choose the compiled
-    variant (:mod:`ccik._kernels.solve.variants`). ``solve_one`` is inlined at its one
+    hits into the buffers. ``limited``, ``paper`` and ``scene`` (None or True) choose the
+    compiled variant (:mod:`ccik._kernels.solve.variants`). ``solve_one`` is inlined at its one
     call: as a dispatcher of its own, numba would optimise and emit the whole solver
     twice (for it, then for this entry that links it)."""
     n = ibuf[I_N]
@@ -185,7 +185,8 @@ def solve_flat(fbuf, ibuf, limited, paper):
             history = view(f, 0, (0, W))
             work = view(f, ws, (size,))
         code, it, err, lerr, pos, rot = solve_one(settings, lengths, target, x0, x, hits,
-                                                  pose_hits, history, work, limited, paper)
+                                                  pose_hits, history, work, limited, paper,
+                                                  scene)
         if N > 0:
             int_view(bi, bst, (N,))[t] = code
             int_view(bi, bit, (N,))[t] = it

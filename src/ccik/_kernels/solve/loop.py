@@ -113,7 +113,7 @@ lengths back) and whether a coiled answer counts as a success (the paper's)."""
 
 @njit(cache=True, inline="always")
 def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, scratch,
-              limited, paper):
+              limited, paper, scene):
     """Solve one target; returns ``(status, iterations, e_V, length error, position
     error, rotation error)`` of the returned configuration.
 
@@ -125,9 +125,10 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     ``[x, e_V]`` per iteration (NaN after the last), or shape (0, *) for none.
     ``scratch`` holds the solve's workspace (:func:`ccik._kernels.solve.workspace.carve_workspace`;
     at least :func:`~ccik._kernels.solve.workspace.workspace_size` long).
-    ``limited`` and ``paper`` (None or True) choose what is compiled
+    ``limited``, ``paper`` and ``scene`` (None or True) choose what is compiled
     (:mod:`ccik._kernels.solve.variants`): None leaves out the limits (resp. the paper's
-    steps and VVL's virtual lengths), which the settings must then not ask for.
+    steps and VVL's virtual lengths, the scene's clearance), which the settings must then
+    not ask for.
     """
     method, params, thresholds = settings.method, settings.params, settings.thresholds
     limits = LimitArrays(settings.segments, settings.matrix, settings.bounds, settings.gram)
@@ -141,11 +142,12 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     contact = False
     collided = False
     if limited is not None:
+        on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
+    if scene is not None:
         obstacles = settings.obstacles
-        M = obstacles.shape[0] if run.limited else 0
+        M = obstacles.shape[0]
         margin = params[PARAM_MARGIN]
         con = contact_scratch(M, L.shape[0])
-        on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
         if M > 0:  # the start, or a restart, clear of the scene
             for j in range(st.x.shape[0]):
                 con.xs[j] = st.x[j]
@@ -173,20 +175,20 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             if limited is not None:
                 on_bound = run.limited and enforce_limits_afresh(st.x, st.x, st.L, limits,
                                                                  ws.lim)
-                if M > 0:
+                if scene is not None and M > 0:
                     _, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
             it += 1
             continue
         polishing = st.polish[POLISH_ACTIVE] != 0.0
         if not polishing and restarts_on_stall(method, params) and stalled(st.stall, res, params):
-            if limited is not None and M > 0:
+            if scene is not None and M > 0:
                 for j in range(st.x.shape[0]):
                     con.xs[j] = st.x[j]  # clear: where to stay if no restart is
             restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
             if limited is not None:
                 on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits,
                                                                         ws.lim)
-                if M > 0:
+                if scene is not None and M > 0:
                     _, on_bound, contact = clear_start(st.stall, st.x, con.xs, st.L, params,
                                                        limits, ws.lim, obstacles, margin,
                                                        ws.frames, con, DRAWS)
@@ -197,8 +199,10 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             newton_step(st.polish, st.x, run.task, ws.pose, ws.frames, ws.jac, ws.polish, st.dy)
         else:
             rule = step_rule(method, params, res, polishing, st.polish)
-            if limited is not None and run.limited:
+            if scene is not None and run.limited:
                 step_within_limits(rule, on_bound, ws, limits, paper, contact, con, run.free)
+            elif limited is not None and run.limited:
+                step_within_limits(rule, on_bound, ws, limits, paper, False, None, run.free)
             else:
                 take_step(rule, ws.jac.J, ws.pose.V, st.d, ws.step, st.dy, st.dl, paper)
         if not advance(method, params, st.x, st.x_new, st.dy, st.dl, st.L):
@@ -206,7 +210,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             break
         if limited is not None and run.limited:
             on_bound = enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
-            if M > 0:
+            if scene is not None and M > 0:
                 moved, cut_on_bound, contact = keep_clear(st.x_new, st.x, st.L, limits,
                                                           ws.lim, obstacles, margin,
                                                           ws.frames, con)
@@ -280,7 +284,8 @@ def step_within_limits(rule, on_bound, ws, limits, paper, contact, con, free):
     """The step ``dy`` (and ``dl``) of ``rule`` (:func:`ccik._kernels.solve.steps.take_step`),
     again without the variables, actuator displacements and obstacle contacts a limit or
     the scene blocks (active sets, :mod:`ccik._kernels.solve.limits`,
-    :mod:`ccik._kernels.solve.collisions`) until none is newly blocked."""
+    :mod:`ccik._kernels.solve.collisions`) until none is newly blocked; ``con`` is the
+    contacts' scratch, or None (no scene: that code is not compiled)."""
     st, J, V, lim, cache = ws.state, ws.jac.J, ws.pose.V, ws.lim, ws.frames.cache
     n, m = st.L.shape[0], st.dy.shape[0]
     seg = limits.segments
@@ -289,7 +294,7 @@ def step_within_limits(rule, on_bound, ws, limits, paper, contact, con, free):
         descent_direction(J, V, m, st.dy)
         if on_bound:
             hold_actuators(J, st.x, st.dy, limits, lim, cache)
-        if contact:
+        if con is not None and contact:
             reset_contacts(con)
             hold_contacts(J, st.x, st.dy, free, seg, ws.frames, con, lim.active, lim.q)
     while True:  # once, or again without variables blocked by a limit
@@ -297,8 +302,8 @@ def step_within_limits(rule, on_bound, ws, limits, paper, contact, con, free):
         blocked = freeze_blocked(J, st.x, st.dy, n, m, seg)
         if on_bound and hold_actuators(J, st.x, st.dy, limits, lim, cache):
             blocked = True
-        if contact and hold_contacts(J, st.x, st.dy, free, seg, ws.frames, con, lim.active,
-                                     lim.q):
+        if con is not None and contact and hold_contacts(J, st.x, st.dy, free, seg, ws.frames,
+                                                         con, lim.active, lim.q):
             blocked = True
         if not blocked:
             break

@@ -179,7 +179,7 @@ def resolve_one(settings, L, start_lengths, target, reference, iterations, x, fi
                 x0[m + j] = start_lengths[j]
             status, it, err, lerr, pos, rot = solve_one(
                 settings, L, target, x0, xt, rs.hit, rs.phit, rs.history, rs.solve, limited,
-                paper)
+                paper, None)  # no scene: a secondary objective with one is refused
             if status == STATUS_CONVERGED:
                 h = objective(xt, n, reference)
                 if h < h_best:
