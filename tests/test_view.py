@@ -257,3 +257,42 @@ def test_the_first_status_line_says_it_loaded_the_solver() -> None:
     result = ccik.solve(robot, robot.fk([0.3, 0.2], [0.1, 0.5]))
     assert "loads the compiled solver" in _status_text(robot, result, 0.17, first=True)
     assert "loads" not in _status_text(robot, result, 0.0001)
+
+
+def test_towards_z_and_clearance_colours() -> None:
+    from scipy.spatial.transform import Rotation
+
+    from ccik.view.geometry import NEAR, clearance_color, towards_z
+
+    rng = np.random.default_rng(2)
+    for d in [*rng.normal(size=(5, 3)), np.array([0.0, 0.0, -1.0]), np.array([0, 0, 1.0])]:
+        d = d / np.linalg.norm(d)
+        w, x, y, z = towards_z(d)
+        np.testing.assert_allclose(Rotation.from_quat([x, y, z, w]).apply([0, 0, 1]), d,
+                                   atol=1e-12)
+    assert clearance_color(-0.1) == clearance_color(0.9 * NEAR) is not None
+    assert clearance_color(1.1 * NEAR) is None
+
+
+def test_the_viewer_draws_a_scene_and_keeps_the_body_clear(tmp_path: Path) -> None:
+    pytest.importorskip("viser")
+    from ccik.view.app import Viewer
+
+    robot = ccik.Robot([0.1, 0.1, 0.1], radius=0.005, unit="m")
+    scene = ccik.Scene([ccik.Sphere([-0.069, 0.052, 0.109], 0.02),
+                        ccik.Capsule([0.05, 0.05, 0.0], [0.05, 0.05, 0.3], 0.01),
+                        ccik.Box([0.0, -0.1, 0.15], [0.1, 0.01, 0.15]),
+                        ccik.HalfSpace([0.0, 0.0, -0.01], [0.0, 0.0, 1.0])])
+    viewer = Viewer(robot, port=_free_port(), save_dir=tmp_path, scene=scene)
+    try:
+        first = viewer.wait_for_solution(0)
+        assert viewer.method.options == ("auto",)  # only lm keeps clearance
+        target = robot.fk([9.0, 11.0, 9.0], [2.6, 1.9, -3.0])  # through the ball when free
+        viewer.move_target(target)
+        after = viewer.wait_for_solution(first.count)
+        assert after.result.success
+        assert after.result.clearance is not None
+        assert after.result.clearance >= 0.0
+        assert "nearest obstacle" in viewer.status.content
+    finally:
+        viewer.close()

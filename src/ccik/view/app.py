@@ -23,6 +23,7 @@ from scipy.spatial.transform import Rotation
 import ccik
 from ccik.errors import MissingExtraError
 from ccik.robot import Robot
+from ccik.scene import Scene
 from ccik.solvers.methods import DEFAULT_METHOD, get_method
 from ccik.solvers.options import DEFAULT_OPTIONS, TASK_NAMES
 from ccik.view.checks import check_address, prepare_save_dir
@@ -30,7 +31,9 @@ from ccik.view.geometry import (
     TARGET_COLOR,
     FloatArray,
     camera,
+    clearance_color,
     coiled_segments,
+    draw_obstacle,
     initial_configuration,
     rgb,
     segment_color,
@@ -86,14 +89,18 @@ class _State:
 class Viewer:
     """A live viewer of ``robot`` on ``host:port`` (viser); :meth:`close` stops it. A host
     or port it cannot listen on, or a ``save_dir`` it could not write, is an
-    :class:`ccik.errors.InvalidOptionError` before the server starts."""
+    :class:`ccik.errors.InvalidOptionError` before the server starts. With a ``scene``
+    (:class:`ccik.Scene`) its obstacles are drawn, the IK keeps the body clear of them
+    (lm), and the segments closest to an obstacle are coloured by their clearance."""
 
     def __init__(self, robot: Robot, host: str = "127.0.0.1", port: int = 8080,
-                 save_dir: Path = Path()) -> None:
+                 save_dir: Path = Path(), scene: Scene | None = None) -> None:
         viser = import_viser()
         check_address(host, port)  # viser would wait forever for a failed bind
         prepare_save_dir(save_dir)
         self.robot = robot
+        self.obstacles = scene if scene is not None and len(scene) else None
+        """The scene drawn and kept clear of (lm only), or None."""
         self.save_dir = Path(save_dir)
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.scene.set_up_direction("+z")
@@ -202,6 +209,9 @@ class Viewer:
         scene.add_frame("/target/axes", axes_length=0.08 * total, axes_radius=0.004 * total)
         scene.add_icosphere("/target/ball", radius=0.02 * total, color=rgb(TARGET_COLOR))
         self.target_control.on_update(lambda _event: self._wake.set())
+        if self.obstacles is not None:
+            for j, ob in enumerate(self.obstacles):
+                draw_obstacle(scene, f"/scene/obstacle{j}", ob, total)
 
     def show(self, c: Configuration) -> None:
         """Draw configuration ``c`` (tubes, segment frames, coil labels) and set the
@@ -213,11 +223,12 @@ class Viewer:
         frames = robot.frames(c.kappa, c.phi, drawn)
         coiled = coiled_segments(c.kappa, c.lengths)
         radius, total = tube_radius(robot), robot.total_length
+        near = self._near_segments(c)
         with self._draw_lock, self.server.atomic():
             for i in range(n):
-                v, f = tube(points[i], radius)
-                scene.add_mesh_simple(f"/robot/segment{i}", v, f,
-                                      color=rgb(segment_color(i, bool(coiled[i]))))
+                v, f = tube(points[i], float(robot.radius[i]) or radius)
+                color = near.get(i) or segment_color(i, bool(coiled[i]))
+                scene.add_mesh_simple(f"/robot/segment{i}", v, f, color=rgb(color))
                 scene.add_frame(f"/robot/frame{i}", axes_length=0.07 * total,
                                 axes_radius=0.003 * total, position=tuple(frames[i, :3, 3]),
                                 wxyz=tuple(_wxyz(frames[i, :3, :3])))
@@ -230,6 +241,19 @@ class Viewer:
                         scene.remove_by_name(label)
             self._state.configuration = c
             self._sync_gui(c)
+
+    def _near_segments(self, c: Configuration) -> dict[int, str]:
+        """The colour of each segment that is an obstacle's closest and within
+        :data:`NEAR` robot lengths of it (:func:`clearance_color`)."""
+        if self.obstacles is None:
+            return {}
+        closest = self.robot.closest(c.kappa, c.phi, c.lengths, scene=self.obstacles)
+        out: dict[int, str] = {}
+        for j in range(len(self.obstacles)):
+            color = clearance_color(float(closest.distance[j]) / self.robot.total_length)
+            if color is not None:
+                out[int(closest.segment[j])] = color
+        return out
 
     def _draw_trail(self, tips: FloatArray | None) -> None:
         """The tip's path through a run's iterates (None, or a single point: none)."""
@@ -248,7 +272,8 @@ class Viewer:
         gui.add_markdown(f"**{robot.name or 'robot'}**: {robot.n_segments} segments, "
                          f"{robot.total_length:g} {robot.unit or 'length units'} long")
         with gui.add_folder("Inverse kinematics"):
-            methods = [m for m in METHODS if get_method(m).supports(robot)]
+            methods = [m for m in METHODS if get_method(m).supports(robot)
+                       and (self.obstacles is None or get_method(m).name == "lm")]
             self.method = gui.add_dropdown("method", methods, initial_value=DEFAULT_METHOD)
             self.beta = gui.add_slider("beta (paper's methods)", min=0.05, max=2.0, step=0.05,
                                        initial_value=DEFAULT_OPTIONS.beta)
@@ -391,7 +416,7 @@ class Viewer:
         start = time.perf_counter()
         result = ccik.solve(self.robot, target, self.method.value, options,
                             kappa0=c.kappa if warm else None, phi0=c.phi if warm else None,
-                            history=True)
+                            history=True, scene=self.obstacles)
         seconds = time.perf_counter() - start
         self._state.target = target
         tips = None
@@ -453,6 +478,9 @@ def _status_text(robot: Robot, r: ccik.IKResult, seconds: float | None,
              f"{r.rotation_error:.3g} rad"]
     if r.coiled:
         lines.append(f"**coiled**: a segment bends {r.max_bending:.3g} rad (> 2 pi)")
+    if r.clearance is not None:
+        lines.append(f"body {r.clearance:.3g} {unit} from the nearest obstacle"
+                     + (" (**collision**)" if r.clearance < 0 else ""))
     if not r.physical:
         lines.append(f"**virtual lengths not converged**: vvl stopped {r.length_error:.3g} "
                      f"{unit} from L; the pose shown is the robot's at L")

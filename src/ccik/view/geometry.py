@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from ccik.report.style import OKABE_ITO
 from ccik.robot import Robot
+from ccik.scene import Box, Capsule, HalfSpace, Obstacle, Sphere
 from ccik.solvers.result import COIL_ANGLE
 
 FloatArray = NDArray[np.float64]
@@ -18,6 +21,9 @@ SEGMENT_COLORS = tuple(OKABE_ITO[c] for c in ("blue", "orange", "purple", "sky",
 """One colour per segment, cycled (vermillion marks a coiled segment, green the target)."""
 COILED_COLOR = OKABE_ITO["vermillion"]
 TARGET_COLOR = OKABE_ITO["green"]
+OBSTACLE_COLOR = (150, 150, 160)
+NEAR = 0.01
+"""A segment within this many robot lengths of an obstacle is drawn in vermillion."""
 
 
 def rgb(color: str) -> tuple[int, int, int]:
@@ -28,6 +34,56 @@ def rgb(color: str) -> tuple[int, int, int]:
 def segment_color(i: int, coiled: bool) -> str:
     """Segment i's colour: its own, or vermillion when coiled."""
     return COILED_COLOR if coiled else SEGMENT_COLORS[i % len(SEGMENT_COLORS)]
+
+
+def clearance_color(relative: float) -> str | None:
+    """The colour of a segment whose clearance is ``relative`` robot lengths: vermillion
+    within :data:`NEAR` (in contact, or overlapping when negative), else None (its own)."""
+    return OKABE_ITO["vermillion"] if relative <= NEAR else None
+
+
+def draw_obstacle(scene: Any, name: str, ob: Obstacle, total: float) -> None:
+    """Add obstacle ``ob`` to a viser scene under ``name`` (a half-space as a square slab
+    of 2.5 robot lengths on its plane)."""
+    color = OBSTACLE_COLOR
+    if isinstance(ob, Sphere):
+        scene.add_icosphere(name, radius=max(ob.radius, 1e-3 * total), color=color,
+                            position=ob.center, opacity=0.7)
+    elif isinstance(ob, Capsule):
+        a, b = np.asarray(ob.a), np.asarray(ob.b)
+        axis = b - a
+        height = float(np.linalg.norm(axis))
+        r = max(ob.radius, 1e-3 * total)
+        if height > 0.0:
+            scene.add_cylinder(f"{name}/shaft", radius=r, height=height, color=color,
+                               position=tuple((a + b) / 2), wxyz=towards_z(axis / height),
+                               opacity=0.7)
+        for end, p in (("a", a), ("b", b)):
+            scene.add_icosphere(f"{name}/{end}", radius=r, color=color, position=tuple(p),
+                                opacity=0.7)
+    elif isinstance(ob, Box):
+        x, y, z, w = Rotation.from_matrix(np.asarray(ob.rotation)).as_quat()
+        scene.add_box(name, color=color, dimensions=tuple(2.0 * np.asarray(ob.half_extents)),
+                      position=ob.center, wxyz=(w, x, y, z), opacity=0.7)
+    elif isinstance(ob, HalfSpace):
+        normal = np.asarray(ob.normal)
+        thick = 0.002 * total
+        centre = np.asarray(ob.point) - 0.5 * thick * normal
+        scene.add_box(name, color=color, dimensions=(2.5 * total, 2.5 * total, thick),
+                      position=tuple(centre), wxyz=towards_z(normal), opacity=0.5)
+
+
+def towards_z(direction: FloatArray) -> tuple[float, float, float, float]:
+    """The unit quaternion (w, x, y, z) of the shortest rotation taking the z axis onto
+    the unit vector ``direction``."""
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, direction)
+    s, c = float(np.linalg.norm(axis)), float(z @ direction)
+    if s < 1e-12:
+        return (1.0, 0.0, 0.0, 0.0) if c > 0 else (0.0, 1.0, 0.0, 0.0)
+    half = 0.5 * math.atan2(s, c)
+    x, y, zc = axis / s * math.sin(half)
+    return (math.cos(half), float(x), float(y), float(zc))
 
 
 def coiled_segments(kappa: FloatArray, lengths: FloatArray) -> NDArray[np.bool_]:
