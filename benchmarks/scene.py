@@ -20,6 +20,7 @@ the free-space solve of the same targets, timed in turns.
 
     python benchmarks/scene.py [--targets 200] [--n 2 3 4 5 6 7] [--spheres 5 10 20]
                                [--margin 0.0] [--max-iter 1000] [--seed 0]
+                               [--extensible] [--task pose|pointing|position]
 """
 
 from __future__ import annotations
@@ -43,11 +44,11 @@ def hidden_configurations(rng: np.random.Generator, count: int,
     return theta, phi  # unit lengths: kappa = theta
 
 
-def scene_around(robot: ccik.Robot, kappa: np.ndarray, phi: np.ndarray, spheres: int,
-                 rng: np.random.Generator) -> ccik.Scene:
+def scene_around(robot: ccik.Robot, kappa: np.ndarray, phi: np.ndarray, lengths: np.ndarray,
+                 spheres: int, rng: np.random.Generator) -> ccik.Scene:
     """``spheres`` spheres crowding the body of the hidden configuration, each at least
     0.01 clear of it."""
-    pts = robot.backbone(kappa, phi, points_per_segment=17).reshape(-1, 3)
+    pts = robot.backbone(kappa, phi, lengths, points_per_segment=17).reshape(-1, 3)
     out: list[ccik.scene.Obstacle] = []
     tries = 0
     while len(out) < spheres and tries < 100 * spheres:
@@ -58,7 +59,7 @@ def scene_around(robot: ccik.Robot, kappa: np.ndarray, phi: np.ndarray, spheres:
         r = rng.uniform(0.05, 0.25)
         gap = rng.uniform(0.02, 0.15)
         sphere = ccik.Sphere(p + d * (RADIUS + gap + r), r)
-        if robot.clearance(kappa, phi, scene=ccik.Scene([sphere]))[0] >= 0.01:
+        if robot.clearance(kappa, phi, lengths, scene=ccik.Scene([sphere]))[0] >= 0.01:
             out.append(sphere)
     return ccik.Scene(out)
 
@@ -78,12 +79,15 @@ def kernel_time(solver: ccik.Solver, target: np.ndarray, repeats: int = 5) -> fl
 
 
 def run(n: int, spheres: int, targets: int, margin: float, max_iter: int,
-        seed: int) -> dict[str, float]:
-    robot = ccik.Robot(np.ones(n), radius=RADIUS)
+        seed: int, extensible: bool = False, task: str = "pose") -> dict[str, float]:
+    robot = ccik.Robot(np.ones(n), radius=RADIUS,
+                       length_limits=[0.7, 1.3] if extensible else None)
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(n, spheres)))
     kappa, phi = hidden_configurations(rng, targets, n)
-    poses = robot.fk(kappa, phi)
-    opts = ccik.SolveOptions(max_iter=max_iter, margin=margin)
+    lengths = rng.uniform(0.7, 1.3, (targets, n)) if extensible else np.ones((targets, n))
+    kappa = kappa / lengths  # the same bending angles
+    poses = robot.fk(kappa, phi, lengths)
+    opts = ccik.SolveOptions(max_iter=max_iter, margin=margin, task=task)  # type: ignore[arg-type]
     free_solver = ccik.Solver(robot, options=opts)
     ptol = 1e-8 * robot.total_length
     solved = false_success = misreported = plain_collides = 0
@@ -92,7 +96,7 @@ def run(n: int, spheres: int, targets: int, margin: float, max_iter: int,
     it_scene = it_free = 0
     k_scene = k_free = 0.0
     for k in range(targets):
-        scene = scene_around(robot, kappa[k], phi[k], spheres, rng)
+        scene = scene_around(robot, kappa[k], phi[k], lengths[k], spheres, rng)
         solver = ccik.Solver(robot, options=opts, scene=scene)
         t0 = time.perf_counter()
         res = solver.solve(poses[k])
@@ -101,7 +105,13 @@ def run(n: int, spheres: int, targets: int, margin: float, max_iter: int,
         exact = float(robot.clearance(res.kappa, res.phi, res.lengths, scene=scene).min())
         T = robot.fk(res.kappa, res.phi, res.lengths)
         pos = float(np.linalg.norm(T[:3, 3] - poses[k][:3, 3]))
-        rot = float(Rotation.from_matrix(poses[k][:3, :3] @ T[:3, :3].T).magnitude())
+        if task == "pose":
+            rot = float(Rotation.from_matrix(poses[k][:3, :3] @ T[:3, :3].T).magnitude())
+        elif task == "pointing":  # the angle between the tip's z axis and the target's
+            rot = float(np.arctan2(np.linalg.norm(np.cross(T[:3, 2], poses[k][:3, 2])),
+                                   T[:3, 2] @ poses[k][:3, 2]))
+        else:
+            rot = 0.0
         clear = exact >= margin
         if res.clearance is None or abs(res.clearance - exact) > 1e-12:
             misreported += 1
@@ -136,7 +146,11 @@ def main() -> None:
     parser.add_argument("--margin", type=float, default=0.0)
     parser.add_argument("--max-iter", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--extensible", action="store_true",
+                        help="segments extensible in [0.7, 1.3] (the hidden lengths too)")
+    parser.add_argument("--task", choices=["pose", "pointing", "position"], default="pose")
     args = parser.parse_args()
+    print(f"robot: {'extensible' if args.extensible else 'inextensible'}, task {args.task}")
     ccik.solve(ccik.Robot(np.ones(2)), np.eye(4), scene=ccik.Scene(
         [ccik.Sphere([5.0, 0.0, 0.0], 0.1)]))  # compile or load
     print("| n | spheres | verified success | collision as success | clearance misreported "
@@ -145,7 +159,8 @@ def main() -> None:
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for n in args.n:
         for spheres in args.spheres:
-            r = run(n, spheres, args.targets, args.margin, args.max_iter, args.seed)
+            r = run(n, spheres, args.targets, args.margin, args.max_iter, args.seed,
+                    args.extensible, args.task)
             print(f"| {n} | {spheres} | {r['solved']:.1%} | {r['false_success']} | "
                   f"{r['misreported']} | {r['plain_collides']:.1%} | {r['kernel_us']:.2f} "
                   f"({r['kernel_free_us']:.2f}) | {r['kernel_ratio']:.1f}x | {r['median_ms']:.3f} "
