@@ -31,12 +31,12 @@ from __future__ import annotations
 
 import errno
 import math
-import tomllib
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
+from ccik._toml_file import read_toml
 from ccik.errors import RobotFileError
 
 MAX_FILE_BYTES = 1 << 20
@@ -55,22 +55,7 @@ def read_robot_data(path: str | Path) -> dict[str, Any]:
     """The robot description (:meth:`ccik.Robot.from_dict`'s input) in the TOML file
     ``path``, its keys checked."""
     p = Path(path)
-    try:
-        if p.exists() and not p.is_file():  # a directory, FIFO or device would hang or fail
-            raise RobotFileError(f"robot file {p} is not a regular file")
-        if p.exists() and p.stat().st_size > MAX_FILE_BYTES:
-            raise RobotFileError(f"robot file {p} has {p.stat().st_size:,} bytes; a robot "
-                                 f"file has at most {MAX_FILE_BYTES:,}")
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise RobotFileError(f"cannot read robot file {p}: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise RobotFileError(f"robot file {p} is not UTF-8 text (byte {exc.start}); TOML "
-                             f"files are UTF-8") from exc
-    except RecursionError as exc:
-        raise RobotFileError(f"robot file {p} nests tables or arrays too deeply") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(f"robot file {p} is not valid TOML: {exc}") from exc
+    data = read_toml(p, "robot file", RobotFileError, MAX_FILE_BYTES)
     data.pop(SCENE_KEY, None)  # the robot's scene: ccik.Scene.from_file reads it
     check_robot_data(data, str(p))
     if "max_bending_deg" in data:  # degrees in the file, radians in the robot

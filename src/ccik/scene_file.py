@@ -31,12 +31,12 @@ name the file (and :meth:`ccik.Scene.from_file` the obstacle and key).
 from __future__ import annotations
 
 import errno
-import tomllib
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
+from ccik._toml_file import read_toml
 from ccik.errors import SceneFileError
 
 MAX_FILE_BYTES = 1 << 22
@@ -50,21 +50,7 @@ def read_scene_data(path: str | Path) -> dict[str, Any]:
         raise SceneFileError(f"a scene file path must be a str or pathlib.Path; got "
                              f"{type(path).__name__}")
     p = Path(path)
-    try:
-        if p.exists() and not p.is_file():
-            raise SceneFileError(f"scene file {p} is not a regular file")
-        if p.exists() and p.stat().st_size > MAX_FILE_BYTES:
-            raise SceneFileError(f"scene file {p} has {p.stat().st_size:,} bytes; a scene "
-                                 f"file has at most {MAX_FILE_BYTES:,}")
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise SceneFileError(f"cannot read scene file {p}: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise SceneFileError(f"scene file {p} is not UTF-8 text (byte {exc.start})") from exc
-    except RecursionError as exc:
-        raise SceneFileError(f"scene file {p} nests tables or arrays too deeply") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneFileError(f"scene file {p} is not valid TOML: {exc}") from exc
+    data = read_toml(p, "scene file", SceneFileError, MAX_FILE_BYTES)
     if "obstacles" not in data:
         raise SceneFileError(f"{p}: no [[obstacles]] tables (a scene file lists its "
                              f"obstacles as [[obstacles]] with a 'kind')")

@@ -50,6 +50,9 @@ from ccik._kernels.solve.limits import (
     SEG_RADIUS,
     enforce_limits_afresh,
     enforce_limits_from_straight,
+    hold_direction,
+    remove_component,
+    zero_frozen,
 )
 from ccik._kernels.solve.restarts import restart
 
@@ -355,44 +358,17 @@ def hold_contacts(J, x, dy, free, seg, frames, con, held, held_q):
             rate += c[v] * dy[v]
         if rate >= 0.0:
             continue
-        for v in range(m):  # frozen variables are held already
-            col = 0.0
-            for r in range(6):
-                col += abs(J[r, v])
-            if col == 0.0:
-                c[v] = 0.0
+        zero_frozen(J, c, m)  # frozen variables are held already
         for h in range(held.shape[0]):
             if held[h] != 0.0:
-                _remove(c, held_q[h], m)
+                remove_component(c, held_q[h], m)
         for h in range(M):
             if active[h] != 0.0:
-                _remove(c, q[h], m)
-        norm = 0.0
-        for v in range(m):
-            norm += c[v] * c[v]
-        norm = math.sqrt(norm)
+                remove_component(c, q[h], m)
         active[j] = 1.0
-        if norm <= 1e-12:
-            continue
-        for v in range(m):
-            q[j, v] = c[v] / norm
-        for r in range(6):
-            acc = 0.0
-            for v in range(m):
-                acc += J[r, v] * q[j, v]
-            for v in range(m):
-                J[r, v] -= acc * q[j, v]
-        changed = True
+        if hold_direction(J, c, q[j], m):
+            changed = True
     return changed
-
-
-@njit(cache=True, inline="always")
-def _remove(c, q, m):
-    dot = 0.0
-    for v in range(m):
-        dot += q[v] * c[v]
-    for v in range(m):
-        c[v] -= dot * q[v]
 
 
 @njit(cache=True)

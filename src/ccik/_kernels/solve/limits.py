@@ -173,36 +173,58 @@ def hold_actuators(J, x, dy, limits, scratch, cache):
             rate += c[j] * dy[j]
         if side * rate <= 0.0:
             continue
-        for j in range(m):  # frozen variables are held already
-            col = 0.0
-            for r in range(6):
-                col += abs(J[r, j])
-            if col == 0.0:
-                c[j] = 0.0
+        zero_frozen(J, c, m)  # frozen variables are held already
         for h in range(matrix.shape[0]):  # Gram-Schmidt against the held ones
             if active[h] != 0.0:
-                dot = 0.0
-                for j in range(m):
-                    dot += q[h, j] * c[j]
-                for j in range(m):
-                    c[j] -= dot * q[h, j]
-        norm = 0.0
-        for j in range(m):
-            norm += c[j] * c[j]
-        norm = math.sqrt(norm)
+                remove_component(c, q[h], m)
         active[k] = 1.0
-        if norm <= 1e-12:
-            continue
-        for j in range(m):
-            q[k, j] = c[j] / norm
-        for r in range(6):
-            acc = 0.0
-            for j in range(m):
-                acc += J[r, j] * q[k, j]
-            for j in range(m):
-                J[r, j] -= acc * q[k, j]
-        changed = True
+        if hold_direction(J, c, q[k], m):
+            changed = True
     return changed
+
+
+@njit(cache=True, inline="always")
+def zero_frozen(J, c, m):
+    """Zero the entries of the gradient ``c`` (m,) of variables whose Jacobian column is
+    zero (frozen: held already)."""
+    for j in range(m):
+        col = 0.0
+        for r in range(6):
+            col += abs(J[r, j])
+        if col == 0.0:
+            c[j] = 0.0
+
+
+@njit(cache=True, inline="always")
+def remove_component(c, q, m):
+    """``c -= (q . c) q`` for a unit ``q`` (m,): one Gram-Schmidt step."""
+    dot = 0.0
+    for j in range(m):
+        dot += q[j] * c[j]
+    for j in range(m):
+        c[j] -= dot * q[j]
+
+
+@njit(cache=True, inline="always")
+def hold_direction(J, c, q_row, m):
+    """Hold the constraint of gradient ``c`` (m,; orthogonal to those held): its unit
+    direction into ``q_row`` and ``J <- J (I - q q^T)``, so a step recomputed from J does
+    not move along it; False (nothing held) when ``c`` is below 1e-12."""
+    norm = 0.0
+    for j in range(m):
+        norm += c[j] * c[j]
+    norm = math.sqrt(norm)
+    if norm <= 1e-12:
+        return False
+    for j in range(m):
+        q_row[j] = c[j] / norm
+    for r in range(6):
+        acc = 0.0
+        for j in range(m):
+            acc += J[r, j] * q_row[j]
+        for j in range(m):
+            J[r, j] -= acc * q_row[j]
+    return True
 
 
 @njit(cache=True)
