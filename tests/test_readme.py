@@ -13,6 +13,7 @@ import re
 import shlex
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -42,7 +43,8 @@ def test_the_python_blocks_run_in_order(monkeypatch: pytest.MonkeyPatch) -> None
     python = blocks("python")
     assert len(python) >= 5
     for i, body in enumerate(python):
-        exec(compile(body, f"README.md python block {i}", "exec"), namespace)
+        code = textwrap.dedent(body)  # a block inside a list item is indented
+        exec(compile(code, f"README.md python block {i}", "exec"), namespace)
 
 
 def test_the_solve_command_runs() -> None:

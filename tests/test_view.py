@@ -282,7 +282,9 @@ def test_the_viewer_draws_a_scene_and_keeps_the_body_clear(tmp_path: Path) -> No
     scene = ccik.Scene([ccik.Sphere([-0.069, 0.052, 0.109], 0.02),
                         ccik.Capsule([0.05, 0.05, 0.0], [0.05, 0.05, 0.3], 0.01),
                         ccik.Box([0.0, -0.1, 0.15], [0.1, 0.01, 0.15]),
-                        ccik.HalfSpace([0.0, 0.0, -0.01], [0.0, 0.0, 1.0])])
+                        ccik.HalfSpace([0.0, 0.0, -0.01], [0.0, 0.0, 1.0]),
+                        ccik.Mesh([[0.3, 0.3, 0.0], [0.4, 0.3, 0.0], [0.3, 0.4, 0.05]],
+                                  [[0, 1, 2]])])  # a sheet out of reach
     viewer = Viewer(robot, port=_free_port(), save_dir=tmp_path, scene=scene)
     try:
         first = viewer.wait_for_solution(0)

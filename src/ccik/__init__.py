@@ -15,7 +15,7 @@ Public API (shapes are documented on each function):
   (``solve_all``) and redundancy resolution (:class:`LeastBending`, :class:`NearestTo`);
   :func:`solve_all` for one target.
 - :class:`Scene` of obstacles (:class:`Sphere`, :class:`Capsule`, :class:`Box`,
-  :class:`HalfSpace`; scene files) and the body's clearance (``Robot.clearance``,
+  :class:`HalfSpace`, :class:`Mesh`; scene files) and the body's clearance (``Robot.clearance``,
   ``Robot.closest``), the body being the tube of ``Robot.radius``.
 - :func:`pose_error`: the paper's ``e_V = |log(T_D T_e^-1)|``.
 - :mod:`ccik.se3`: SE(3) with twists ``[omega; v]``.
@@ -43,7 +43,7 @@ from ccik.errors import (
 )
 from ccik.pose_error import pose_error
 from ccik.robot import Robot
-from ccik.scene import Box, Capsule, Closest, HalfSpace, Scene, Sphere
+from ccik.scene import Box, Capsule, Closest, HalfSpace, Mesh, Scene, Sphere
 from ccik.solvers.methods import METHODS, Method, get_method, method_names
 from ccik.solvers.options import DLSOptions, LMOptions, SolveOptions, VVLOptions
 from ccik.solvers.redundancy import LeastBending, NearestTo
@@ -78,6 +78,7 @@ __all__ = [
     "InvalidTransformError",
     "LMOptions",
     "LeastBending",
+    "Mesh",
     "Method",
     "NearestTo",
     "NonFiniteError",

@@ -3,7 +3,8 @@
 The core (``pip install ccik``) is numpy, numba and tomli-w: the kinematics and the IK.
 The rest is in extras (``pyproject.toml``'s optional dependencies, mirrored here):
 ``cli`` for ``ccik solve`` / ``demo`` / ``bench``, ``study`` for the study, its report
-and every command, ``dask`` for the Dask executor, ``view`` for the viewer.
+and every command, ``dask`` for the Dask executor, ``view`` for the viewer, ``mesh``
+for reading mesh files (trimesh).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ EXTRAS: dict[str, tuple[str, ...]] = {
     "study": ("tyro", "rich", "scipy", "pyarrow", "pandas", "matplotlib", "filelock"),
     "dask": ("dask", "distributed"),
     "view": ("tyro", "scipy", "viser"),
+    "mesh": ("trimesh",),
 }
 """The top-level modules of each extra's direct packages, smallest extra first."""
 

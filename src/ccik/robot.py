@@ -30,7 +30,7 @@ from ccik.errors import (
 )
 from ccik.limits import SegmentLimits, kernel_arrays
 from ccik.robot_file import ACTUATOR_TABLES, ROBOT_KEYS, read_robot_data, write_robot_data
-from ccik.scene import CLEARANCE_TOLERANCE, Closest, Scene
+from ccik.scene import CLEARANCE_TOLERANCE, MESH_DEPTH_TOLERANCE, Closest, Scene
 
 FloatArray = NDArray[np.float64]
 
@@ -415,17 +415,21 @@ class Robot:
             raise InputTypeError(f"scene must be a ccik.Scene; got {type(scene).__name__}")
         x, lead = self._flat(kappa, phi, lengths)
         n = self.n_segments
-        N, M = x.shape[0], len(scene)
-        distance = np.empty((N, M))
-        segment = np.zeros((N, M), dtype=np.int64)
-        arc = np.zeros((N, M))
-        point = np.zeros((N, M, 3))
+        N, M, R = x.shape[0], len(scene), len(scene.rows)
+        distance = np.empty((N, R))
+        segment = np.zeros((N, R), dtype=np.int64)
+        arc = np.zeros((N, R))
+        point = np.zeros((N, R, 3))
         tol = CLEARANCE_TOLERANCE * self._total_length
+        deep = MESH_DEPTH_TOLERANCE * self._total_length
         run_batch(clearance_batch.clearance_batch,
-                  (x, n, self._radius, scene.rows, tol, distance, segment, arc, point),
+                  (x, n, self._radius, scene.rows, tol, deep, distance, segment, arc, point),
                   N, None, "the clearance queries")
-        return Closest.frozen(distance.reshape((*lead, M)), segment.reshape((*lead, M)),
-                              arc.reshape((*lead, M)), point.reshape((*lead, M, 3)))
+        cols = scene.columns
+        return Closest.frozen(distance[:, cols].reshape((*lead, M)),
+                              segment[:, cols].reshape((*lead, M)),
+                              arc[:, cols].reshape((*lead, M)),
+                              point[:, cols].reshape((*lead, M, 3)))
 
 
 def _check_path(path: Any) -> None:

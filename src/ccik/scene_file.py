@@ -3,7 +3,7 @@
 ::
 
     [[obstacles]]
-    kind = "sphere"                  # sphere, capsule, box or half-space
+    kind = "sphere"                  # sphere, capsule, box, half-space or mesh
     center = [0.05, 0.0, 0.12]       # in the robot's base frame and length unit
     radius = 0.02
 
@@ -23,6 +23,13 @@
     kind = "half-space"              # the free side is where the normal points
     point = [0.0, 0.0, -0.01]
     normal = [0.0, 0.0, 1.0]
+
+    [[obstacles]]
+    kind = "mesh"                    # a file trimesh reads, relative to this file
+    file = "part.stl"
+    scale = 0.001                    # optional: drawn in mm
+    offset = [0.0, 0.0, 0.2]         # optional: where its origin goes
+    # or inline: vertices = [[x, y, z], ...] and faces = [[i, j, k], ...]
 
 This module reads and writes the plain description (:meth:`ccik.Scene.to_dict`); errors
 name the file (and :meth:`ccik.Scene.from_file` the obstacle and key).

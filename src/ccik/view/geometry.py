@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from ccik.report.style import OKABE_ITO
 from ccik.robot import Robot
-from ccik.scene import Box, Capsule, HalfSpace, Obstacle, Sphere
+from ccik.scene import Box, Capsule, HalfSpace, Mesh, Obstacle, Sphere
 from ccik.solvers.result import COIL_ANGLE
 
 FloatArray = NDArray[np.float64]
@@ -71,6 +71,10 @@ def draw_obstacle(scene: Any, name: str, ob: Obstacle, total: float) -> None:
         centre = np.asarray(ob.point) - 0.5 * thick * normal
         scene.add_box(name, color=color, dimensions=(2.5 * total, 2.5 * total, thick),
                       position=tuple(centre), wxyz=towards_z(normal), opacity=0.5)
+    elif isinstance(ob, Mesh):
+        scene.add_mesh_simple(name, np.asarray(ob.vertices, dtype=np.float32),
+                              np.asarray(ob.faces, dtype=np.uint32), color=color,
+                              opacity=0.7, side="double")
 
 
 def towards_z(direction: FloatArray) -> tuple[float, float, float, float]:

@@ -32,16 +32,31 @@ import math
 import numpy as np
 from numba import njit
 
+from ccik._kernels.geometry.distance import point_segment, segment_segment
+from ccik._kernels.geometry.mesh import (
+    CLOSED,
+    COUNT,
+    inside,
+    listed_point,
+    mesh_point,
+    mesh_segment,
+    mesh_triangles,
+    near_triangles,
+)
+
 KIND = 0
 SPHERE = 0
 CAPSULE = 1
 BOX = 2
 HALF_SPACE = 3
+MESH = 4
+TRIANGLE = 5
 N_OBSTACLE = 16
 
 TWO_PI = 2.0 * math.pi
 PIECE_ANGLE = math.pi / 4  # the largest bending angle of a first piece
 FIRST_PIECES = 4  # the fewest first pieces of an arc
+LIST_LEVELS = 24  # a mesh's triangles are narrowed down to pieces this many halvings deep
 MAX_DEPTH = 200  # halvings of a piece at most (its length reaches rounding long before)
 GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
 
@@ -141,7 +156,7 @@ def arc_world(frame, kappa, s, out):
 def point_sdf(row, p0, p1, p2):
     """The signed distance of a world point to a capsule or box row."""
     if row[KIND] == CAPSULE:
-        return _point_segment(p0, p1, p2, row[1], row[2], row[3], row[4], row[5],
+        return point_segment(p0, p1, p2, row[1], row[2], row[3], row[4], row[5],
                               row[6]) - row[7]
     # box: in its frame, |p| - h per axis
     d0 = p0 - row[1]
@@ -159,56 +174,6 @@ def point_sdf(row, p0, p1, p2):
     if outside > 0.0:
         return math.sqrt(outside)
     return inside
-
-
-@njit(cache=True)
-def _point_segment(p0, p1, p2, a0, a1, a2, b0, b1, b2):
-    e0, e1, e2 = b0 - a0, b1 - a1, b2 - a2
-    w0, w1, w2 = p0 - a0, p1 - a1, p2 - a2
-    ee = e0 * e0 + e1 * e1 + e2 * e2
-    u = 0.0
-    if ee > 0.0:
-        u = min(1.0, max(0.0, (w0 * e0 + w1 * e1 + w2 * e2) / ee))
-    return math.sqrt((w0 - u * e0) ** 2 + (w1 - u * e1) ** 2 + (w2 - u * e2) ** 2)
-
-
-@njit(cache=True)
-def segment_segment(P, Q, A, B):
-    """``(distance, u)``: the distance between the segments PQ and AB (3,) each and the
-    fraction along PQ of a closest point; exact (the clamped minimiser of a convex
-    quadratic in the two fractions: the optimum of each given the other, clamped)."""
-    d10, d11, d12 = Q[0] - P[0], Q[1] - P[1], Q[2] - P[2]
-    d20, d21, d22 = B[0] - A[0], B[1] - A[1], B[2] - A[2]
-    r0, r1, r2 = P[0] - A[0], P[1] - A[1], P[2] - A[2]
-    a = d10 * d10 + d11 * d11 + d12 * d12
-    e = d20 * d20 + d21 * d21 + d22 * d22
-    f = d20 * r0 + d21 * r1 + d22 * r2
-    if a <= 0.0 and e <= 0.0:
-        u = 0.0
-        v = 0.0
-    elif a <= 0.0:
-        u = 0.0
-        v = min(1.0, max(0.0, f / e))
-    else:
-        c = d10 * r0 + d11 * r1 + d12 * r2
-        if e <= 0.0:
-            v = 0.0
-            u = min(1.0, max(0.0, -c / a))
-        else:
-            b = d10 * d20 + d11 * d21 + d12 * d22
-            denom = a * e - b * b
-            u = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > 0.0 else 0.0
-            v = (b * u + f) / e
-            if v < 0.0:
-                v = 0.0
-                u = min(1.0, max(0.0, -c / a))
-            elif v > 1.0:
-                v = 1.0
-                u = min(1.0, max(0.0, (b - c) / a))
-    g0 = r0 + u * d10 - v * d20
-    g1 = r1 + u * d11 - v * d21
-    g2 = r2 + u * d12 - v * d22
-    return math.sqrt(g0 * g0 + g1 * g1 + g2 * g2), u
 
 
 @njit(cache=True)
@@ -256,10 +221,16 @@ def _chord(row, P, Q, tol, A, B):
 
 
 @njit(cache=True)
-def convex_arc(row, frame, kappa, length, tol):
-    """``(distance, s)`` from the arc (segment frame ``frame`` (4, 3)) to a capsule or
-    box ``row``, at most ``tol`` above the true distance and never below it, and the arc
-    length of the point where it is attained (branch and bound over chords)."""
+def convex_arc(obstacles, j, frame, kappa, length, tol):
+    """``(distance, s)`` from the arc (segment frame ``frame`` (4, 3)) to the capsule or
+    box of row ``j`` (to the surface of the mesh whose header it is), at most ``tol``
+    above the true distance and never below it, and the arc length of the point where it
+    is attained (branch and bound over chords). For a mesh, each piece that is split
+    hands its halves the triangles that may come nearer it (the ball of half its length
+    around its middle) than the best distance so far, and a chord skips the triangles
+    that cannot change whether its piece is kept."""
+    row = obstacles[j]
+    mesh = row[KIND] == MESH
     # past one turn the arc repeats its points: its first turn is the whole set
     span = length if abs(kappa) * length <= TWO_PI else TWO_PI / abs(kappa)
     first = max(FIRST_PIECES, math.ceil(abs(kappa) * span / PIECE_ANGLE))
@@ -278,20 +249,40 @@ def convex_arc(row, frame, kappa, length, tol):
     X = np.empty(3)
     A = np.empty(3)
     B = np.empty(3)
+    Y = np.empty(3)
     for i in range(3):
         A[i] = row[1 + i]
         B[i] = row[4 + i]
     best = math.inf
     best_s = 0.0
+    T = int(row[COUNT]) if mesh else 0
+    lists = np.empty((LIST_LEVELS + 1, T), dtype=np.int64)  # the triangles of each level
+    counts = np.zeros(LIST_LEVELS + 1, dtype=np.int64)
+    if mesh:
+        everything = mesh_triangles(obstacles, j, lists[LIST_LEVELS])
+        for s in (0.0, 0.5 * span, span):
+            arc_world(frame, kappa, s, X)
+            value = listed_point(obstacles, lists[LIST_LEVELS], everything, X[0], X[1],
+                                 X[2], Y)
+            if value < best:
+                best, best_s = value, s
+        arc_world(frame, kappa, 0.5 * span, X)
+        counts[0] = near_triangles(obstacles, lists[LIST_LEVELS], everything, X[0], X[1],
+                                   X[2], 0.5 * span, best, lists[0])
     while top > 0:
         top -= 1
         a, b, level = lo[top], hi[top], depth[top]
         arc_world(frame, kappa, a, P)
         arc_world(frame, kappa, b, Q)
-        lower, u = _chord(row, P, Q, 0.25 * tol, A, B)
         w = b - a
         c = 0.25 * kappa * w
         sag = 0.125 * abs(kappa) * w * w * _sinc(c) ** 2
+        here = min(level, LIST_LEVELS)
+        if mesh:
+            lower, u = mesh_segment(obstacles, lists[here], counts[here], P, Q,
+                                    best - tol + sag, A, B, Y)
+        else:
+            lower, u = _chord(row, P, Q, 0.25 * tol, A, B)
         if lower - sag >= best - tol:
             continue
         # an arc point: the one closest to the chord's best point, on this piece
@@ -301,7 +292,10 @@ def convex_arc(row, frame, kappa, length, tol):
         _, s = point_arc(qx, qy, qz, kappa, span)
         s = min(b, max(a, s))
         arc_world(frame, kappa, s, X)
-        value = point_sdf(row, X[0], X[1], X[2])
+        if mesh:
+            value = listed_point(obstacles, lists[here], counts[here], X[0], X[1], X[2], Y)
+        else:
+            value = point_sdf(row, X[0], X[1], X[2])
         if value < best:
             best, best_s = value, s
         if lower - sag < best - tol and level < MAX_DEPTH and top + 2 <= cap:
@@ -310,6 +304,11 @@ def convex_arc(row, frame, kappa, length, tol):
                 lo[top], hi[top], depth[top] = m, b, level + 1
                 lo[top + 1], hi[top + 1], depth[top + 1] = a, m, level + 1
                 top += 2
+                if mesh and level < LIST_LEVELS:  # the halves' triangles
+                    arc_world(frame, kappa, m, X)
+                    counts[level + 1] = near_triangles(obstacles, lists[level],
+                                                       counts[level], X[0], X[1], X[2],
+                                                       0.5 * w, best, lists[level + 1])
     return best, best_s
 
 
@@ -327,9 +326,14 @@ def segment_frame(R, p, phi, frame):
 
 
 @njit(cache=True)
-def arc_obstacle(row, frame, kappa, length, tol):
-    """``(signed distance, s)`` from the arc (its frame ``frame``) to the obstacle
-    ``row``: the backbone's distance (a body radius is subtracted by the caller)."""
+def arc_obstacle(obstacles, j, frame, kappa, length, tol):
+    """``(signed distance, s)`` from the arc (its frame ``frame``) to the obstacle of
+    row ``j`` (a sphere, capsule, box, half-space or a mesh's header; not a triangle
+    row): the backbone's distance (a body radius is subtracted by the caller). For a
+    mesh, the distance to its surface, negated when the arc lies inside a closed mesh
+    without touching it; an arc within ``tol`` of the surface (touching or crossing it)
+    gets a value in [0, tol] (:func:`mesh_depth` measures how deep it goes)."""
+    row = obstacles[j]
     kind = row[KIND]
     if kind == SPHERE:
         qx, qy, qz = _local(row[1], row[2], row[3], frame)
@@ -342,4 +346,54 @@ def arc_obstacle(row, frame, kappa, length, tol):
         mb = frame[1, 0] * n0 + frame[1, 1] * n1 + frame[1, 2] * n2
         mz = frame[3, 0] * n0 + frame[3, 1] * n1 + frame[3, 2] * n2
         return plane_arc(h0, mb, mz, kappa, length)
-    return convex_arc(row, frame, kappa, length, tol)
+    d, s = convex_arc(obstacles, j, frame, kappa, length, tol)
+    if kind == MESH and d > tol and row[CLOSED] != 0.0:
+        x, z = arc_point(kappa, s)
+        if inside(obstacles, j, frame[0, 0] + x * frame[1, 0] + z * frame[3, 0],
+                  frame[0, 1] + x * frame[1, 1] + z * frame[3, 1],
+                  frame[0, 2] + x * frame[1, 2] + z * frame[3, 2]):
+            d = -d
+    return d, s
+
+
+@njit(cache=True)
+def mesh_depth(obstacles, j, frame, kappa, length, tol):
+    """``(depth, s)``: how deep the arc goes into the closed mesh whose header is row
+    ``j``, the largest distance to its surface of an arc point inside it (0 if none, and
+    for an open mesh), at most ``tol`` below the truth, and the arc length where it is
+    found. The depth along the arc is 1-Lipschitz in arc length, so a piece of length
+    ``w`` goes at most ``w / 2`` deeper than its midpoint (branch and bound)."""
+    span = length if abs(kappa) * length <= TWO_PI else TWO_PI / abs(kappa)
+    cap = FIRST_PIECES + MAX_DEPTH + 2
+    lo = np.empty(cap)
+    hi = np.empty(cap)
+    depth = np.empty(cap, dtype=np.int64)
+    top = 0
+    for k in range(FIRST_PIECES - 1, -1, -1):
+        lo[top] = span * k / FIRST_PIECES
+        hi[top] = span * (k + 1) / FIRST_PIECES
+        depth[top] = 0
+        top += 1
+    X = np.empty(3)
+    Y = np.empty(3)
+    Z = np.empty(3)
+    best = 0.0
+    best_s = 0.0
+    if obstacles[j, CLOSED] == 0.0:
+        return best, best_s
+    while top > 0:
+        top -= 1
+        a, b, level = lo[top], hi[top], depth[top]
+        m = 0.5 * (a + b)
+        arc_world(frame, kappa, m, X)
+        value = 0.0
+        if inside(obstacles, j, X[0], X[1], X[2]):
+            value, _ = mesh_point(obstacles, j, X[0], X[1], X[2], Y, Z)
+        if value > best:
+            best, best_s = value, m
+        if (value + 0.5 * (b - a) > best + tol and level < MAX_DEPTH and top + 2 <= cap
+                and a < m < b):
+            lo[top], hi[top], depth[top] = m, b, level + 1
+            lo[top + 1], hi[top + 1], depth[top + 1] = a, m, level + 1
+            top += 2
+    return best, best_s

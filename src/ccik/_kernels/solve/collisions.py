@@ -37,12 +37,15 @@ from ccik._kernels.geometry.clearance import (
     CAPSULE,
     HALF_SPACE,
     KIND,
+    MESH,
     SPHERE,
+    TRIANGLE,
     arc_obstacle,
     arc_world,
     point_sdf,
     segment_frame,
 )
+from ccik._kernels.geometry.mesh import BOUND, CENTRE, face_normal, inside, mesh_point
 from ccik._kernels.geometry.se3 import adjoint_apply
 from ccik._kernels.geometry.segment import segment_columns
 from ccik._kernels.solve.limits import (
@@ -85,10 +88,23 @@ def contact_scratch(M, n):
 
 
 @njit(cache=True)
-def outward_normal(row, p, out):
-    """The unit gradient of the obstacle's signed distance at the point ``p`` (3,) into
-    ``out``; zeros where it is not defined (``p`` on a sphere's centre, a capsule's axis)."""
+def outward_normal(obstacles, j, p, out):
+    """The unit gradient of the signed distance of obstacle row ``j`` at the point ``p``
+    (3,) into ``out``; zeros where it is not defined (``p`` on a sphere's centre, a
+    capsule's axis). For a mesh: away from its nearest surface point (towards it from
+    inside a closed mesh), or that triangle's face normal where ``p`` lies on it."""
+    row = obstacles[j]
     kind = row[KIND]
+    if kind == MESH:
+        q = np.empty(3)
+        d, t = mesh_point(obstacles, j, p[0], p[1], p[2], q, out)
+        if d == 0.0:
+            face_normal(obstacles[t], out)
+            return
+        sign = -1.0 if inside(obstacles, j, p[0], p[1], p[2]) else 1.0
+        for i in range(3):
+            out[i] = sign * (p[i] - q[i]) / d
+        return
     if kind == HALF_SPACE:
         for i in range(3):
             out[i] = row[4 + i]
@@ -155,6 +171,9 @@ def clearances(x, obstacles, seg, margin, frames, con):
         mid2 = 0.5 * (ps[k, 2] + ps[k + 1, 2])
         framed = False
         for j in range(M):
+            if obstacles[j, KIND] == TRIANGLE:  # a mesh's: measured with its header
+                table[k, j] = math.inf
+                continue
             bound = table[k, j] - move if known else -math.inf
             if bound <= BAND:
                 row = obstacles[j]
@@ -165,6 +184,11 @@ def clearances(x, obstacles, seg, margin, frames, con):
                 elif kind == HALF_SPACE:
                     near = ((mid0 - row[1]) * row[4] + (mid1 - row[2]) * row[5]
                             + (mid2 - row[3]) * row[6])
+                elif kind == MESH:  # the ball holding it
+                    dx = mid0 - row[CENTRE]
+                    dy = mid1 - row[CENTRE + 1]
+                    dz = mid2 - row[CENTRE + 2]
+                    near = math.sqrt(dx * dx + dy * dy + dz * dz) - row[BOUND]
                 else:
                     near = point_sdf(row, mid0, mid1, mid2)
                 bound = max(bound, near - (0.5 * length + radius + margin))
@@ -175,7 +199,7 @@ def clearances(x, obstacles, seg, margin, frames, con):
             if not framed:
                 segment_frame(Rs[k], ps[k], x[n + k], frame)
                 framed = True
-            d, s = arc_obstacle(obstacles[j], frame, kappa, length, CERTIFY)
+            d, s = arc_obstacle(obstacles, j, frame, kappa, length, CERTIFY)
             d -= radius + margin
             table[k, j] = d
             if d < g[j]:
@@ -183,7 +207,7 @@ def clearances(x, obstacles, seg, margin, frames, con):
                 con.seg[j] = k
                 con.frac[j] = s / length
                 arc_world(frame, kappa, s, point)
-                outward_normal(obstacles[j], point, con.normal[j])
+                outward_normal(obstacles, j, point, con.normal[j])
     for j in range(3 * n):
         con.x_last[j] = x[j]
     for k in range(n + 1):
