@@ -44,6 +44,7 @@ from ccik.errors import (
 from ccik.pose_error import pose_error
 from ccik.robot import Robot
 from ccik.scene import Box, Capsule, Closest, HalfSpace, Mesh, Scene, Sphere
+from ccik.solvers.ends import EndsResult, EndTarget, solve_ends
 from ccik.solvers.methods import METHODS, Method, get_method, method_names
 from ccik.solvers.options import DLSOptions, LMOptions, SolveOptions, VVLOptions
 from ccik.solvers.redundancy import LeastBending, NearestTo
@@ -68,6 +69,8 @@ __all__ = [
     "ClusterConnectionError",
     "ConcurrentUseError",
     "DLSOptions",
+    "EndTarget",
+    "EndsResult",
     "HalfSpace",
     "IKHistory",
     "IKResult",
@@ -106,4 +109,5 @@ __all__ = [
     "solve",
     "solve_all",
     "solve_batch",
+    "solve_ends",
 ]

@@ -19,6 +19,7 @@ from numba import njit
 
 from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
 from ccik._kernels.geometry.se3 import error_twist
+from ccik._kernels.linalg.cholesky import cholesky_solve
 from ccik._kernels.solve.limits import descent_direction
 from ccik._kernels.solve.lm import lm_damping2
 from ccik._kernels.solve.params import PARAM_LM_FLOOR
@@ -134,37 +135,8 @@ def newton_step(pol, x, task, pose, frames, jac, scratch, dy):
             for j in range(m):
                 A[i, j] = 0.5 * (H[i, j] + H[j, i])
             A[i, i] += lam
-        if _cholesky_solve(A, g0, dy, m):
+        if cholesky_solve(A, g0, dy, m):
             return
         pol[POLISH_DAMPING2] = max(4.0 * lam, 1e-12)
     for j in range(m):
         dy[j] = 0.0
-
-
-@njit(cache=True)
-def _cholesky_solve(A, b, out, m):
-    """Solve ``A out = b`` for symmetric ``A`` (m, m) by Cholesky in place; False if
-    ``A`` is not positive definite."""
-    for j in range(m):
-        s = A[j, j]
-        for k in range(j):
-            s -= A[j, k] * A[j, k]
-        if not s > 0.0:
-            return False
-        A[j, j] = math.sqrt(s)
-        for i in range(j + 1, m):
-            s = A[i, j]
-            for k in range(j):
-                s -= A[i, k] * A[j, k]
-            A[i, j] = s / A[j, j]
-    for i in range(m):
-        s = b[i]
-        for k in range(i):
-            s -= A[i, k] * out[k]
-        out[i] = s / A[i, i]
-    for i in range(m - 1, -1, -1):
-        s = out[i]
-        for k in range(i + 1, m):
-            s -= A[k, i] * out[k]
-        out[i] = s / A[i, i]
-    return True
