@@ -78,6 +78,13 @@ class StudyCommand:
     """Range of the target bending angles [rad], e.g. --theta-range 0 3.14159."""
     seed: Int = None
     """Root seed of the random targets."""
+    scene: File = None
+    """A scene file (TOML, [[obstacles]]; see ccik.scene_file): targets are drawn from
+    configurations clear of it, lm solves with it, the other methods without, and only
+    answers that keep --margin from it count as successes (the body's radius is the
+    robot's: give a robot file with a radius)."""
+    margin: Float = None
+    """Clearance every answer must keep from the scene (default 0) [robot's unit]."""
     out: Dir = None
     """Results directory (default results/<preset>)."""
     resume: Dir = None
@@ -107,8 +114,14 @@ class StudyCommand:
                                      ("segment_lengths", self.length),
                                      ("theta_range", self.theta_range),
                                      ("seed", self.seed)) if v is not None}
-        options = {k: v for k, v in (("beta", self.beta), ("task", self.task))
-                   if v is not None}
+        options = {k: v for k, v in (("beta", self.beta), ("task", self.task),
+                                     ("margin", self.margin)) if v is not None}
+        if self.margin is not None and self.scene is None:
+            raise InvalidOptionError("--margin is the clearance from a scene; give --scene too")
+        if self.scene is not None:
+            from ccik.scene import Scene
+
+            changes["scene_description"] = Scene.from_file(self.scene).to_dict()
         if options:
             changes["options"] = preset.options.replace(**options)
         if self.robot is not None:
@@ -124,7 +137,7 @@ class StudyCommand:
 
 
 _PROTOCOL_OPTIONS = ("groups", "trials", "segments", "methods", "length", "robot", "beta",
-                     "task", "theta_range", "seed")
+                     "task", "theta_range", "seed", "scene", "margin")
 """The options that change the protocol (refused with --resume, which reads it)."""
 
 
@@ -155,8 +168,8 @@ def run(cmd: StudyCommand, console: Console) -> Path:
         protocol, out, chunk_trials = _resumed(cmd)
     else:
         protocol, chunk_trials = cmd.protocol(), cmd.chunk_trials
-        out = cmd.out or Path("results") / (cmd.preset if cmd.robot is None
-                                            else f"{cmd.preset}-{cmd.robot.stem}")
+        stems = [p.stem for p in (cmd.robot, cmd.scene) if p is not None]
+        out = cmd.out or Path("results") / "-".join([cmd.preset, *stems])
     if chunk_trials < 1:
         raise InvalidOptionError(f"--chunk-trials must be >= 1; got {chunk_trials}")
     executor = executor_from(cmd.dask, cmd.workers, cmd.threads)

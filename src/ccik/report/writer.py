@@ -213,6 +213,35 @@ def _robot_section(data: StudyData) -> list[str]:
     return [*lines, ""]
 
 
+def _scene_section(data: StudyData) -> list[str]:
+    """The scene of a ``--scene`` study: what is in it and each method's success, which
+    counts only answers that keep the margin."""
+    p = data.protocol
+    scene = p.scene
+    if scene is None:
+        return []
+    kinds: dict[str, int] = {}
+    for ob in scene:
+        kinds[ob.kind] = kinds.get(ob.kind, 0) + 1
+    what = ", ".join(f"{count} {kind}" for kind, count in kinds.items())
+    lines = ["## Scene", "", f"{len(scene)} obstacles ({what}); margin "
+             f"{p.options.margin:g}. Targets are forward kinematics of configurations at "
+             "least the margin clear of the scene (drawn again until they are). lm solves "
+             "with the scene (every iterate kept clear); the paper's methods take no scene "
+             "and solve as in free space. A run counts as a success, at every iteration "
+             "limit and tolerance, only when its answer keeps the margin (the exact "
+             "clearance); an answer that does not is stored with status COLLISION.", "",
+             "| n | method | success at the largest limit, smallest tol |",
+             "| --- | --- | --- |"]
+    tol = data.tol_index(min(p.tolerances))
+    for n in p.segments:
+        for method in p.methods:
+            if data.has(n, method):
+                ok = data.runs(n, method).solved(p.max_iter, tol)
+                lines.append(f"| {n} | {method} | {100 * ok.mean():.2f}% |")
+    return [*lines, ""]
+
+
 def _lengths_text(lengths: tuple[float, ...]) -> str:
     if len(lengths) == 1:
         return f"{lengths[0]:g} for every segment"
@@ -221,6 +250,11 @@ def _lengths_text(lengths: tuple[float, ...]) -> str:
 
 def _claims_section(claims: list[Claim], data: StudyData) -> list[str]:
     p = data.protocol
+    if p.scene_description is not None:
+        return ["## Which of the paper's claims hold", "",
+                "Not judged on this study: the paper's claims are about free space, and in "
+                "this study's scene a success must also keep clear of the obstacles. The "
+                "study without a scene judges them.", ""]
     if p.options.task != "pose":
         return ["## Which of the paper's claims hold", "",
                 f"Not judged on this study: the paper's claims are about full-pose targets, "
@@ -374,7 +408,8 @@ def write_report(root: Path, *, figures: bool = True, data: StudyData | None = N
 
 def _write_report(root: Path, figures: bool, data: StudyData, runs: ReportRuns) -> Path:
     p = data.protocol
-    claims = all_claims(data, runs.validation) if p.options.task == "pose" else []
+    judged = p.options.task == "pose" and p.scene_description is None
+    claims = all_claims(data, runs.validation) if judged else []
     lines = [f"# ccik study report: {root.name}", "", *INTRODUCTION]
     lines += partial_notice(data)
     lines += experiments_notice(data, runs)
@@ -383,6 +418,7 @@ def _write_report(root: Path, figures: bool, data: StudyData, runs: ReportRuns) 
               ""]
     lines += _protocol_section(data)
     lines += _robot_section(data)
+    lines += _scene_section(data)
     lines += _claims_section(claims, data)
     lines += _summary_section(data)
     if figures:

@@ -59,7 +59,8 @@ def chunk_joints(protocol: Protocol, key: ChunkKey
         rng = np.random.default_rng(np.random.SeedSequence(protocol.seed,
                                                            spawn_key=(n, key.group, b)))
         theta, phi, ell = configurations_within(rng, count, robot, protocol.theta_range,
-                                                protocol.phi_range)
+                                                protocol.phi_range, protocol.scene,
+                                                protocol.options.margin)
         lo = max(key.start, first) - first
         hi = min(key.stop, first + count) - first
         thetas.append(theta[lo:hi])

@@ -18,6 +18,7 @@ from ccik._validation import int_option, real_option
 from ccik.errors import InputTypeError, InvalidOptionError
 from ccik.limits import MAX_BENDING
 from ccik.robot import Robot
+from ccik.scene import Scene
 from ccik.solvers.methods import get_method
 from ccik.solvers.options import SolveOptions
 
@@ -85,6 +86,13 @@ class Protocol:
     """Root of every random stream of targets."""
     rng_block: int = field(default=RNG_BLOCK)
     """Trials per random stream (see :data:`RNG_BLOCK`)."""
+    scene_description: dict[str, Any] | None = None
+    """A scene (:meth:`ccik.Scene.to_dict`) the robot works in: targets are drawn from
+    configurations at least ``options.margin`` clear of it (the body's radius is the
+    robot's), lm solves with it, the other methods (which take no scene) without, and a
+    run counts as a success, at any iteration limit and tolerance, only when its answer
+    keeps the margin. None: free space (left out of the JSON, so studies stored before
+    scenes still match)."""
 
     def __post_init__(self) -> None:
         _check(self)
@@ -120,14 +128,24 @@ class Protocol:
         """Total number of IK runs (trials x groups x segments x methods)."""
         return self.trials * self.groups * len(self.segments) * len(self.methods)
 
+    @property
+    def scene(self) -> Scene | None:
+        """The study's :class:`ccik.Scene`, or None in free space."""
+        return None if self.scene_description is None else Scene.from_dict(
+            self.scene_description)
+
     def to_json(self) -> dict[str, Any]:
         """Plain-JSON form (tuples as lists, the options as :meth:`SolveOptions.to_json`)."""
         out: dict[str, Any] = plain(self)
+        if out["scene_description"] is None:  # added later: stored studies still match
+            del out["scene_description"]
         return out
 
     @classmethod
     def from_json(cls, data: Any) -> Protocol:
         """Inverse of :meth:`to_json`; unknown or missing fields are errors."""
+        if isinstance(data, dict) and "scene_description" not in data:
+            data = {**data, "scene_description": None}
         values = dataclass_fields(data, cls, "protocol", required=True)
         values["options"] = SolveOptions.from_json(values["options"])
         return cls(**values)
@@ -204,6 +222,11 @@ def _check(p: Protocol) -> None:
         if refused:
             raise InvalidOptionError(f"{', '.join(refused)} cannot solve this robot (extensible "
                                      f"segments); leave it out of methods")
+    if p.scene_description is not None:
+        if not isinstance(p.scene_description, dict):
+            raise InvalidOptionError(f"scene_description must be a scene's to_dict(); got "
+                                     f"{p.scene_description!r}")
+        Scene.from_dict(p.scene_description)
     if not p.segment_lengths:
         raise InvalidOptionError("segment_lengths must not be empty")
     for v in p.segment_lengths:

@@ -7,6 +7,10 @@ from numpy.typing import NDArray
 
 from ccik.errors import InvalidOptionError
 from ccik.robot import Robot
+from ccik.scene import Scene
+
+CLEAR_ROUNDS = 10_000
+"""Rounds of draws at most for the configurations clear of a scene."""
 
 
 def joint_space_samples(rng: np.random.Generator, count: int, n: int,
@@ -26,9 +30,12 @@ def joint_space_samples(rng: np.random.Generator, count: int, n: int,
 
 def configurations_within(rng: np.random.Generator, count: int, robot: Robot,
                           theta_range: tuple[float, float], phi_range: tuple[float, float],
+                          scene: Scene | None = None, margin: float = 0.0,
                           ) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                      NDArray[np.float64]]:
-    """Bending angles, planes and lengths (count, n) uniform within the robot's limits.
+    """Bending angles, planes and lengths (count, n) uniform within the robot's limits
+    (and, with a scene, among the configurations at least ``margin`` clear of it: rows
+    that are not are drawn again).
 
     For a robot without limits these are :func:`joint_space_samples` (the same draws)
     at the nominal lengths. Otherwise each row draws ``[theta, phi]`` as there and,
@@ -37,6 +44,8 @@ def configurations_within(rng: np.random.Generator, count: int, robot: Robot,
     bending and curvature bounds; rows outside the actuator limits are drawn again
     (rejection, so the accepted rows are uniform within the limits).
     """
+    if scene is not None and len(scene):
+        return _clear_of(rng, count, robot, theta_range, phi_range, scene, margin)
     n = robot.n_segments
     if not robot.has_limits:
         theta, phi = joint_space_samples(rng, count, n, theta_range, phi_range)
@@ -63,6 +72,30 @@ def configurations_within(rng: np.random.Generator, count: int, robot: Robot,
             f"no configuration with bending angles in theta_range {tuple(theta_range)}: "
             f"{have} of {count} in 10,000 rounds of draws; check the robot's limits (e.g. "
             f"tendon radius and displacement limits) or the study's theta_range")
+    theta, phi, ell = (np.concatenate([p[i] for p in parts])[:count] for i in range(3))
+    return theta, phi, ell
+
+
+def _clear_of(rng: np.random.Generator, count: int, robot: Robot,
+              theta_range: tuple[float, float], phi_range: tuple[float, float], scene: Scene,
+              margin: float) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                      NDArray[np.float64]]:
+    """:func:`configurations_within` drawn again until ``count`` rows keep ``margin``
+    from the scene (the exact clearance)."""
+    parts: list[tuple[NDArray[np.float64], ...]] = []
+    have = 0
+    for _ in range(CLEAR_ROUNDS):
+        theta, phi, ell = configurations_within(rng, count, robot, theta_range, phi_range)
+        keep = robot.clearance(theta / ell, phi, ell, scene=scene).min(axis=-1) >= margin
+        parts.append((theta[keep], phi[keep], ell[keep]))
+        have += int(keep.sum())
+        if have >= count:
+            break
+    else:
+        raise InvalidOptionError(
+            f"the scene leaves almost no configuration clear: {have} of {count} clear by "
+            f"{margin:g} in {CLEAR_ROUNDS:,} rounds of draws; check where its obstacles are "
+            f"(the body includes its base: an obstacle through the base collides always)")
     theta, phi, ell = (np.concatenate([p[i] for p in parts])[:count] for i in range(3))
     return theta, phi, ell
 
