@@ -67,7 +67,7 @@ CORRECTIONS = 4
 DRAWS = 200
 
 Contacts = namedtuple("Contacts", "g seg frac normal active q xt xs frame point c local glob "
-                                   "table x_last Rs_last ps_last known")
+                                   "table x_last Rs_last ps_last known x0")
 """Scratch of the clearance constraints: per obstacle (M) its clearance ``g`` less the
 margin (a lower bound when far), the segment and arc-length fraction of its closest point,
 the obstacle's outward unit ``normal`` (M, 3) there, whether it is ``active`` (held) and its
@@ -75,7 +75,8 @@ held direction ``q`` (M, 3n); ``xt``, ``xs`` (3n,), ``frame`` (4, 3), ``point`` 
 ``c`` (3n,), ``local`` (3, 6) and ``glob`` (6,) scratch; the last evaluation's per
 segment and obstacle clearances (or lower bounds) ``table`` (n, M), configuration
 ``x_last`` (3n,) and frames ``Rs_last`` (n + 1, 3, 3), ``ps_last`` (n + 1, 3), valid when
-``known[0]`` is 1 (:func:`clearances`)."""
+``known[0]`` is 1 (:func:`clearances`); ``x0`` (3n,) the clear start of lm's free
+phase (:mod:`ccik._kernels.solve.loop`)."""
 
 
 @njit(cache=True)
@@ -84,7 +85,7 @@ def contact_scratch(M, n):
                     np.zeros((M, 3 * n)), np.empty(3 * n), np.empty(3 * n), np.empty((4, 3)),
                     np.empty(3), np.empty(3 * n), np.empty((3, 6)), np.empty(6),
                     np.empty((n, M)), np.empty(3 * n), np.empty((n + 1, 3, 3)),
-                    np.empty((n + 1, 3)), np.zeros(1))
+                    np.empty((n + 1, 3)), np.zeros(1), np.empty(3 * n))
 
 
 @njit(cache=True)

@@ -59,7 +59,12 @@ from ccik._kernels.solve.collisions import (
     keep_clear,
     reset_contacts,
 )
-from ccik._kernels.solve.convergence import distance_to_success, record_hits, succeeds, tip_measures
+from ccik._kernels.solve.convergence import (
+    distance_to_success,
+    record_hits,
+    succeeds,
+    tip_measures,
+)
 from ccik._kernels.solve.limits import (
     SEG_BENDING,
     SEG_FREE,
@@ -87,7 +92,7 @@ from ccik._kernels.solve.params import (
     PARAM_MAX_ITER,
 )
 from ccik._kernels.solve.polish import POLISH_ACTIVE, newton_step, reset_polish, returns_to_earlier
-from ccik._kernels.solve.restarts import reset_stall, restart, stalled
+from ccik._kernels.solve.restarts import STALL_BEST, STALL_COUNT, reset_stall, restart, stalled
 from ccik._kernels.solve.steps import advance, step_rule, take_step
 from ccik._kernels.solve.tasks import task_jacobian, task_measures, task_settings
 from ccik._kernels.solve.workspace import carve_workspace
@@ -141,6 +146,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     on_bound = False
     contact = False
     collided = False
+    free_phase = False  # stepping without the scene from the clear con.x0 (scene only)
+    phase_from = np.int64(0)
     if limited is not None:
         on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
     if scene is not None:
@@ -155,6 +162,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                                                    limits, ws.lim, obstacles, margin,
                                                    ws.frames, con, DRAWS)
             collided = not clear
+            if clear:
+                free_phase = begin_free_phase(st.x, con)
     status = STATUS_MAX_ITERATIONS
     it = np.int64(0)  # not a literal 0: the callees compile once, for int64
     while True:
@@ -162,28 +171,53 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         lerr = length_error(st, seg, run.free) * run.u
         if history.shape[0] > 0:
             record_iterate(history, it, st.x, run.u, err)
-        done = record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
-        if run.keep_best:
-            track_closest(run, thresholds, (err, pos, rot, lerr), res, st)
-        if done and paper is not None and run.virtual and not meets_on_robot(
-                run, thresholds, lerr, st, ws):
-            done = False  # the virtual robot is there, the robot at its lengths not yet
-        if done or it >= run.max_iter or collided:
-            break
+        if scene is not None and free_phase:
+            if run.keep_best and it == phase_from:  # the phase's clear start
+                track_closest(run, thresholds, (err, pos, rot, lerr), res, st)
+            if meets_every(thresholds, err, pos, rot, lerr):
+                clear, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
+                if clear:  # the answer: its hits are those of this iteration
+                    record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
+                    if run.keep_best:
+                        track_closest(run, thresholds, (err, pos, rot, lerr), res, st)
+                    break
+                # it collides: the same start again, keeping clear of the scene
+                free_phase = False
+                on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
+                                                        margin, limited)
+                it += 1
+                continue
+            if it >= run.max_iter:  # out of iterations: the phase's clear start
+                free_phase = False
+                on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
+                                                        margin, limited)
+                err, pos, rot, res = measure(st.x, run, ws.frames, ws.pose)
+                lerr = length_error(st, seg, run.free) * run.u
+                break
+        else:
+            done = record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
+            if run.keep_best:
+                track_closest(run, thresholds, (err, pos, rot, lerr), res, st)
+            if done and paper is not None and run.virtual and not meets_on_robot(
+                    run, thresholds, lerr, st, ws):
+                done = False  # the virtual robot is there, the robot at its lengths not yet
+            if done or it >= run.max_iter or collided:
+                break
         if returns_to_earlier(st.polish, params, run.polish_from, it, res, st):
             # x is an earlier iterate: its actuator displacements afresh
             if limited is not None:
                 on_bound = run.limited and enforce_limits_afresh(st.x, st.x, st.L, limits,
                                                                  ws.lim)
                 if scene is not None and M > 0:
+                    free_phase = False  # the polish keeps clear from the closest iterate
                     _, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
             it += 1
             continue
         polishing = st.polish[POLISH_ACTIVE] != 0.0
         if not polishing and restarts_on_stall(method, params) and stalled(st.stall, res, params):
             if scene is not None and M > 0:
-                for j in range(st.x.shape[0]):
-                    con.xs[j] = st.x[j]  # clear: where to stay if no restart is
+                for j in range(st.x.shape[0]):  # clear: where to stay if no restart is
+                    con.xs[j] = con.x0[j] if free_phase else st.x[j]
             restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
             if limited is not None:
                 on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits,
@@ -192,6 +226,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                     _, on_bound, contact = clear_start(st.stall, st.x, con.xs, st.L, params,
                                                        limits, ws.lim, obstacles, margin,
                                                        ws.frames, con, DRAWS)
+                    free_phase = begin_free_phase(st.x, con)
+                    phase_from = it + 1
             it += 1
             continue
         jacobian_at(st.x, run, ws.frames, ws.jac, seg)
@@ -200,7 +236,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         else:
             rule = step_rule(method, params, res, polishing, st.polish)
             if scene is not None and run.limited:
-                step_within_limits(rule, on_bound, ws, limits, paper, contact, con, run.free)
+                step_within_limits(rule, on_bound, ws, limits, paper,
+                                   contact and not free_phase, con, run.free)
             elif limited is not None and run.limited:
                 step_within_limits(rule, on_bound, ws, limits, paper, False, None, run.free)
             else:
@@ -210,7 +247,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             break
         if limited is not None and run.limited:
             on_bound = enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
-            if scene is not None and M > 0:
+            if scene is not None and M > 0 and not free_phase:
                 moved, cut_on_bound, contact = keep_clear(st.x_new, st.x, st.L, limits,
                                                           ws.lim, obstacles, margin,
                                                           ws.frames, con)
@@ -227,6 +264,40 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     if collided:
         status = STATUS_COLLISION
     return status, it, err, lerr, pos, rot
+
+
+@njit(cache=True, inline="always")
+def begin_free_phase(x, con):
+    """Start a free phase from the clear ``x`` (3n,), kept in ``con.x0``: lm first steps
+    without the scene, and only if its answer collides (or the phase runs out of
+    iterations) starts again from ``x`` keeping clear; returns True."""
+    for j in range(x.shape[0]):
+        con.x0[j] = x[j]
+    return True
+
+
+@njit(cache=True, inline="always")
+def back_to_phase_start(st, con, limits, ws, obstacles, margin, limited):
+    """``st.x`` back to the free phase's clear start ``con.x0``, the stall record's
+    progress reset; returns ``(on_bound, in_contact)`` there."""
+    for j in range(st.x.shape[0]):
+        st.x[j] = con.x0[j]
+    st.stall[STALL_BEST] = math.inf
+    st.stall[STALL_COUNT] = 0.0
+    on_bound = False
+    if limited is not None:
+        on_bound = enforce_limits_afresh(st.x, st.x, st.L, limits, ws.lim)
+    _, contact = clearances(st.x, obstacles, limits.segments, margin, ws.frames, con)
+    return on_bound, contact
+
+
+@njit(cache=True, inline="always")
+def meets_every(thresholds, err, pos, rot, lerr):
+    """Whether the measures meet every tolerance (:func:`record_hits` would be done)."""
+    for k in range(thresholds.shape[0]):  # noqa: SIM110 (numba: no generators in all)
+        if not succeeds(thresholds, k, err, pos, rot, lerr):
+            return False
+    return True
 
 
 @njit(cache=True, inline="always")
