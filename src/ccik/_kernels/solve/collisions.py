@@ -48,6 +48,7 @@ from ccik._kernels.geometry.clearance import (
 from ccik._kernels.geometry.mesh import BOUND, CENTRE, face_normal, inside, mesh_point
 from ccik._kernels.geometry.se3 import adjoint_apply
 from ccik._kernels.geometry.segment import segment_columns
+from ccik._kernels.linalg.cholesky import cholesky_solve
 from ccik._kernels.solve.limits import (
     SEG_FREE,
     SEG_RADIUS,
@@ -57,6 +58,7 @@ from ccik._kernels.solve.limits import (
     remove_component,
     zero_frozen,
 )
+from ccik._kernels.solve.lm import lm_damping2
 from ccik._kernels.solve.restarts import restart
 
 CERTIFY = 1e-10  # the clearance's tolerance in the loop [kernel length]
@@ -67,7 +69,7 @@ CORRECTIONS = 4
 DRAWS = 200
 
 Contacts = namedtuple("Contacts", "g seg frac normal active q xt xs frame point c local glob "
-                                   "table x_last Rs_last ps_last known x0")
+                                   "table x_last Rs_last ps_last known x0 G b")
 """Scratch of the clearance constraints: per obstacle (M) its clearance ``g`` less the
 margin (a lower bound when far), the segment and arc-length fraction of its closest point,
 the obstacle's outward unit ``normal`` (M, 3) there, whether it is ``active`` (held) and its
@@ -76,7 +78,8 @@ held direction ``q`` (M, 3n); ``xt``, ``xs`` (3n,), ``frame`` (4, 3), ``point`` 
 segment and obstacle clearances (or lower bounds) ``table`` (n, M), configuration
 ``x_last`` (3n,) and frames ``Rs_last`` (n + 1, 3, 3), ``ps_last`` (n + 1, 3), valid when
 ``known[0]`` is 1 (:func:`clearances`); ``x0`` (3n,) the clear start of lm's free
-phase (:mod:`ccik._kernels.solve.loop`)."""
+phase (:mod:`ccik._kernels.solve.loop`); ``G`` (3n, 3n) and ``b`` (3n,) scratch of
+:func:`push_step`."""
 
 
 @njit(cache=True)
@@ -85,7 +88,8 @@ def contact_scratch(M, n):
                     np.zeros((M, 3 * n)), np.empty(3 * n), np.empty(3 * n), np.empty((4, 3)),
                     np.empty(3), np.empty(3 * n), np.empty((3, 6)), np.empty(6),
                     np.empty((n, M)), np.empty(3 * n), np.empty((n + 1, 3, 3)),
-                    np.empty((n + 1, 3)), np.zeros(1), np.empty(3 * n))
+                    np.empty((n + 1, 3)), np.zeros(1), np.empty(3 * n),
+                    np.empty((3 * n, 3 * n)), np.empty(3 * n))
 
 
 @njit(cache=True)
@@ -453,3 +457,48 @@ def contact_gradient(x, n, m, j, free, seg, frames, con):
                 c[2 * n + i] -= (x[i] / ell) * ck
             else:
                 c[2 * n + i] = 0.0
+
+
+@njit(cache=True)
+def push_step(x, J, V, dy, free, seg, params, obstacles, margin, frames, con):
+    """A step that pushes the body out of the obstacles it overlaps while keeping the
+    task: Levenberg-Marquardt on the task's residual ``V`` (6,; Jacobian ``J`` (6, m),
+    both at ``x``) stacked with one row per obstacle closer than :data:`BAND`, ``BAND -
+    g_j`` (gradient ``c_j``), so ``(J^T J + sum c_j c_j^T + lambda^2 I) dy = J^T V +
+    sum c_j (BAND - g_j)`` with lm's damping at the stacked residual's norm, into ``dy``
+    (m,). For a redundant task from a solution that collides this moves along the
+    solutions towards clear ones. Returns ``(solved, the stacked residual's norm)``;
+    ``frames`` become those of ``x``."""
+    n = x.shape[0] // 3
+    m = dy.shape[0]
+    G, b, c = con.G, con.b, con.c
+    clearances(x, obstacles, seg, margin, frames, con)
+    norm2 = 0.0
+    for r in range(6):
+        norm2 += V[r] * V[r]
+    for i in range(m):
+        acc = 0.0
+        for r in range(6):
+            acc += J[r, i] * V[r]
+        b[i] = acc
+        for k in range(i + 1):
+            acc = 0.0
+            for r in range(6):
+                acc += J[r, i] * J[r, k]
+            G[i, k] = acc
+    for j in range(obstacles.shape[0]):
+        if obstacles[j, KIND] == TRIANGLE or con.g[j] >= BAND:
+            continue
+        contact_gradient(x, n, m, j, free, seg, frames, con)
+        gap = BAND - con.g[j]
+        norm2 += gap * gap
+        for i in range(m):
+            b[i] += c[i] * gap
+            for k in range(i + 1):
+                G[i, k] += c[i] * c[k]
+    damping2 = lm_damping2(params, math.sqrt(norm2))
+    for i in range(m):
+        G[i, i] += damping2
+        for k in range(i):
+            G[k, i] = G[i, k]
+    return cholesky_solve(G, b, dy, m), math.sqrt(norm2)

@@ -57,6 +57,7 @@ from ccik._kernels.solve.collisions import (
     contact_scratch,
     hold_contacts,
     keep_clear,
+    push_step,
     reset_contacts,
 )
 from ccik._kernels.solve.convergence import (
@@ -94,7 +95,13 @@ from ccik._kernels.solve.params import (
 from ccik._kernels.solve.polish import POLISH_ACTIVE, newton_step, reset_polish, returns_to_earlier
 from ccik._kernels.solve.restarts import STALL_BEST, STALL_COUNT, reset_stall, restart, stalled
 from ccik._kernels.solve.steps import advance, step_rule, take_step
-from ccik._kernels.solve.tasks import task_jacobian, task_measures, task_settings
+from ccik._kernels.solve.tasks import (
+    TASK_POINTING,
+    TASK_POSITION,
+    task_jacobian,
+    task_measures,
+    task_settings,
+)
 from ccik._kernels.solve.workspace import carve_workspace
 
 STATUS_CONVERGED = 0
@@ -147,6 +154,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     contact = False
     collided = False
     free_phase = False  # stepping without the scene from the clear con.x0 (scene only)
+    pushing = False  # in a free phase: from a colliding solution, pushing out of the scene
     phase_from = np.int64(0)
     if limited is not None:
         on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
@@ -181,12 +189,16 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                     if run.keep_best:
                         track_closest(run, thresholds, (err, pos, rot, lerr), res, st)
                     break
-                # it collides: the same start again, keeping clear of the scene
-                free_phase = False
-                on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
-                                                        margin, limited)
-                it += 1
-                continue
+                if not pushing and redundant(run, seg, st.dy.shape[0]):
+                    pushing = True  # along the solutions out of the scene
+                    st.stall[STALL_BEST] = math.inf
+                    st.stall[STALL_COUNT] = 0.0
+                elif not pushing:  # the same start again, keeping clear of the scene
+                    free_phase = False
+                    on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
+                                                            margin, limited)
+                    it += 1
+                    continue
             if it >= run.max_iter:  # out of iterations: the phase's clear start
                 free_phase = False
                 on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
@@ -210,7 +222,28 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                                                                  ws.lim)
                 if scene is not None and M > 0:
                     free_phase = False  # the polish keeps clear from the closest iterate
+                    pushing = False
                     _, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
+            it += 1
+            continue
+        if scene is not None and free_phase and pushing:
+            jacobian_at(st.x, run, ws.frames, ws.jac, seg)
+            solved, norm = push_step(st.x, ws.jac.J, ws.pose.V, st.dy, run.free, seg, params,
+                                     obstacles, margin, ws.frames, con)
+            if not solved or stalled(st.stall, norm, params):  # stuck: keep clear instead
+                free_phase = False
+                pushing = False
+                on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
+                                                        margin, limited)
+                it += 1
+                continue
+            if not advance(method, params, st.x, st.x_new, st.dy, st.dl, st.L):
+                status = STATUS_NON_FINITE
+                break
+            if limited is not None and run.limited:
+                enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
+            for j in range(st.x.shape[0]):
+                st.x[j] = st.x_new[j]
             it += 1
             continue
         polishing = st.polish[POLISH_ACTIVE] != 0.0
@@ -227,6 +260,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                                                        limits, ws.lim, obstacles, margin,
                                                        ws.frames, con, DRAWS)
                     free_phase = begin_free_phase(st.x, con)
+                    pushing = False
                     phase_from = it + 1
             it += 1
             continue
@@ -289,6 +323,21 @@ def back_to_phase_start(st, con, limits, ws, obstacles, margin, limited):
         on_bound = enforce_limits_afresh(st.x, st.x, st.L, limits, ws.lim)
     _, contact = clearances(st.x, obstacles, limits.segments, margin, ws.frames, con)
     return on_bound, contact
+
+
+@njit(cache=True, inline="always")
+def redundant(run, seg, m):
+    """Whether the task leaves the unknowns freedom: more of them (the free lengths
+    counted only for extensible segments) than it constrains (pose 6, pointing 5,
+    position 3)."""
+    n = seg.shape[0]
+    unknowns = 2 * n
+    if m > 2 * n:
+        for i in range(n):
+            if seg[i, SEG_FREE] != 0.0:
+                unknowns += 1
+    kind = run.task.kind
+    return unknowns > (3 if kind == TASK_POSITION else 5 if kind == TASK_POINTING else 6)
 
 
 @njit(cache=True, inline="always")
