@@ -67,6 +67,7 @@ AIM = 0.5 * (CERTIFY + BAND)  # where a correction puts a violated clearance
 BISECTIONS = 40
 CORRECTIONS = 4
 DRAWS = 200
+FEW_DRAWS = 10  # a restart's draws where the start's found none clear
 
 Contacts = namedtuple("Contacts", "g seg frac normal active q xt xs frame point c local glob "
                                    "table x_last Rs_last ps_last known x0 G b")

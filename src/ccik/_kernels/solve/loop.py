@@ -52,6 +52,7 @@ from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
 from ccik._kernels.geometry.se3 import error_twist
 from ccik._kernels.solve.collisions import (
     DRAWS,
+    FEW_DRAWS,
     clear_start,
     clearances,
     contact_scratch,
@@ -153,8 +154,12 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     on_bound = False
     contact = False
     collided = False
-    free_phase = False  # stepping without the scene from the clear con.x0 (scene only)
+    free_phase = False  # stepping without the scene from con.x0 (scene only)
+    start_clear = True  # whether con.x0 is clear (else no clear start was found)
     pushing = False  # in a free phase: from a colliding solution, pushing out of the scene
+    retreat = False  # the free phase failed: keep clear from con.x0, or restart
+    force_restart = False
+    draws = DRAWS
     phase_from = np.int64(0)
     if limited is not None:
         on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
@@ -169,9 +174,10 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             clear, on_bound, contact = clear_start(st.stall, st.x, con.xs, st.L, params,
                                                    limits, ws.lim, obstacles, margin,
                                                    ws.frames, con, DRAWS)
-            collided = not clear
-            if clear:
-                free_phase = begin_free_phase(st.x, con)
+            start_clear = clear
+            if not clear:  # a cramped scene: the free phases' answers may still be clear
+                draws = FEW_DRAWS
+            free_phase = begin_free_phase(st.x, con)
     status = STATUS_MAX_ITERATIONS
     it = np.int64(0)  # not a literal 0: the callees compile once, for int64
     while True:
@@ -180,9 +186,10 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         if history.shape[0] > 0:
             record_iterate(history, it, st.x, run.u, err)
         if scene is not None and free_phase:
-            if run.keep_best and it == phase_from:  # the phase's clear start
+            if run.keep_best and start_clear and it == phase_from:  # the phase's start
                 track_closest(run, thresholds, (err, pos, rot, lerr), res, st)
-            if meets_every(thresholds, err, pos, rot, lerr):
+            if meets_every(thresholds, err, pos, rot, lerr) and not coil_refused(
+                    run, method, params, st.x, seg):
                 clear, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
                 if clear:  # the answer: its hits are those of this iteration
                     record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
@@ -193,16 +200,18 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                     pushing = True  # along the solutions out of the scene
                     st.stall[STALL_BEST] = math.inf
                     st.stall[STALL_COUNT] = 0.0
-                elif not pushing:  # the same start again, keeping clear of the scene
-                    free_phase = False
-                    on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
-                                                            margin, limited)
-                    it += 1
-                    continue
-            if it >= run.max_iter:  # out of iterations: the phase's clear start
+                elif not pushing:
+                    retreat = True
+            if it >= run.max_iter:  # out of iterations: the closest clear configuration
                 free_phase = False
                 on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
                                                         margin, limited)
+                if not start_clear:
+                    if st.best[0] < math.inf:  # an earlier phase's iterate
+                        for j in range(st.x.shape[0]):
+                            st.x[j] = st.x_best[j]
+                    else:  # none was ever clear
+                        collided = True
                 err, pos, rot, res = measure(st.x, run, ws.frames, ws.pose)
                 lerr = length_error(st, seg, run.free) * run.u
                 break
@@ -213,9 +222,21 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             if done and paper is not None and run.virtual and not meets_on_robot(
                     run, thresholds, lerr, st, ws):
                 done = False  # the virtual robot is there, the robot at its lengths not yet
+            if done and coil_refused(run, method, params, st.x, seg):
+                done = False  # bent past a turn: lm searches on (restarts) for a real answer
             if done or it >= run.max_iter or collided:
                 break
-        if returns_to_earlier(st.polish, params, run.polish_from, it, res, st):
+        if scene is not None and retreat:  # the free phase failed: keep clear from its start
+            retreat = False
+            free_phase = False
+            pushing = False
+            if start_clear:
+                on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
+                                                        margin, limited)
+                it += 1
+                continue
+            force_restart = True  # no clear start to keep clear from: the next restart
+        if returns_to_earlier(st.polish, params, polish_from(run, st, scene), it, res, st):
             # x is an earlier iterate: its actuator displacements afresh
             if limited is not None:
                 on_bound = run.limited and enforce_limits_afresh(st.x, st.x, st.L, limits,
@@ -223,6 +244,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                 if scene is not None and M > 0:
                     free_phase = False  # the polish keeps clear from the closest iterate
                     pushing = False
+                    force_restart = False
                     _, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
             it += 1
             continue
@@ -230,35 +252,49 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             jacobian_at(st.x, run, ws.frames, ws.jac, seg)
             solved, norm = push_step(st.x, ws.jac.J, ws.pose.V, st.dy, run.free, seg, params,
                                      obstacles, margin, ws.frames, con)
-            if not solved or stalled(st.stall, norm, params):  # stuck: keep clear instead
-                free_phase = False
-                pushing = False
+            if solved and not stalled(st.stall, norm, params):
+                if not advance(method, params, st.x, st.x_new, st.dy, st.dl, st.L):
+                    status = STATUS_NON_FINITE
+                    break
+                if limited is not None and run.limited:
+                    enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
+                for j in range(st.x.shape[0]):
+                    st.x[j] = st.x_new[j]
+                it += 1
+                continue
+            free_phase = False  # stuck
+            pushing = False
+            if start_clear:  # keep clear from the phase's start instead
                 on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles,
                                                         margin, limited)
                 it += 1
                 continue
-            if not advance(method, params, st.x, st.x_new, st.dy, st.dl, st.L):
-                status = STATUS_NON_FINITE
-                break
-            if limited is not None and run.limited:
-                enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
-            for j in range(st.x.shape[0]):
-                st.x[j] = st.x_new[j]
-            it += 1
-            continue
+            force_restart = True
+        if scene is not None and force_restart and not restarts_on_stall(method, params):
+            on_bound, contact = back_to_phase_start(st, con, limits, ws, obstacles, margin,
+                                                    limited)
+            collided = True  # no clear start, and no restart to find one
+            err, pos, rot, res = measure(st.x, run, ws.frames, ws.pose)
+            lerr = length_error(st, seg, run.free) * run.u
+            break
         polishing = st.polish[POLISH_ACTIVE] != 0.0
-        if not polishing and restarts_on_stall(method, params) and stalled(st.stall, res, params):
+        if not polishing and restarts_on_stall(method, params) and (
+                force_restart or stalled(st.stall, res, params)):
             if scene is not None and M > 0:
-                for j in range(st.x.shape[0]):  # clear: where to stay if no restart is
-                    con.xs[j] = con.x0[j] if free_phase else st.x[j]
+                for j in range(st.x.shape[0]):  # clear if any is: where to stay if no
+                    con.xs[j] = con.x0[j] if free_phase or force_restart else st.x[j]
+            force_restart = False
             restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
             if limited is not None:
                 on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits,
                                                                         ws.lim)
                 if scene is not None and M > 0:
-                    _, on_bound, contact = clear_start(st.stall, st.x, con.xs, st.L, params,
-                                                       limits, ws.lim, obstacles, margin,
-                                                       ws.frames, con, DRAWS)
+                    start_clear, on_bound, contact = clear_start(
+                        st.stall, st.x, con.xs, st.L, params, limits, ws.lim, obstacles,
+                        margin, ws.frames, con, draws)
+                    if not start_clear:  # a fresh start all the same, for a free phase
+                        restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
+                        on_bound = enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
                     free_phase = begin_free_phase(st.x, con)
                     pushing = False
                     phase_from = it + 1
@@ -338,6 +374,23 @@ def redundant(run, seg, m):
                 unknowns += 1
     kind = run.task.kind
     return unknowns > (3 if kind == TASK_POSITION else 5 if kind == TASK_POINTING else 6)
+
+
+@njit(cache=True, inline="always")
+def coil_refused(run, method, params, x, seg):
+    """Whether lm searches on from the converged ``x``: a segment is bent past a turn,
+    which is no success (unless the options count it), and lm can restart."""
+    return (not run.coil_success and restarts_on_stall(method, params)
+            and coiled(x, seg.shape[0], seg))
+
+
+@njit(cache=True, inline="always")
+def polish_from(run, st, scene):
+    """The iteration at which lm's polish starts (-1: never): the run's, but never with
+    a scene while no clear iterate has been found (its closest iterate is a clear one)."""
+    if scene is not None and not st.best[0] < math.inf:
+        return -1
+    return run.polish_from
 
 
 @njit(cache=True, inline="always")
