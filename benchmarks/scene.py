@@ -30,11 +30,10 @@ where the body enters, and at the tip, where it leaves. A box that comes within 
 the hidden body (a coiled body's other part, or the next segment leaving the plane near a
 junction) is dropped; the boxes per scene (mean and range) and the dropped ones are
 printed. The body can only slide along the duct: the backbone cannot move 0.03-0.08
-sideways (a little more into the corners) without the body touching a wall. lm's start
-and its restarts must be clear of the scene (or the status is ``Status.COLLISION``, the
-target not attempted): the column "no clear start" counts those; with no iteration taken
-the cost per iteration is then that of the clear-start draws spread over the few
-iterations of the other targets.
+sideways (a little more into the corners) without the body touching a wall, so lm's
+straight start and nearly all its restart draws collide: its free phases (no clear start
+needed, an answer kept only if clear) must find the way. The column "none clear" counts
+the answers with ``Status.COLLISION``: no clear configuration was found in the budget.
 
 A success is verified from outside the solver: the pose by FK (position within 1e-8 x
 total length, rotation within 1e-8 rad) and the clearance by the exact query
@@ -49,7 +48,7 @@ the free-space solve of the same targets, timed in turns.
     python benchmarks/scene.py [--targets 200] [--n 2 3 4 5 6 7] [--spheres 5 10 20]
                                [--margin 0.0] [--max-iter 1000] [--seed 0]
                                [--extensible] [--task pose|pointing|position]
-                               [--scene spheres|pipe]
+                               [--scene spheres|pipe] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -173,7 +172,7 @@ def pipe_around(robot: ccik.Robot, kappa: np.ndarray, phi: np.ndarray,
     return ccik.Scene(kept), len(boxes) - len(kept)
 
 
-def kernel_time(solver: ccik.Solver, target: np.ndarray, repeats: int = 5) -> float:
+def kernel_time(solver: ccik.Solver, target: np.ndarray, repeats: int) -> float:
     """Best of ``repeats`` of the kernel's solve alone (from the straight start, no result
     built), seconds: the two sides taken in turns per target, so the machine's state
     falls on both alike."""
@@ -189,7 +188,7 @@ def kernel_time(solver: ccik.Solver, target: np.ndarray, repeats: int = 5) -> fl
 
 def run(n: int, spheres: int, targets: int, margin: float, max_iter: int,
         seed: int, extensible: bool = False, task: str = "pose",
-        kind: str = "spheres") -> dict[str, float]:
+        kind: str = "spheres", repeats: int = 5) -> dict[str, float]:
     """One row: ``spheres`` spheres per scene, or with ``kind="pipe"`` (and spheres 0)
     the pipe."""
     robot = ccik.Robot(np.ones(n), radius=RADIUS,
@@ -239,8 +238,8 @@ def run(n: int, spheres: int, targets: int, margin: float, max_iter: int,
             false_success += 1
         if res.success and clear and pos < ptol and rot < 1e-8:
             solved += 1
-        k_scene += kernel_time(solver, poses[k])
-        k_free += kernel_time(free_solver, poses[k])
+        k_scene += kernel_time(solver, poses[k], repeats)
+        k_free += kernel_time(free_solver, poses[k], repeats)
         t0 = time.perf_counter()
         plain = free_solver.solve(poses[k])
         t_free.append(time.perf_counter() - t0)
@@ -268,6 +267,8 @@ def main() -> None:
     parser.add_argument("--margin", type=float, default=0.0)
     parser.add_argument("--max-iter", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="runs of the kernel alone per target for its time (the best)")
     parser.add_argument("--extensible", action="store_true",
                         help="segments extensible in [0.7, 1.3] (the hidden lengths too)")
     parser.add_argument("--task", choices=["pose", "pointing", "position"], default="pose")
@@ -282,7 +283,7 @@ def main() -> None:
     ccik.solve(ccik.Robot(np.ones(2)), np.eye(4), scene=ccik.Scene(
         [ccik.Sphere([5.0, 0.0, 0.0], 0.1)]))  # compile or load
     print(f"| n | {'boxes (range) | dropped' if pipe else 'spheres'} | verified success "
-          f"|{' no clear start |' if pipe else ''} collision as success | clearance misreported "
+          f"|{' none clear |' if pipe else ''} collision as success | clearance misreported "
           "| plain lm collides | kernel us/iteration (free) | ratio | median ms (free) "
           "| iterations |")
     print(f"| --- | --- |{' --- | --- |' if pipe else ''} --- | --- | --- | --- | --- | --- "
@@ -290,7 +291,7 @@ def main() -> None:
     for n in args.n:
         for spheres in [0] if pipe else args.spheres:
             r = run(n, spheres, args.targets, args.margin, args.max_iter, args.seed,
-                    args.extensible, args.task, args.scene)
+                    args.extensible, args.task, args.scene, args.repeats)
             scene = (f"{r['obstacles']:.1f} ({r['obstacles_min']}-{r['obstacles_max']}) | "
                      f"{r['dropped']}" if pipe else f"{spheres}")
             start = f" {r['no_start']:.1%} |" if pipe else ""

@@ -89,6 +89,27 @@ def test_a_coiled_answer_is_no_success_unless_asked() -> None:
     assert not batch.success[0]
 
 
+def test_a_segment_bent_to_lm_s_clamp_of_one_turn_is_not_coiled() -> None:
+    """lm clamps every bending angle to one turn (2 pi); an extensible robot's answer can
+    sit exactly there, and the product kappa l then rounds an ulp either side of 2 pi. Two
+    such targets (of 2,000) were returned as COILED failures; they are converged answers
+    (the tip checked by the Webster-Jones arcs at the answer's own lengths)."""
+    robot = ccik.Robot(np.ones(5), length_limits=[0.7, 1.3])
+    rng = np.random.default_rng(5)
+    theta = rng.uniform(0, np.pi / 2, (2000, 5))
+    phi = rng.uniform(-np.pi, np.pi, (2000, 5))
+    lengths = rng.uniform(0.7, 1.3, (2000, 5))
+    targets = robot.fk(theta / lengths, phi, lengths)[[696, 1433]]
+    for target in targets:
+        res = ccik.solve(robot, target)
+        assert res.status == ccik.Status.CONVERGED
+        assert res.max_bending == pytest.approx(2 * np.pi, rel=1e-12)  # at the clamp
+        assert not res.coiled
+        pos, rot = tip_errors(target, fk_webster_jones(res.kappa, res.phi, res.lengths))
+        assert pos < 1e-8 * robot.total_length
+        assert rot < 1e-8
+
+
 def test_a_bending_limit_past_a_turn_allows_the_coiled_answer() -> None:
     _, target = readme_case()
     limited = ccik.Robot([1.0] * 4, max_bending=4 * np.pi - 0.1)  # the user allows coils

@@ -148,6 +148,73 @@ def test_a_target_inside_an_obstacle_returns_a_clear_configuration() -> None:
     assert robot.clearance(res.kappa, res.phi, scene=scene).min() >= 0.0
 
 
+def sleeve(robot: ccik.Robot, kappa: np.ndarray, phi: np.ndarray,
+           gap: float) -> ccik.Scene:
+    """A sleeve of balls (radius 0.06) around the body of a configuration, about ``gap``
+    beyond its surface, at 8 points of every segment in 6 directions across the backbone
+    (the tangent by central differences)."""
+    pts = robot.backbone(kappa, phi, points_per_segment=33).reshape(-1, 3)
+    balls = []
+    for i in range(4, len(pts) - 1, 4):
+        t = pts[i + 1] - pts[i - 1]
+        t /= np.linalg.norm(t)
+        u = np.cross(t, [1.0, 0.0, 0.0] if abs(t[0]) < 0.9 else [0.0, 1.0, 0.0])
+        u /= np.linalg.norm(u)
+        v = np.cross(t, u)
+        for a in np.linspace(0.0, 2 * np.pi, 6, endpoint=False):
+            across = np.cos(a) * u + np.sin(a) * v
+            balls.append(ccik.Sphere(pts[i] + (RADIUS + gap + 0.06) * across, 0.06))
+    return ccik.Scene(balls)
+
+
+def test_a_cramped_scene_without_a_clear_start_is_solved() -> None:
+    """A sleeve around a bent body: the straight start and random restarts collide, so
+    lm's free phases (no clear start needed; answers kept only when clear) find it."""
+    robot = ccik.Robot(np.ones(3), radius=RADIUS)
+    kappa, phi = np.array([1.2, 0.9, 1.0]), np.array([0.3, 2.0, -1.5])
+    scene = sleeve(robot, kappa, phi, 0.02)
+    assert robot.clearance(kappa, phi, scene=scene).min() > 0.015  # the hidden body is clear
+    assert robot.clearance(np.zeros(3), np.zeros(3), scene=scene).min() < 0.0  # the start not
+    draws = np.random.default_rng(0)
+    hits = robot.clearance(draws.uniform(-np.pi, np.pi, (200, 3)),
+                           draws.uniform(-np.pi, np.pi, (200, 3)), scene=scene).min(axis=1)
+    assert (hits < 0.0).mean() > 0.95  # nor are random configurations
+    target = robot.fk(kappa, phi)
+    res = ccik.solve(robot, target, scene=scene, options=ccik.SolveOptions(max_iter=1000))
+    assert res.success, res
+    exact = robot.clearance(res.kappa, res.phi, scene=scene).min()
+    assert exact >= 0.0
+    assert res.clearance == pytest.approx(exact, abs=1e-12)
+    T = robot.fk(res.kappa, res.phi)
+    assert np.linalg.norm(T[:3, 3] - target[:3, 3]) < 1e-8 * robot.total_length
+    assert Rotation.from_matrix(T[:3, :3] @ target[:3, :3].T).magnitude() < 1e-8
+
+
+def test_a_redundant_robot_leaves_the_colliding_free_answer_for_a_clear_one() -> None:
+    """A ball on plain lm's answer (clear of another solution): the solve with the scene
+    returns a clear exact answer, not plain lm's."""
+    robot = ccik.Robot(np.ones(5), radius=RADIUS)
+    kappa, phi = np.array([0.9, 0.4, 1.1, 0.6, 0.8]), np.array([0.5, -2.0, 1.0, 2.5, -0.7])
+    target = robot.fk(kappa, phi)
+    plain = ccik.solve(robot, target)
+    assert plain.success
+    body = robot.backbone(plain.kappa, plain.phi, points_per_segment=9)
+    scene = None
+    for point in body[2:4].reshape(-1, 3):  # a ball on the plain answer's middle segments
+        ball = ccik.Scene([ccik.Sphere(point, 0.08)])
+        if robot.clearance(kappa, phi, scene=ball).min() > 0.02:
+            scene = ball
+            break
+    assert scene is not None
+    assert robot.clearance(plain.kappa, plain.phi, scene=scene).min() < 0.0
+    res = ccik.solve(robot, target, scene=scene)
+    assert res.success, res
+    assert robot.clearance(res.kappa, res.phi, scene=scene).min() >= 0.0
+    T = robot.fk(res.kappa, res.phi)
+    assert np.linalg.norm(T[:3, 3] - target[:3, 3]) < 1e-8 * robot.total_length
+    assert Rotation.from_matrix(T[:3, :3] @ target[:3, :3].T).magnitude() < 1e-8
+
+
 def test_no_clear_start_is_a_collision_status() -> None:
     robot = ccik.Robot(np.ones(2), radius=RADIUS)
     scene = ccik.Scene([ccik.Sphere([0.0, 0.0, 0.0], 5.0)])  # swallows the whole robot

@@ -20,7 +20,8 @@ IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 
 COIL_ANGLE: float = _loop.COIL_ANGLE
-"""A segment whose bending angle |kappa l| exceeds this (2 pi) has coiled onto itself."""
+"""A segment whose bending angle |kappa l| exceeds this (a full turn, 2 pi, and 1e-12 of it
+for rounding) has coiled onto itself."""
 
 
 def frozen(arr: np.ndarray) -> np.ndarray:

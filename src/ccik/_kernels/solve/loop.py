@@ -111,8 +111,11 @@ STATUS_NON_FINITE = 2
 STATUS_COILED = 3
 STATUS_COLLISION = 4
 
-COIL_ANGLE = 2.0 * math.pi
-"""A segment whose bending angle |kappa l| exceeds this has coiled onto itself."""
+COIL_ANGLE = 2.0 * math.pi * (1.0 + 1e-12)
+"""A segment whose bending angle |kappa l| exceeds this has coiled onto itself: a full
+turn, with room for the rounding of a segment bent to exactly one turn (lm's bending
+clamp, 2 pi by default, puts it there; the product ``kappa l`` recomputed in other units
+can land an ulp above)."""
 
 Run = namedtuple("Run", "u max_iter main keep_best canonical limited free task polish_from "
                        "virtual coil_success")
@@ -168,15 +171,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         M = obstacles.shape[0]
         margin = params[PARAM_MARGIN]
         con = contact_scratch(M, L.shape[0])
-        if M > 0:  # the start, or a restart, clear of the scene
-            for j in range(st.x.shape[0]):
-                con.xs[j] = st.x[j]
-            clear, on_bound, contact = clear_start(st.stall, st.x, con.xs, st.L, params,
-                                                   limits, ws.lim, obstacles, margin,
-                                                   ws.frames, con, DRAWS)
-            start_clear = clear
-            if not clear:  # a cramped scene: the free phases' answers may still be clear
-                draws = FEW_DRAWS
+        if M > 0:  # a free phase from the start, clear or not
+            start_clear, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
             free_phase = begin_free_phase(st.x, con)
     status = STATUS_MAX_ITERATIONS
     it = np.int64(0)  # not a literal 0: the callees compile once, for int64
@@ -293,6 +289,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                         st.stall, st.x, con.xs, st.L, params, limits, ws.lim, obstacles,
                         margin, ws.frames, con, draws)
                     if not start_clear:  # a fresh start all the same, for a free phase
+                        draws = FEW_DRAWS  # a cramped scene: later restarts draw fewer
                         restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
                         on_bound = enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
                     free_phase = begin_free_phase(st.x, con)
