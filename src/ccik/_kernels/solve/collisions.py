@@ -7,19 +7,28 @@ smallest signed distance from the body's surface to it, less the margin; a
 configuration is clear when every ``g_j`` exceeds :data:`CERTIFY` (the branch and bound's
 tolerance: the clearance computed is within it of the true one).
 
-Every iterate is kept clear, like the limits keep every iterate within them:
+lm among obstacles runs in phases (:mod:`ccik._kernels.solve.loop`). A *free phase* steps as
+in free space from its start (the start, then each restart), clear or not; its converged
+answer is the solve's answer if it is clear. If it collides and the task is redundant,
+:func:`push_step` moves it along the task's solutions out of the obstacles
+(Levenberg-Marquardt on the task stacked with every overlap) until it is clear. If that
+fails too, a *clear phase* starts again from the free phase's start, if that is clear, with
+every iterate kept clear, like the limits keep every iterate within them:
 
-- the start and every restart are drawn until clear (:func:`clear_start`, at most
-  :data:`DRAWS` draws of lm's restart sequence; none clear: the solve stops with
-  ``STATUS_COLLISION``);
-- a step whose end is not clear is cut back along the straight line from the current
-  (clear) iterate by bisection, each trial moved within the limits
-  (:func:`keep_clear`);
+- a restart is drawn until clear (:func:`clear_start`, at most :data:`DRAWS` draws of lm's
+  restart sequence, :data:`FEW_DRAWS` once a search has found none; none clear: a free
+  phase from a fresh draw; nothing clear found in the budget: ``STATUS_COLLISION``);
+- a step whose end is not clear is corrected by Newton steps onto the violated clearance,
+  else cut back along the straight line from the current (clear) iterate, each trial moved
+  within the limits (:func:`keep_clear`);
 - an obstacle in contact (``g_j`` within :data:`BAND`) whose distance the step would
   shrink is held (:func:`hold_contacts`): the gradient of ``g_j`` (the obstacle's outward
   normal at the closest point times that point's Jacobian) is projected out of the
   Jacobian, so the recomputed step slides along the obstacle (an active set, as for the
   actuator limits).
+
+So every answer returned is clear, or says it is not: a free phase's iterates are never
+returned unless clear, and the closest iterate kept is a clear one.
 
 A segment far from an obstacle is not measured exactly: the arc lies within half its
 length of its chord's midpoint, and a signed distance is 1-Lipschitz, so the distance

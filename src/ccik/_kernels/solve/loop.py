@@ -25,6 +25,12 @@ a bound the step pushes against are held there (active sets). With
 keeps their length columns (3n unknowns, in bending angles rather than curvatures)
 and they take no part in the length error.
 
+Scene: with ``scene`` compiled and obstacles given, lm runs in phases, free (as in free
+space, its answer kept only if clear, pushed along a redundant task's solutions out of the
+obstacles if not) and clear (every iterate clear); see
+:mod:`ccik._kernels.solve.collisions`. A converged answer bent past a turn (no success
+unless ``PARAM_COIL_SUCCESS``) does not end an lm run that restarts: it searches on.
+
 Tasks: a task other than the plain pose (``PARAM_TASK``, weights) rewrites the
 residual and the Jacobian rows (:mod:`ccik._kernels.solve.tasks`); the measures are then the
 task's own errors and ``e_V`` the weighted residual's norm. With ``PARAM_BEST``, lm's
