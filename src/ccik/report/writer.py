@@ -227,7 +227,7 @@ def _scene_section(data: StudyData) -> list[str]:
     lines = ["## Scene", "", f"{len(scene)} obstacles ({what}); margin "
              f"{p.options.margin:g}. Targets are forward kinematics of configurations at "
              "least the margin clear of the scene (drawn again until they are). lm solves "
-             "with the scene (every iterate kept clear); the paper's methods take no scene "
+             "with the scene (an answer kept only when clear); the paper's methods take no scene "
              "and solve as in free space. A run counts as a success, at every iteration "
              "limit and tolerance, only when its answer keeps the margin (the exact "
              "clearance); an answer that does not is stored with status COLLISION.", "",
