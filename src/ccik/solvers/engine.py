@@ -417,7 +417,7 @@ class Engine:
             clearance = float(self.robot.clearance(kappa, phi, lengths,
                                                    scene=self.scene).min())
             if code == CONVERGED and clearance < self.options.margin:  # never: kept
-                code = _COLLISION  # pragma: no cover - the kernel keeps every iterate clear
+                code = _COLLISION  # pragma: no cover - the kernel converges only clear
         return IKResult.trusted({
             "method": self.method.name, "kappa": kappa, "phi": phi, "lengths": lengths,
             "success": code == CONVERGED, "status": _STATUS[code],
@@ -565,7 +565,7 @@ class Engine:
             clearance = self.robot.clearance(kappa, phi, lengths, scene=self.scene).min(
                 axis=-1) if len(x) else np.empty(0)
             kept = (status != CONVERGED) | (clearance >= opts.margin)
-            if not kept.all():  # pragma: no cover - the kernel keeps every iterate clear
+            if not kept.all():  # pragma: no cover - the kernel converges only clear
                 status = np.where(kept, status, _COLLISION)
             clearance = frozen(np.ascontiguousarray(clearance))
         return BatchResult(

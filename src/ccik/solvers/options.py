@@ -188,8 +188,9 @@ class SolveOptions:
     """Weight (> 0) of the rotation rows [per rad]; see ``position_weight``."""
     margin: float = 0.0
     """Clearance (>= 0) [robot's length unit] the body keeps from a scene's obstacles
-    (``scene=``): every iterate and answer has a signed distance of at least this from
-    each; ignored without a scene."""
+    (``scene=``): every answer has a signed distance of at least this from each (or
+    says it has not: ``success=False`` and its ``clearance``); ignored without a
+    scene."""
     dls: DLSOptions = field(default_factory=DLSOptions)
     """Options of ``"dls"``."""
     vvl: VVLOptions = field(default_factory=VVLOptions)

@@ -42,8 +42,10 @@ class Solver:
         :class:`ccik.NearestTo`) pursued in the null space of the task after every
         successful solve, or None.
     scene : a :class:`ccik.Scene` whose obstacles the whole body keeps clear of by
-        ``options.margin`` (lm only): every iterate and answer is clear, the start and
-        restarts are drawn clear, and results report their ``clearance``; or None.
+        ``options.margin`` (lm only): every answer is clear or says it is not (lm's free
+        phases step through the scene, their answers kept only when clear; its clear
+        phases keep every iterate clear, from starts drawn clear), and results report
+        their ``clearance``; or None.
 
     Everything is validated here, once; a bad robot, method, option or objective raises
     a :class:`ccik.CcikError` subclass. The solver keeps the buffers of one solve, so
