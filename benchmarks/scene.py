@@ -276,6 +276,8 @@ def main() -> None:
                         help="spheres crowding the hidden body, or a narrow pipe of boxes "
                              "around it (--spheres ignored)")
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be at least 1; got {args.repeats}")
     pipe = args.scene == "pipe"
     print(f"robot: {'extensible' if args.extensible else 'inextensible'}, task {args.task}"
           + (f"; pipe: gap {PIPE_GAP:g}-{PIPE_GAP + PIPE_SLACK:g}, walls {PIPE_WALL:g} "
