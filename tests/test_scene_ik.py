@@ -99,6 +99,48 @@ def test_contact_gradient_matches_finite_differences(free: bool) -> None:
                                        err_msg=f"obstacle {j}")
 
 
+def test_a_correction_lands_every_overlap_on_the_aim_at_once() -> None:
+    """Gauss-Newton onto several shallow overlaps at once: each ends at ``AIM`` (to
+    second order in the step), judged by the exact query, by the least-norm step (one
+    obstacle at a time, the other's overlap would stay)."""
+    rng = np.random.default_rng(11)
+    n = 3
+    robot = ccik.Robot(np.ones(n), radius=RADIUS)
+    seg = np.zeros((n, 8))
+    seg[:, 7] = RADIUS  # SEG_RADIUS
+    for _ in range(5):
+        kappa, phi = rng.uniform(0.2, 1.2, n), rng.uniform(-3, 3, n)
+        x = np.concatenate([kappa, phi, np.ones(n)])
+        pts = robot.backbone(kappa, phi, points_per_segment=9)  # (n, 9, 3)
+        spheres = []
+        for k, depth in zip(rng.choice(n, 2, replace=False), (1e-5, 3e-6), strict=True):
+            p, ahead = pts[k, 4], pts[k, 5] - pts[k, 3]
+            d = rng.normal(size=3)
+            d -= d @ ahead / (ahead @ ahead) * ahead  # across the backbone
+            d /= np.linalg.norm(d)
+            spheres.append(ccik.Sphere(p + d * (RADIUS + 0.05 - depth), 0.05))
+        scene = ccik.Scene(spheres)
+        before = robot.clearance(kappa, phi, scene=scene)
+        assert (before < 0).all() and (before > -2e-5).all()
+        frames = Frames(*frames_workspace(n))
+        con = collisions.contact_scratch(len(spheres), n)
+        collisions.clearances(x, scene.kernel_rows(1.0), seg, 0.0, frames, con)
+        y = x.copy()
+        assert collisions.correct_onto_contacts(y, n, 3 * n, seg, frames, con)
+        np.testing.assert_array_equal(y[2 * n:], 1.0)  # inextensible: lengths stay
+        after = robot.clearance(y[:n], y[n:2 * n], scene=scene)
+        # second order in the step: 1e-8 here (a 10 % error in a gradient: 1e-6)
+        np.testing.assert_allclose(after, collisions.AIM, atol=1e-7)
+        # the least-norm step: a combination of the overlaps' gradients (central
+        # differences of the exact query)
+        G = np.array([[(moved_clearance(robot, x, v, 1e-6, False, ccik.Scene([ob]))
+                        - moved_clearance(robot, x, v, -1e-6, False, ccik.Scene([ob]))) / 2e-6
+                       for v in range(2 * n)] for ob in spheres])
+        dx = (y - x)[:2 * n]
+        coef = np.linalg.lstsq(G.T, dx, rcond=None)[0]
+        assert np.linalg.norm(G.T @ coef - dx) < 1e-4 * np.linalg.norm(dx)
+
+
 @pytest.mark.parametrize("n", [3, 5])
 def test_every_answer_is_clear_and_truthful(n: int) -> None:
     solved = 0

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import ccik
-from ccik._kernels.solve.workspace import carve_workspace, workspace_size
+from ccik._kernels.solve.collisions import contact_scratch
+from ccik._kernels.solve.workspace import carve_contacts, carve_workspace, workspace_size
 from ccik.solvers.bending import bending_vectors
 from ccik.solvers.options import Task
 from ccik.solvers.redundancy import objective
@@ -118,6 +119,21 @@ def test_workspace_size_is_what_the_carving_takes() -> None:
                     size = workspace_size(method, n, free, K)
                     _, used = carve_workspace(method, n, free, K, np.zeros(size))
                     assert used == size
+
+
+def test_a_scenes_contacts_scratch_follows_the_workspace_and_is_reset() -> None:
+    for n in (1, 4):
+        for M in (1, 9):
+            size = workspace_size(0, n, True, 0)
+            total = workspace_size(0, n, True, 0, M)
+            buf = np.full(total + 1, 7.0)  # stale values, and one past the end
+            con = carve_contacts(M, n, buf, size)
+            fresh = contact_scratch(M, n)
+            assert sum(a.size for a in con) == total - size  # the contacts' own arrays
+            assert sum(a.size for a in fresh) == total - size
+            for name in ("seg", "frac", "normal", "active", "q", "known"):
+                assert not getattr(con, name).any(), name  # as contact_scratch makes them
+            assert buf[-1] == 7.0  # nothing beyond the end
 
 
 def _smooth_path(robot: ccik.Robot, count: int, seed: int) -> tuple[np.ndarray, np.ndarray,

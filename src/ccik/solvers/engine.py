@@ -188,7 +188,7 @@ def _prepare(robot: Robot, method: Method, options: SolveOptions,
     K = matrix.shape[0]
     M = obstacles.shape[0]
     at = _flat.layout(n, T, K, M)
-    workspace = workspace_size(method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]), K)
+    workspace = workspace_size(method_id, n, bool(params[_layout.PARAM_FREE_LENGTHS]), K, M)
     f = np.zeros(at.workspace + workspace)
     for start, part in ((0, params), (at.thresholds, thresholds), (at.segments, seg),
                         (at.matrix, matrix), (at.bounds, bounds), (at.gram, gram),

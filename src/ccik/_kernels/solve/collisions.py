@@ -18,9 +18,10 @@ every iterate kept clear, like the limits keep every iterate within them:
 - a restart is drawn until clear (:func:`clear_start`, at most :data:`DRAWS` draws of lm's
   restart sequence, :data:`FEW_DRAWS` once a search has found none; none clear: a free
   phase from a fresh draw; nothing clear found in the budget: ``STATUS_COLLISION``);
-- a step whose end is not clear is corrected by Newton steps onto the violated clearance,
-  else cut back along the straight line from the current (clear) iterate, each trial moved
-  within the limits (:func:`keep_clear`);
+- a step whose end is not clear is corrected by Gauss-Newton steps onto the violated
+  and touching clearances (:func:`correct_onto_contacts`), else cut back along the
+  straight line from the current (clear) iterate, each trial moved within the limits
+  (:func:`keep_clear`);
 - an obstacle in contact (``g_j`` within :data:`BAND`) whose distance the step would
   shrink is held (:func:`hold_contacts`): the gradient of ``g_j`` (the obstacle's outward
   normal at the closest point times that point's Jacobian) is projected out of the
@@ -79,7 +80,7 @@ DRAWS = 200
 FEW_DRAWS = 10  # a restart's draws where the start's found none clear
 
 Contacts = namedtuple("Contacts", "g seg frac normal active q xt xs frame point c local glob "
-                                   "table x_last Rs_last ps_last known x0 G b")
+                                   "table x_last Rs_last ps_last known x0 G b rows A S r y")
 """Scratch of the clearance constraints: per obstacle (M) its clearance ``g`` less the
 margin (a lower bound when far), the segment and arc-length fraction of its closest point,
 the obstacle's outward unit ``normal`` (M, 3) there, whether it is ``active`` (held) and its
@@ -89,7 +90,8 @@ segment and obstacle clearances (or lower bounds) ``table`` (n, M), configuratio
 ``x_last`` (3n,) and frames ``Rs_last`` (n + 1, 3, 3), ``ps_last`` (n + 1, 3), valid when
 ``known[0]`` is 1 (:func:`clearances`); ``x0`` (3n,) the clear start of lm's free
 phase (:mod:`ccik._kernels.solve.loop`); ``G`` (3n, 3n) and ``b`` (3n,) scratch of
-:func:`push_step`."""
+:func:`push_step`; ``rows``, ``r``, ``y`` (3n,), ``A`` and ``S`` (3n, 3n) scratch of
+:func:`correct_onto_contacts`."""
 
 
 @njit(cache=True)
@@ -99,7 +101,9 @@ def contact_scratch(M, n):
                     np.empty(3), np.empty(3 * n), np.empty((3, 6)), np.empty(6),
                     np.empty((n, M)), np.empty(3 * n), np.empty((n + 1, 3, 3)),
                     np.empty((n + 1, 3)), np.zeros(1), np.empty(3 * n),
-                    np.empty((3 * n, 3 * n)), np.empty(3 * n))
+                    np.empty((3 * n, 3 * n)), np.empty(3 * n), np.empty(3 * n),
+                    np.empty((3 * n, 3 * n)), np.empty((3 * n, 3 * n)), np.empty(3 * n),
+                    np.empty(3 * n))
 
 
 @njit(cache=True)
@@ -162,7 +166,15 @@ def outward_normal(obstacles, j, p, out):
 def clearances(x, obstacles, seg, margin, frames, con):
     """Fill ``con`` with the clearances of ``x`` (3n,) (frames of ``x`` computed into
     ``frames``); returns ``(clear, in_contact)``: every clearance above :data:`CERTIFY`,
-    and whether one is within :data:`BAND`.
+    and whether one is within :data:`BAND` (:func:`clearances_framed`)."""
+    n = x.shape[0] // 3
+    chain_frames(x, n, frames.Rs, frames.ps, frames.cache, frames.Rseg, frames.pseg)
+    return clearances_framed(x, obstacles, seg, margin, frames, con)
+
+
+@njit(cache=True)
+def clearances_framed(x, obstacles, seg, margin, frames, con):
+    """:func:`clearances` where ``frames`` already are those of ``x``.
 
     A segment and obstacle are measured exactly only when a lower bound does not already
     put them out of contact: the larger of the distance from the chord's midpoint less
@@ -170,7 +182,6 @@ def clearances(x, obstacles, seg, margin, frames, con):
     any point of the segment can have moved since (:func:`segment_movement`)."""
     n = x.shape[0] // 3
     Rs, ps = frames.Rs, frames.ps
-    chain_frames(x, n, Rs, ps, frames.cache, frames.Rseg, frames.pseg)
     M = obstacles.shape[0]
     g, frame, point, table = con.g, con.frame, con.point, con.table
     known = con.known[0] != 0.0
@@ -269,9 +280,10 @@ def segment_movement(x, k, Rs, ps, con):
 @njit(cache=True)
 def keep_clear(x_new, x, L, limits, lim, obstacles, margin, frames, con):
     """Make ``x_new`` (within the limits) clear, given the clear iterate ``x``: first by
-    up to :data:`CORRECTIONS` Newton steps onto the most violated clearance (along its
-    gradient in the configuration, aimed just inside the contact band, each moved within
-    the limits: the step keeps its progress along the obstacle), else by bisection on
+    up to :data:`CORRECTIONS` Gauss-Newton steps onto the violated and touching
+    clearances (:func:`correct_onto_contacts`: aimed just inside the contact band, each
+    moved within the limits, so the step keeps its progress along the obstacles), else by
+    bisection on
     the straight line back towards ``x`` (each trial moved within the limits as
     :func:`ccik._kernels.solve.limits.enforce_limits_afresh` does). Returns ``(changed,
     on_bound, in_contact)``: whether it moved, the limits' on-bound flag of the final
@@ -283,24 +295,10 @@ def keep_clear(x_new, x, L, limits, lim, obstacles, margin, frames, con):
         return False, False, contact
     n = L.shape[0]
     m = x.shape[0]
-    g, c = con.g, con.c
+    g = con.g
     for _ in range(CORRECTIONS):
-        j = 0
-        for h in range(g.shape[0]):
-            if g[h] < g[j]:
-                j = h
-        contact_gradient(x_new, n, m, j, False, seg, frames, con)
-        norm2 = 0.0
-        for i in range(n):
-            if seg[i, SEG_FREE] == 0.0:
-                c[2 * n + i] = 0.0  # an inextensible length stays
-        for v in range(m):
-            norm2 += c[v] * c[v]
-        if not norm2 > 0.0:
+        if not correct_onto_contacts(x_new, n, m, seg, frames, con):
             break
-        delta = (AIM - g[j]) / norm2
-        for v in range(m):
-            x_new[v] += delta * c[v]
         on_bound = enforce_limits_afresh(x_new, x, L, limits, lim)
         clear, contact = clearances(x_new, obstacles, seg, margin, frames, con)
         if clear:
@@ -335,6 +333,63 @@ def keep_clear(x_new, x, L, limits, lim, obstacles, margin, frames, con):
     on_bound = enforce_limits_afresh(x_new, x, L, limits, lim)
     _, contact = clearances(x_new, obstacles, seg, margin, frames, con)
     return True, on_bound, contact
+
+
+@njit(cache=True)
+def correct_onto_contacts(x, n, m, seg, frames, con):
+    """One Gauss-Newton correction of ``x`` (3n,; its frames and clearances in ``frames``
+    and ``con``) onto every violated or touching clearance at once: the least-norm ``dx``
+    with ``c_j . dx = AIM - g_j`` for each obstacle j with ``g_j`` < :data:`BAND` (the
+    m = 3n most violated at most; inextensible lengths fixed), so a correction onto one
+    obstacle does not push the body into another. Returns False when there is none to
+    make (no gradient, or the rows are dependent)."""
+    g, c, rows, A, S, r, y = con.g, con.c, con.rows, con.A, con.S, con.r, con.y
+    M = g.shape[0]
+    k = 0
+    for h in range(M):  # the violated and touching, the m smallest kept
+        if not g[h] < BAND:
+            continue
+        if k < m:
+            rows[k] = h
+            k += 1
+            continue
+        worst = 0
+        for a in range(1, k):
+            if g[int(rows[a])] > g[int(rows[worst])]:
+                worst = a
+        if g[h] < g[int(rows[worst])]:
+            rows[worst] = h
+    for a in range(k):
+        j = int(rows[a])
+        contact_gradient(x, n, m, j, False, seg, frames, con)
+        for i in range(n):
+            if seg[i, SEG_FREE] == 0.0:
+                c[2 * n + i] = 0.0  # an inextensible length stays
+        for v in range(m):
+            A[a, v] = c[v]
+        r[a] = AIM - g[j]
+    trace = 0.0
+    for a in range(k):
+        for b in range(a + 1):
+            acc = 0.0
+            for v in range(m):
+                acc += A[a, v] * A[b, v]
+            S[a, b] = acc
+        trace += S[a, a]
+    if not trace > 0.0:
+        return False
+    for a in range(k):  # a rounding's worth of damping: dependent rows stay solvable
+        S[a, a] += 1e-12 * trace
+        for b in range(a):
+            S[b, a] = S[a, b]
+    if not cholesky_solve(S, r, y, k):
+        return False
+    for v in range(m):
+        acc = 0.0
+        for a in range(k):
+            acc += A[a, v] * y[a]
+        x[v] += acc
+    return True
 
 
 @njit(cache=True, inline="always")
@@ -478,11 +533,11 @@ def push_step(x, J, V, dy, free, seg, params, obstacles, margin, frames, con):
     sum c_j (BAND - g_j)`` with lm's damping at the stacked residual's norm, into ``dy``
     (m,). For a redundant task from a solution that collides this moves along the
     solutions towards clear ones. Returns ``(solved, the stacked residual's norm)``;
-    ``frames`` become those of ``x``."""
+    ``frames`` must be those of ``x``."""
     n = x.shape[0] // 3
     m = dy.shape[0]
     G, b, c = con.G, con.b, con.c
-    clearances(x, obstacles, seg, margin, frames, con)
+    clearances_framed(x, obstacles, seg, margin, frames, con)
     norm2 = 0.0
     for r in range(6):
         norm2 += V[r] * V[r]

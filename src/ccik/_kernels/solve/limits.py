@@ -91,6 +91,22 @@ def clamp_segments(x, n, seg):
 
 
 @njit(cache=True)
+def has_own_limits(limits):
+    """Whether the robot itself has a limit to keep (a finite bending or curvature
+    bound, an extensible segment, an actuator limit), not only a scene's clearance,
+    which also compiles and sets the limits (:mod:`ccik._kernels.solve.variants`): without
+    one, clamping and the segments' active set change nothing."""
+    seg = limits.segments
+    if limits.matrix.shape[0] > 0:
+        return True
+    for i in range(seg.shape[0]):
+        if (seg[i, SEG_FREE] != 0.0 or not math.isinf(seg[i, SEG_BENDING])
+                or not math.isinf(seg[i, SEG_CURVATURE])):
+            return True
+    return False
+
+
+@njit(cache=True)
 def freeze_blocked(J, x, dy, n, m, seg):
     """Active set: zero the Jacobian column of every variable that sits on one of its
     segment bounds while the step ``dy`` pushes it further out; returns whether a

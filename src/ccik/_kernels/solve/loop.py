@@ -61,7 +61,7 @@ from ccik._kernels.solve.collisions import (
     FEW_DRAWS,
     clear_start,
     clearances,
-    contact_scratch,
+    clearances_framed,
     hold_contacts,
     keep_clear,
     push_step,
@@ -83,6 +83,7 @@ from ccik._kernels.solve.limits import (
     enforce_limits_afresh,
     enforce_limits_from_straight,
     freeze_blocked,
+    has_own_limits,
     hold_actuators,
     reset_actuator_set,
 )
@@ -109,7 +110,7 @@ from ccik._kernels.solve.tasks import (
     task_measures,
     task_settings,
 )
-from ccik._kernels.solve.workspace import carve_workspace
+from ccik._kernels.solve.workspace import carve_contacts, carve_workspace
 
 STATUS_CONVERGED = 0
 STATUS_MAX_ITERATIONS = 1
@@ -146,7 +147,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     the pose alone), -1 if never; ``history`` (max_iter + 1, 3n + 1) rows
     ``[x, e_V]`` per iteration (NaN after the last), or shape (0, *) for none.
     ``scratch`` holds the solve's workspace (:func:`ccik._kernels.solve.workspace.carve_workspace`;
-    at least :func:`~ccik._kernels.solve.workspace.workspace_size` long).
+    at least :func:`~ccik._kernels.solve.workspace.workspace_size` long, with the scene's
+    obstacles counted).
     ``limited``, ``paper`` and ``scene`` (None or True) choose what is compiled
     (:mod:`ccik._kernels.solve.variants`): None leaves out the limits (resp. the paper's
     steps and VVL's virtual lengths, the scene's clearance), which the settings must then
@@ -156,7 +158,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     limits = LimitArrays(settings.segments, settings.matrix, settings.bounds, settings.gram)
     seg = limits.segments  # taken out once: it has a reference count (see the workspace)
     run = run_options(method, params)
-    ws, _ = carve_workspace(method, L.shape[0], run.free, limits.matrix.shape[0], scratch)
+    ws, used = carve_workspace(method, L.shape[0], run.free, limits.matrix.shape[0], scratch)
     st = ws.state
     enter_units(L, target, x0, run.u, st, ws.pose)
     reset_records(first_hit, pose_first_hit, history, st)
@@ -170,13 +172,15 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     force_restart = False
     draws = DRAWS
     phase_from = np.int64(0)
+    own_limits = True  # whether the robot itself has limits (scene only: see below)
     if limited is not None:
         on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
     if scene is not None:
         obstacles = settings.obstacles
         M = obstacles.shape[0]
         margin = params[PARAM_MARGIN]
-        con = contact_scratch(M, L.shape[0])
+        con = carve_contacts(M, L.shape[0], scratch, used)
+        own_limits = has_own_limits(limits)  # else a free phase steps as without limits
         if M > 0:  # a free phase from the start, clear or not
             start_clear, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
             free_phase = begin_free_phase(st.x, con)
@@ -192,7 +196,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                 track_closest(run, thresholds, (err, pos, rot, lerr), res, st)
             if meets_every(thresholds, err, pos, rot, lerr) and not coil_refused(
                     run, method, params, st.x, seg):
-                clear, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
+                clear, contact = clearances_framed(st.x, obstacles, seg, margin, ws.frames,
+                                                   con)  # the frames measure(st.x) left
                 if clear:  # the answer: its hits are those of this iteration
                     record_hits(thresholds, it, err, pos, rot, lerr, first_hit, pose_first_hit)
                     if run.keep_best:
@@ -258,7 +263,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                 if not advance(method, params, st.x, st.x_new, st.dy, st.dl, st.L):
                     status = STATUS_NON_FINITE
                     break
-                if limited is not None and run.limited:
+                if limited is not None and run.limited and own_limits:
                     enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
                 for j in range(st.x.shape[0]):
                     st.x[j] = st.x_new[j]
@@ -308,7 +313,9 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             newton_step(st.polish, st.x, run.task, ws.pose, ws.frames, ws.jac, ws.polish, st.dy)
         else:
             rule = step_rule(method, params, res, polishing, st.polish)
-            if scene is not None and run.limited:
+            if scene is not None and free_phase and not own_limits:
+                take_step(rule, ws.jac.J, ws.pose.V, st.d, ws.step, st.dy, st.dl, paper)
+            elif scene is not None and run.limited:
                 step_within_limits(rule, on_bound, ws, limits, paper,
                                    contact and not free_phase, con, run.free)
             elif limited is not None and run.limited:
@@ -318,7 +325,9 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         if not advance(method, params, st.x, st.x_new, st.dy, st.dl, st.L):
             status = STATUS_NON_FINITE
             break
-        if limited is not None and run.limited:
+        if scene is not None and free_phase and not own_limits:
+            pass  # nothing to clamp, the scene kept only at the phase's end
+        elif limited is not None and run.limited:
             on_bound = enforce_limits(st.x_new, st.x, st.L, limits, ws.lim)
             if scene is not None and M > 0 and not free_phase:
                 moved, cut_on_bound, contact = keep_clear(st.x_new, st.x, st.L, limits,

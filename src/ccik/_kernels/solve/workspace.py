@@ -1,8 +1,10 @@
 """The scratch arrays of one IK solve: views of one buffer, carved by :func:`carve_workspace`.
 
 Every array a solve touches lives here, grouped by what uses it, so the loop in
-:mod:`ccik._kernels.solve.loop` allocates nothing; the batch drivers allocate one buffer
-per target (one allocation, not fifty) and :class:`ccik.Solver` keeps one. Shapes
+:mod:`ccik._kernels.solve.loop` allocates nothing (a scene's contacts scratch,
+:func:`carve_contacts`, follows the workspace in the same buffer); the batch drivers
+allocate one buffer per target (one allocation, not fifty) and :class:`ccik.Solver`
+keeps one. Shapes
 depend on n and on whether the method varies the lengths (VVL); parts a method does not
 use are allocated at size 1.
 
@@ -30,6 +32,7 @@ from numba import njit
 
 from ccik._kernels.geometry.segment import N_CACHE
 from ccik._kernels.pointers import address, view
+from ccik._kernels.solve.collisions import Contacts
 from ccik._kernels.solve.methods import varies_lengths
 from ccik._kernels.solve.polish import N_POLISH
 
@@ -205,6 +208,58 @@ def _carve(method, n, free_lengths, n_actuators, buf):
     return Workspace(frames, pose, jac, step, state, lim, polish), at
 
 
+@njit(cache=True, inline="always")
+def carve_contacts(M, n, buf, at):
+    """The :class:`ccik._kernels.solve.collisions.Contacts` scratch of M obstacles and n
+    segments as views of ``buf`` from ``at`` (the workspace's ``used``), reset as
+    :func:`ccik._kernels.solve.collisions.contact_scratch` makes it fresh."""
+    con, _ = _carve_contacts(M, n, address(buf), at)
+    for j in range(M):
+        con.seg[j] = 0.0
+        con.frac[j] = 0.0
+        con.active[j] = 0.0
+        for i in range(3):
+            con.normal[j, i] = 0.0
+        for i in range(3 * n):
+            con.q[j, i] = 0.0
+    con.known[0] = 0.0
+    return con
+
+
+@njit(cache=True, inline="always")
+def _carve_contacts(M, n, buf, at):
+    """The contacts' one table of shapes: its views at address ``buf`` from ``at``, and
+    the end."""
+    g, at = _vec(buf, at, M)
+    seg, at = _vec(buf, at, M)
+    frac, at = _vec(buf, at, M)
+    normal, at = _mat(buf, at, M, 3)
+    active, at = _vec(buf, at, M)
+    q, at = _mat(buf, at, M, 3 * n)
+    xt, at = _vec(buf, at, 3 * n)
+    xs, at = _vec(buf, at, 3 * n)
+    frame, at = _mat(buf, at, 4, 3)
+    point, at = _vec(buf, at, 3)
+    c, at = _vec(buf, at, 3 * n)
+    local, at = _mat(buf, at, 3, 6)
+    glob, at = _vec(buf, at, 6)
+    table, at = _mat(buf, at, n, M)
+    x_last, at = _vec(buf, at, 3 * n)
+    Rs_last, at = _cube(buf, at, n + 1, 3, 3)
+    ps_last, at = _mat(buf, at, n + 1, 3)
+    known, at = _vec(buf, at, 1)
+    x0, at = _vec(buf, at, 3 * n)
+    G, at = _mat(buf, at, 3 * n, 3 * n)
+    b, at = _vec(buf, at, 3 * n)
+    rows, at = _vec(buf, at, 3 * n)
+    A, at = _mat(buf, at, 3 * n, 3 * n)
+    S, at = _mat(buf, at, 3 * n, 3 * n)
+    r, at = _vec(buf, at, 3 * n)
+    y, at = _vec(buf, at, 3 * n)
+    return Contacts(g, seg, frac, normal, active, q, xt, xs, frame, point, c, local, glob,
+                    table, x_last, Rs_last, ps_last, known, x0, G, b, rows, A, S, r, y), at
+
+
 def _length_vec(buf, at, k):
     return None, at + k
 
@@ -224,11 +279,22 @@ _carve_lengths = types.FunctionType(
     "_carve_lengths")
 """:func:`_carve`'s body in Python over views that are only lengths."""
 
+_carve_contacts_lengths = types.FunctionType(
+    _carve_contacts.py_func.__code__,
+    {**_carve_contacts.py_func.__globals__, "_vec": _length_vec, "_mat": _length_mat,
+     "_cube": _length_cube, "Contacts": lambda *fields: None},
+    "_carve_contacts_lengths")
+""":func:`_carve_contacts`' body in Python over views that are only lengths."""
+
 
 @functools.lru_cache(maxsize=1024)
-def workspace_size(method: int, n: int, free_lengths: bool, n_actuators: int) -> int:
+def workspace_size(method: int, n: int, free_lengths: bool, n_actuators: int,
+                   n_obstacles: int = 0) -> int:
     """The length of the buffer :func:`carve_workspace` takes for ``method``, n segments,
-    free lengths or not and ``n_actuators`` actuator limits: :func:`_carve`'s table of
-    shapes run in Python (no compile; remembered, since every ``ccik.solve`` asks)."""
+    free lengths or not and ``n_actuators`` actuator limits, followed with ``n_obstacles``
+    > 0 by :func:`carve_contacts`' scratch: the tables of shapes run in Python (no
+    compile; remembered, since every ``ccik.solve`` asks)."""
     used: int = _carve_lengths(int(method), int(n), bool(free_lengths), int(n_actuators), 0)[1]
+    if n_obstacles > 0:
+        used = _carve_contacts_lengths(int(n_obstacles), int(n), 0, used)[1]
     return used
