@@ -12,6 +12,7 @@ from scipy.optimize import minimize_scalar
 from scipy.spatial.transform import Rotation
 
 import ccik
+from ccik._kernels.geometry.distance import segment_box
 
 FloatArray = NDArray[np.float64]
 
@@ -179,6 +180,40 @@ def test_tangent_obstacles_between_samples_are_found(bend: float) -> None:
         assert (got <= delta + 1e-12).all()
 
 
+def test_a_segments_distance_to_a_box_is_exact() -> None:
+    """The chord-box distance of the branch and bound: attained at the fraction it
+    names and no larger than any of 20,001 samples along the segment or scipy's search
+    about the best (so it is the least), for segments outside, through and inside
+    boxes, along a face, a point (no length) and through an edge."""
+    rng = np.random.default_rng(3)
+    W = np.empty(6)
+    for t in range(400):
+        h = rng.uniform(0.05, 1.0, 3)
+        box = ccik.Box(np.zeros(3), h)
+        p, d = rng.normal(0.0, 1.0, 3), rng.normal(0.0, 1.5, 3)
+        if t % 5 == 0:
+            d[rng.integers(3)] = 0.0  # parallel to a face
+        if t % 7 == 0:
+            d[:] = 0.0  # a point
+        if t % 11 == 0:
+            p = np.array([h[0], h[1], -2.0])  # along an edge
+            d = np.array([0.0, 0.0, 4.0])
+        got, u = segment_box(*p, *d, *h, W)
+        assert 0.0 <= u <= 1.0
+        assert abs(float(sdf(box, (p + u * d)[None])[0]) - got) < 1e-14  # attained
+        us = np.linspace(0.0, 1.0, 20001)
+        f = sdf(box, p + us[:, None] * d)
+        i = int(f.argmin())
+        def along(v: float, box: ccik.Box = box, p: FloatArray = p,
+                  d: FloatArray = d) -> float:
+            return float(sdf(box, (p + v * d)[None])[0])
+
+        res = minimize_scalar(along,
+                              bounds=(max(0.0, us[i] - 1e-4), min(1.0, us[i] + 1e-4)),
+                              method="bounded", options={"xatol": 1e-12})
+        assert got <= min(float(f.min()), float(res.fun)) + 1e-14
+
+
 def test_closed_forms() -> None:
     robot = ccik.Robot([1.0, 1.0], radius=0.1)
     # straight robot along z: a sphere beside it, a floor below its base
@@ -191,6 +226,12 @@ def test_closed_forms() -> None:
     one = ccik.Robot([2.0])
     centre = ccik.Scene([ccik.Sphere([1 / kappa, 0.0, 0.0], 0.0)])
     assert one.clearance([kappa], [0.0], scene=centre)[0] == pytest.approx(1 / kappa, rel=1e-14)
+    # a body bent in the x-z plane beside a box whose face y = 0.1 is parallel to it (the
+    # branch and bound's hardest case for a chord's sagitta bound): the face's distance
+    wall = ccik.Scene([ccik.Box([0.5, 0.3, 1.0], [1.0, 0.2, 1.5])])
+    three = ccik.Robot([1.0, 1.0, 1.0], radius=0.05)
+    got = three.clearance([0.8, 0.5, 0.3], [0.0, 0.0, np.pi], scene=wall)[0]
+    assert got == pytest.approx(0.1 - 0.05, abs=1e-12)
     # a robot through a box: negative, the deepest backbone point (the centre) 0.25 inside
     inside = ccik.Scene([ccik.Box([0, 0, 1.0], [1.0, 1.0, 0.25])])
     assert robot.clearance([0.0, 0.0], [0.0, 0.0], scene=inside)[0] == pytest.approx(-0.35)

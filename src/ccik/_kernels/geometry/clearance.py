@@ -20,11 +20,15 @@ an arc to a sphere or a half-space is in closed form (:func:`point_arc`,
 and 1-Lipschitz) the arc is cut into pieces, each replaced by its chord: the chord lies
 within the piece's sagitta ``(1 - cos(kappa w / 2)) / |kappa|`` of the arc (w the
 piece's length) and the arc within it of the chord, so the piece's distance lies
-within the sagitta of the chord's, computed exactly (a capsule: two segments) or to a
-certified bound (a box: the distance is convex along the chord; golden-section search
-with a Lipschitz bound). A branch and bound halves the pieces whose lower bound may
-beat the best distance found at an arc point until the two agree to ``tol``: the
-result is never more than ``tol`` above the true distance and never below it.
+within the sagitta of the chord's, computed exactly (a capsule: two segments). A box
+bounds a piece tighter (:func:`_piece_box`: the chord moved to the middle of the piece's
+sagitta, against the box grown along each axis by that axis' share of the half
+sagitta; exact where the piece's plane is parallel to the nearest face, which the
+sagitta's bound is not, however short the piece), each by
+:func:`ccik._kernels.geometry.distance.segment_box`. A branch and bound halves the
+pieces whose lower bound may beat the best distance found at an arc point until the two
+agree to ``tol``: the result is never more than ``tol`` above the true distance (to
+rounding) and never below it.
 """
 
 import math
@@ -32,7 +36,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ccik._kernels.geometry.distance import point_segment, segment_segment
+from ccik._kernels.geometry.distance import point_segment, segment_box, segment_segment
 from ccik._kernels.geometry.mesh import (
     CLOSED,
     COUNT,
@@ -58,7 +62,6 @@ PIECE_ANGLE = math.pi / 4  # the largest bending angle of a first piece
 FIRST_PIECES = 4  # the fewest first pieces of an arc
 LIST_LEVELS = 24  # a mesh's triangles are narrowed down to pieces this many halvings deep
 MAX_DEPTH = 200  # halvings of a piece at most (its length reaches rounding long before)
-GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
 
 
 @njit(cache=True, inline="always")
@@ -177,47 +180,38 @@ def point_sdf(row, p0, p1, p2):
 
 
 @njit(cache=True)
-def _chord_box(row, P, Q, tol):
-    """``(lower bound, u)`` of the signed distance from the box ``row`` to the segment
-    PQ, ``u`` the fraction of its best point: the distance is convex along the segment
-    and ``|PQ|``-Lipschitz in the fraction, so golden-section search to a bracket of
-    width ``w`` bounds it below by the best value less ``|PQ| w``."""
-    D = Q - P
-    span = math.sqrt(D[0] * D[0] + D[1] * D[1] + D[2] * D[2])
-    lo, hi = 0.0, 1.0
-    u1 = hi - GOLDEN * (hi - lo)
-    u2 = lo + GOLDEN * (hi - lo)
-    f1 = point_sdf(row, P[0] + u1 * D[0], P[1] + u1 * D[1], P[2] + u1 * D[2])
-    f2 = point_sdf(row, P[0] + u2 * D[0], P[1] + u2 * D[1], P[2] + u2 * D[2])
-    while span * (hi - lo) > tol:
-        if f1 <= f2:
-            hi, u2, f2 = u2, u1, f1
-            u1 = hi - GOLDEN * (hi - lo)
-            f1 = point_sdf(row, P[0] + u1 * D[0], P[1] + u1 * D[1], P[2] + u1 * D[2])
-        else:
-            lo, u1, f1 = u1, u2, f2
-            u2 = lo + GOLDEN * (hi - lo)
-            f2 = point_sdf(row, P[0] + u2 * D[0], P[1] + u2 * D[1], P[2] + u2 * D[2])
-    f0 = point_sdf(row, P[0], P[1], P[2])
-    fq = point_sdf(row, Q[0], Q[1], Q[2])
-    best, u = (f1, u1) if f1 <= f2 else (f2, u2)
-    # the minimiser lies in [lo, hi] unless it is an end the bracket left behind
-    low = best - span * (hi - lo)
-    if f0 < best:
-        best, u = f0, 0.0
-    if fq < best:
-        best, u = fq, 1.0
-    return min(low, best), u
+def _piece_box(row, P, Q, X, W):
+    """``(lower bound, u)`` of the signed distance from the box ``row`` to an arc piece
+    with ends P, Q and middle point X (its angle at most pi), ``u`` the fraction along
+    the chord of the bound's closest point. Every point of the piece is ``c(u) + t o``
+    (``c`` the chord, ``o = X - (P + Q) / 2`` the sagitta's vector, 0 <= t <= 1), so it
+    lies within ``|o . e_k| / 2`` along each box axis ``e_k`` of the chord moved by
+    ``o / 2``; a box's signed distance does not decrease with each coordinate's excess
+    ``|x_k| - h_k``, so the moved chord's distance to the box grown by those half
+    widths bounds the piece's below. Exact where the piece's plane is parallel to the
+    nearest face (no growth across it), where the sagitta's bound is not."""
+    o0 = X[0] - 0.5 * (P[0] + Q[0])
+    o1 = X[1] - 0.5 * (P[1] + Q[1])
+    o2 = X[2] - 0.5 * (P[2] + Q[2])
+    c0, c1, c2 = P[0] + 0.5 * o0 - row[1], P[1] + 0.5 * o1 - row[2], P[2] + 0.5 * o2 - row[3]
+    e0, e1, e2 = Q[0] - P[0], Q[1] - P[1], Q[2] - P[2]
+    return segment_box(c0 * row[7] + c1 * row[10] + c2 * row[13],
+                       c0 * row[8] + c1 * row[11] + c2 * row[14],
+                       c0 * row[9] + c1 * row[12] + c2 * row[15],
+                       e0 * row[7] + e1 * row[10] + e2 * row[13],
+                       e0 * row[8] + e1 * row[11] + e2 * row[14],
+                       e0 * row[9] + e1 * row[12] + e2 * row[15],
+                       row[4] + 0.5 * abs(o0 * row[7] + o1 * row[10] + o2 * row[13]),
+                       row[5] + 0.5 * abs(o0 * row[8] + o1 * row[11] + o2 * row[14]),
+                       row[6] + 0.5 * abs(o0 * row[9] + o1 * row[12] + o2 * row[15]), W)
 
 
 @njit(cache=True)
-def _chord(row, P, Q, tol, A, B):
-    """Lower bound on the signed distance from a capsule or box to the segment PQ, and
-    the fraction of its best point."""
-    if row[KIND] == CAPSULE:
-        d, u = segment_segment(P, Q, A, B)
-        return d - row[7], u
-    return _chord_box(row, P, Q, tol)
+def _chord(row, P, Q, A, B, W):
+    """The signed distance from a capsule to the segment PQ (exact), and the fraction
+    of its closest point."""
+    d, u = segment_segment(P, Q, A, B)
+    return d - row[7], u
 
 
 @njit(cache=True)
@@ -231,6 +225,7 @@ def convex_arc(obstacles, j, frame, kappa, length, tol):
     that cannot change whether its piece is kept."""
     row = obstacles[j]
     mesh = row[KIND] == MESH
+    box = row[KIND] == BOX
     # past one turn the arc repeats its points: its first turn is the whole set
     span = length if abs(kappa) * length <= TWO_PI else TWO_PI / abs(kappa)
     first = max(FIRST_PIECES, math.ceil(abs(kappa) * span / PIECE_ANGLE))
@@ -250,6 +245,7 @@ def convex_arc(obstacles, j, frame, kappa, length, tol):
     A = np.empty(3)
     B = np.empty(3)
     Y = np.empty(3)
+    W = np.empty(6)
     for i in range(3):
         A[i] = row[1 + i]
         B[i] = row[4 + i]
@@ -281,8 +277,12 @@ def convex_arc(obstacles, j, frame, kappa, length, tol):
         if mesh:
             lower, u = mesh_segment(obstacles, lists[here], counts[here], P, Q,
                                     best - tol + sag, A, B, Y)
+        elif box:  # the piece's own bound: no sagitta to take off
+            arc_world(frame, kappa, 0.5 * (a + b), X)
+            lower, u = _piece_box(row, P, Q, X, W)
+            sag = 0.0
         else:
-            lower, u = _chord(row, P, Q, 0.25 * tol, A, B)
+            lower, u = _chord(row, P, Q, A, B, W)
         if lower - sag >= best - tol:
             continue
         # an arc point: the one closest to the chord's best point, on this piece

@@ -1,5 +1,5 @@
 """Exact distances between points and straight segments (the chords of the arcs, the
-axes of capsules, the edges of triangles)."""
+axes of capsules, the edges of triangles), and from a segment to a box."""
 
 import math
 
@@ -55,3 +55,83 @@ def segment_segment(P, Q, A, B):
     g1 = r1 + u * d11 - v * d21
     g2 = r2 + u * d12 - v * d22
     return math.sqrt(g0 * g0 + g1 * g1 + g2 * g2), u
+
+
+@njit(cache=True)
+def segment_box(p0, p1, p2, d0, d1, d2, h0, h1, h2, W):
+    """``(signed distance, u)``: the smallest signed distance from the segment
+    ``p + u d`` (0 <= u <= 1; box coordinates) to the box ``|x_k| <= h_k`` (negative
+    inside) and the fraction ``u`` where it is attained; exact to rounding. ``W`` (6,)
+    is scratch.
+
+    Outside, the squared distance ``f(u) = sum_k max(|p_k + u d_k| - h_k, 0)^2`` is
+    convex and quadratic between the fractions where a coordinate crosses a face's
+    plane (at most six): its minimum is the smallest of each piece's clamped minimiser.
+    If that is zero the segment reaches the box, whose signed distance inside is the
+    largest of the six affine ``+-(p_k + u d_k) - h_k``: convex and piecewise linear, so
+    least at an end or where two of them cross."""
+    p = (p0, p1, p2)
+    d = (d0, d1, d2)
+    h = (h0, h1, h2)
+    count = 0
+    for k in range(3):
+        if d[k] != 0.0:
+            for side in (-1.0, 1.0):
+                u = (side * h[k] - p[k]) / d[k]
+                if 0.0 < u < 1.0:  # sorted in as it comes
+                    at = count
+                    while at > 0 and W[at - 1] > u:
+                        W[at] = W[at - 1]
+                        at -= 1
+                    W[at] = u
+                    count += 1
+    best = math.inf
+    best_u = 0.0
+    a = 0.0
+    for piece in range(count + 1):
+        b = W[piece] if piece < count else 1.0
+        mid = 0.5 * (a + b)
+        aa = 0.0
+        ab = 0.0
+        for k in range(3):  # the coordinates outside on this piece: (alpha + u beta)^2
+            q = p[k] + mid * d[k]
+            if q > h[k]:
+                aa += d[k] * d[k]
+                ab += (p[k] - h[k]) * d[k]
+            elif q < -h[k]:
+                aa += d[k] * d[k]
+                ab += (p[k] + h[k]) * d[k]
+        u = min(b, max(a, -ab / aa)) if aa > 0.0 else mid  # aa = 0: constant
+        f = 0.0
+        for k in range(3):
+            e = abs(p[k] + u * d[k]) - h[k]
+            if e > 0.0:
+                f += e * e
+        if f < best:
+            best, best_u = f, u
+        a = b
+    if best > 0.0:
+        return math.sqrt(best), best_u
+    best = math.inf  # it reaches the box: its deepest point
+    for end in (0.0, 1.0):
+        g = -math.inf
+        for k in range(3):
+            g = max(g, abs(p[k] + end * d[k]) - h[k])
+        if g < best:
+            best, best_u = g, end
+    for i in range(6):  # piece i: s_i (p_k + u d_k) - h_k, k = i // 2, s_i = -1, +1
+        ki, si = i // 2, 2.0 * (i % 2) - 1.0
+        for j in range(i + 1, 6):
+            kj, sj = j // 2, 2.0 * (j % 2) - 1.0
+            slope = si * d[ki] - sj * d[kj]
+            if slope == 0.0:
+                continue
+            u = ((h[ki] - h[kj]) - (si * p[ki] - sj * p[kj])) / slope
+            if not 0.0 < u < 1.0:
+                continue
+            g = -math.inf
+            for k in range(3):
+                g = max(g, abs(p[k] + u * d[k]) - h[k])
+            if g < best:
+                best, best_u = g, u
+    return best, best_u
