@@ -198,7 +198,7 @@ def test_a_segments_distance_to_a_box_is_exact() -> None:
         if t % 11 == 0:
             p = np.array([h[0], h[1], -2.0])  # along an edge
             d = np.array([0.0, 0.0, 4.0])
-        got, u = segment_box(*p, *d, *h, W)
+        got, u = segment_box(p[0], p[1], p[2], d[0], d[1], d[2], h[0], h[1], h[2], W)
         assert 0.0 <= u <= 1.0
         assert abs(float(sdf(box, (p + u * d)[None])[0]) - got) < 1e-14  # attained
         us = np.linspace(0.0, 1.0, 20001)
