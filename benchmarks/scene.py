@@ -19,8 +19,9 @@ gap) outside the arc, meeting the next piece's at the polygon's vertex, and an i
 on the chord of the circle 0.08 inside it, so those walls lie 0.03-0.08 beyond the body's
 surface. A segment's side plates are the rectangle covering its plates, turned 0.05 rad
 (``PIPE_TILT``) about the duct's axis and set 0.03 beyond the body's surface at the
-nearest (0.03-0.045 along the arc): a face exactly parallel to a planar arc is the
-clearance query's worst case (its branch and bound cannot prune: 0.3-1 s a box). The
+nearest (0.03-0.045 along the arc): a face exactly parallel to a planar arc was the
+clearance query's worst case (its branch and bound could not prune: 0.3-1 s a box, until a
+box bounded each arc piece itself; the turn is kept, so the pipe stays the same). The
 walls are ``PIPE_WALL`` = 0.05 thick and reach across the duct into each other (its
 corners closed); the in-plane plates end at the planes across the backbone at the
 segment's ends, where the next segment's duct begins, turned with its bending plane (the
