@@ -33,7 +33,9 @@ junction) is dropped; the boxes per scene (mean and range) and the dropped ones 
 printed. The body can only slide along the duct: the backbone cannot move 0.03-0.08
 sideways (a little more into the corners) without the body touching a wall, so lm's
 straight start and nearly all its restart draws collide: its free phases (no clear start
-needed, an answer kept only if clear) must find the way. The column "none clear" counts
+needed, an answer kept only if clear) and, once a search of restart draws finds none clear,
+the robot inserted into the duct from its base (``ccik._kernels.solve.clear_start``) must
+find the way. The column "none clear" counts
 the answers with ``Status.COLLISION``: no clear configuration was found in the budget.
 
 A success is verified from outside the solver: the pose by FK (position within 1e-8 x

@@ -15,9 +15,10 @@ answer is the solve's answer if it is clear. If it collides and the task is redu
 fails too, a *clear phase* starts again from the free phase's start, if that is clear, with
 every iterate kept clear, like the limits keep every iterate within them:
 
-- a restart is drawn until clear (:func:`clear_start`, at most :data:`DRAWS` draws of lm's
-  restart sequence, :data:`FEW_DRAWS` once a search has found none; none clear: a free
-  phase from a fresh draw; nothing clear found in the budget: ``STATUS_COLLISION``);
+- a restart is drawn until clear (:func:`ccik._kernels.solve.clear_start.clear_start`: lm's
+  restart sequence, and once per solve the robot inserted into the scene from its base;
+  none clear: a free phase from a fresh draw; nothing clear found in the budget:
+  ``STATUS_COLLISION``);
 - a step whose end is not clear is corrected by Gauss-Newton steps onto the violated
   and touching clearances (:func:`correct_onto_contacts`), else cut back along the
   straight line from the current (clear) iterate, each trial moved within the limits
@@ -63,21 +64,17 @@ from ccik._kernels.solve.limits import (
     SEG_FREE,
     SEG_RADIUS,
     enforce_limits_afresh,
-    enforce_limits_from_straight,
     hold_direction,
     remove_component,
     zero_frozen,
 )
 from ccik._kernels.solve.lm import lm_damping2
-from ccik._kernels.solve.restarts import restart
 
 CERTIFY = 1e-10  # the clearance's tolerance in the loop [kernel length]
 BAND = 1e-6  # a clearance within this of the margin is in contact [kernel length]
 AIM = 0.5 * (CERTIFY + BAND)  # where a correction puts a violated clearance
 BISECTIONS = 40
 CORRECTIONS = 4
-DRAWS = 200
-FEW_DRAWS = 10  # a restart's draws where the start's found none clear
 
 Contacts = namedtuple("Contacts", "g seg frac normal active q xt xs frame point c local glob "
                                    "table x_last Rs_last ps_last known x0 G b rows A S r y")
@@ -89,9 +86,10 @@ held direction ``q`` (M, 3n); ``xt``, ``xs`` (3n,), ``frame`` (4, 3), ``point`` 
 segment and obstacle clearances (or lower bounds) ``table`` (n, M), configuration
 ``x_last`` (3n,) and frames ``Rs_last`` (n + 1, 3, 3), ``ps_last`` (n + 1, 3), valid when
 ``known[0]`` is 1 (:func:`clearances`); ``x0`` (3n,) the clear start of lm's free
-phase (:mod:`ccik._kernels.solve.loop`); ``G`` (3n, 3n) and ``b`` (3n,) scratch of
-:func:`push_step`; ``rows``, ``r``, ``y`` (3n,), ``A`` and ``S`` (3n, 3n) scratch of
-:func:`correct_onto_contacts`."""
+phase (:mod:`ccik._kernels.solve.loop`); ``G`` (3n, 3n) scratch of :func:`push_step`,
+``b`` (3n,) its and :func:`correct_onto_contacts`' step; ``rows``, ``r``, ``y`` (3n,),
+``A`` and ``S`` (3n, 3n) scratch of :func:`correct_onto_contacts` (and of the insertion,
+:func:`ccik._kernels.solve.clear_start.insert_robot`)."""
 
 
 @njit(cache=True)
@@ -174,10 +172,18 @@ def clearances(x, obstacles, seg, margin, frames, con):
 
 @njit(cache=True)
 def clearances_framed(x, obstacles, seg, margin, frames, con):
-    """:func:`clearances` where ``frames`` already are those of ``x``.
+    """:func:`clearances` where ``frames`` already are those of ``x``
+    (:func:`clearances_within` :data:`BAND`)."""
+    return clearances_within(x, obstacles, seg, margin, frames, con, BAND)
+
+
+@njit(cache=True)
+def clearances_within(x, obstacles, seg, margin, frames, con, band):
+    """:func:`clearances_framed` with every clearance below ``band`` exact (the others
+    may be lower bounds above it, the closest point of those not set).
 
     A segment and obstacle are measured exactly only when a lower bound does not already
-    put them out of contact: the larger of the distance from the chord's midpoint less
+    put them beyond ``band``: the larger of the distance from the chord's midpoint less
     half the segment's length, and the pair's value at the last evaluation less how far
     any point of the segment can have moved since (:func:`segment_movement`)."""
     n = x.shape[0] // 3
@@ -201,7 +207,7 @@ def clearances_framed(x, obstacles, seg, margin, frames, con):
                 table[k, j] = math.inf
                 continue
             bound = table[k, j] - move if known else -math.inf
-            if bound <= BAND:
+            if bound <= band:
                 row = obstacles[j]
                 kind = row[KIND]
                 if kind == SPHERE:
@@ -218,7 +224,7 @@ def clearances_framed(x, obstacles, seg, margin, frames, con):
                 else:
                     near = point_sdf(row, mid0, mid1, mid2)
                 bound = max(bound, near - (0.5 * length + radius + margin))
-            if bound >= g[j] or bound > BAND:
+            if bound >= g[j] or bound > band:
                 table[k, j] = bound
                 g[j] = min(g[j], bound)
                 continue
@@ -343,22 +349,8 @@ def correct_onto_contacts(x, n, m, seg, frames, con):
     m = 3n most violated at most; inextensible lengths fixed), so a correction onto one
     obstacle does not push the body into another. Returns False when there is none to
     make (no gradient, or the rows are dependent)."""
-    g, c, rows, A, S, r, y = con.g, con.c, con.rows, con.A, con.S, con.r, con.y
-    M = g.shape[0]
-    k = 0
-    for h in range(M):  # the violated and touching, the m smallest kept
-        if not g[h] < BAND:
-            continue
-        if k < m:
-            rows[k] = h
-            k += 1
-            continue
-        worst = 0
-        for a in range(1, k):
-            if g[int(rows[a])] > g[int(rows[worst])]:
-                worst = a
-        if g[h] < g[int(rows[worst])]:
-            rows[worst] = h
+    g, c, rows, A, r = con.g, con.c, con.rows, con.A, con.r
+    k = smallest_rows(g, BAND, m, rows)
     for a in range(k):
         j = int(rows[a])
         contact_gradient(x, n, m, j, False, seg, frames, con)
@@ -368,6 +360,41 @@ def correct_onto_contacts(x, n, m, seg, frames, con):
         for v in range(m):
             A[a, v] = c[v]
         r[a] = AIM - g[j]
+    # a rounding's worth of damping: dependent rows stay solvable
+    if not least_norm_step(A, r, k, m, -1e-12, con.S, con.y, con.b):
+        return False
+    for v in range(m):
+        x[v] += con.b[v]
+    return True
+
+
+@njit(cache=True)
+def smallest_rows(g, below, cap, rows):
+    """Into ``rows``: the obstacles whose ``g`` is below ``below``, the ``cap`` smallest
+    kept (in no particular order); returns how many."""
+    k = 0
+    for h in range(g.shape[0]):
+        if not g[h] < below:
+            continue
+        if k < cap:
+            rows[k] = h
+            k += 1
+            continue
+        worst = 0
+        for a in range(1, k):
+            if g[int(rows[a])] > g[int(rows[worst])]:
+                worst = a
+        if g[h] < g[int(rows[worst])]:
+            rows[worst] = h
+    return k
+
+
+@njit(cache=True)
+def least_norm_step(A, r, k, m, damping, S, y, dx):
+    """The damped least-norm ``dx`` (m,) of ``A dx = r`` (k rows of ``A``, ``r``):
+    ``dx = A^T y`` with ``(A A^T + d I) y = r``, ``d`` = ``damping`` if it is >= 0,
+    else ``-damping`` times the trace of ``A A^T``; scratch ``S`` (>= k, >= k), ``y``.
+    Returns False when it has no solution (a zero or indefinite system)."""
     trace = 0.0
     for a in range(k):
         for b in range(a + 1):
@@ -378,8 +405,9 @@ def correct_onto_contacts(x, n, m, seg, frames, con):
         trace += S[a, a]
     if not trace > 0.0:
         return False
-    for a in range(k):  # a rounding's worth of damping: dependent rows stay solvable
-        S[a, a] += 1e-12 * trace
+    d = damping if damping >= 0.0 else -damping * trace
+    for a in range(k):
+        S[a, a] += d
         for b in range(a):
             S[b, a] = S[a, b]
     if not cholesky_solve(S, r, y, k):
@@ -388,7 +416,7 @@ def correct_onto_contacts(x, n, m, seg, frames, con):
         acc = 0.0
         for a in range(k):
             acc += A[a, v] * y[a]
-        x[v] += acc
+        dx[v] = acc
     return True
 
 
@@ -398,30 +426,6 @@ def _smallest(g):
     for j in range(g.shape[0]):
         out = min(out, g[j])
     return out
-
-
-@njit(cache=True)
-def clear_start(stall, x, fallback, L, params, limits, lim, obstacles, margin, frames, con,
-                draws):
-    """Make the start ``x`` (within the limits) clear: keep it if it is, else draw up to
-    ``draws`` of lm's restarts (within the limits) until one is, else take ``fallback``
-    (3n,; within the limits); returns ``(clear, on_bound, in_contact)`` of the result."""
-    seg = limits.segments
-    n = L.shape[0]
-    clear, contact = clearances(x, obstacles, seg, margin, frames, con)
-    if clear:
-        return True, enforce_limits_afresh(x, x, L, limits, lim), contact
-    for _ in range(draws):
-        restart(stall, x, n, L, params, seg)
-        on_bound = enforce_limits_from_straight(x, L, limits, lim)
-        clear, contact = clearances(x, obstacles, seg, margin, frames, con)
-        if clear:
-            return True, on_bound, contact
-    for j in range(3 * n):
-        x[j] = fallback[j]
-    on_bound = enforce_limits_afresh(x, x, L, limits, lim)
-    clear, contact = clearances(x, obstacles, seg, margin, frames, con)
-    return clear, on_bound, contact
 
 
 @njit(cache=True)

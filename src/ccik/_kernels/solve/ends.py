@@ -33,7 +33,8 @@ from numba import njit
 from ccik._kernels.geometry.chain import chain_frames, chain_jacobian, frames_workspace
 from ccik._kernels.geometry.se3 import error_twist, so3_log
 from ccik._kernels.linalg.cholesky import cholesky_solve
-from ccik._kernels.solve.collisions import DRAWS, clear_start, contact_scratch, keep_clear
+from ccik._kernels.solve.clear_start import DRAWS, clear_start
+from ccik._kernels.solve.collisions import contact_scratch, keep_clear
 from ccik._kernels.solve.limits import enforce_limits, enforce_limits_from_straight
 from ccik._kernels.solve.lm import clamp_bending, lm_damping2
 from ccik._kernels.solve.restarts import STALL_RESTARTS, reset_stall, restart, stalled
@@ -124,7 +125,7 @@ def solve_ends(x, L, seg, kind, weight, RD, pD, ptol, rtol, params, max_iter, li
     if scene:
         fallback = x.copy()
         clear, _, _ = clear_start(stall, x, fallback, L, params, limits, lim, obstacles,
-                                  margin, frames, con, DRAWS)
+                                  margin, frames, con, DRAWS, True)
         if not clear:
             stacked(x, n, seg, kind, weight, RD, pD, frames, J, Jk, local, glob, M3, V, A, r,
                     errors)
@@ -197,4 +198,4 @@ def _restart(stall, x, L, params, limits, lim, obstacles, margin, frames, con, s
     restart(stall, x, n, L, params, limits.segments)
     enforce_limits_from_straight(x, L, limits, lim)
     clear_start(stall, x, fallback, L, params, limits, lim, obstacles, margin, frames, con,
-                DRAWS)
+                DRAWS, False)

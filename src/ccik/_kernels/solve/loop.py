@@ -56,10 +56,8 @@ from numba import njit
 from ccik._kernels.geometry.canonical import canonicalize
 from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
 from ccik._kernels.geometry.se3 import error_twist
+from ccik._kernels.solve.clear_start import DRAWS, FEW_DRAWS, clear_start
 from ccik._kernels.solve.collisions import (
-    DRAWS,
-    FEW_DRAWS,
-    clear_start,
     clearances,
     clearances_framed,
     hold_contacts,
@@ -298,7 +296,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                 if scene is not None and M > 0:
                     start_clear, on_bound, contact = clear_start(
                         st.stall, st.x, con.xs, st.L, params, limits, ws.lim, obstacles,
-                        margin, ws.frames, con, draws)
+                        margin, ws.frames, con, draws, draws == DRAWS)  # inserted once
                     if not start_clear:  # a fresh start all the same, for a free phase
                         draws = FEW_DRAWS  # a cramped scene: later restarts draw fewer
                         restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)

@@ -1,0 +1,204 @@
+"""A clear configuration to start from: drawn among lm's restarts, else the robot inserted.
+
+:func:`clear_start` keeps a start that is clear, else draws lm's restarts until one is.
+Where the clear configurations are a thin tube around one (a duct closed around the
+body), no draw lands in it; the first search of a solve then inserts the robot
+(:func:`insert_robot`), as one is pushed into a duct: from its base, segment by segment.
+Segment k grows in :data:`GROWTH_STEPS` equal steps to its length (the segments after it
+held straight at a vanishing length), and after each step a few Levenberg trials in a
+trust region (:data:`SETTLE`, :data:`TRUST`) move the bending vectors ``l_i kappa_i (cos
+phi_i, sin phi_i)`` (radians) of segments k - 1 and k to raise every clearance below a
+cushion (:data:`CUSHION` of a growth step) towards it, until each is at least half the
+cushion: the least squares of the hinge residuals ``cushion - g_j``, so walls on either
+side balance and the tip keeps to the middle of a duct as it advances. Bending vectors,
+not ``(kappa, phi)``: a straight segment bends in any plane, as the gradient along ``phi``
+divided by ``kappa`` has a limit at ``kappa = 0`` (both vanish with it; ``kappa`` is kept
+just above 0, :data:`VANISHING`). The grown robot is a start like a drawn one: moved
+within the limits, and used only if clear.
+
+In the pipes of ``benchmarks/scene.py --scene pipe`` (a closed duct of boxes around the
+whole body) the draws find no clear start from n = 4 on, and the insertion does (the
+README's table).
+"""
+
+import math
+
+from numba import njit
+
+from ccik._kernels.geometry.chain import chain_frames
+from ccik._kernels.linalg.cholesky import cholesky_solve
+from ccik._kernels.solve.collisions import (
+    clearances,
+    clearances_within,
+    contact_gradient,
+    smallest_rows,
+)
+from ccik._kernels.solve.limits import enforce_limits_afresh, enforce_limits_from_straight
+from ccik._kernels.solve.restarts import restart
+
+DRAWS = 200
+FEW_DRAWS = 10  # a restart's draws where the start's found none clear
+GROWTH_STEPS = 8  # per segment
+SETTLE = 8  # Levenberg-Marquardt trials after each growth step, at most
+CUSHION = 0.25  # the clearance aimed at, in growth steps
+ENOUGH = 0.5  # a growth step settles once every clearance is this share of the cushion
+TRUST = 0.3  # the largest change of a segment's bending vector in one trial [rad]
+DAMPING = 1e-3  # Levenberg's, relative to the mean squared gradient
+VANISHING = 1e-9  # a segment not yet grown: its length, and the least curvature (relative)
+
+
+@njit(cache=True)
+def clear_start(stall, x, fallback, L, params, limits, lim, obstacles, margin, frames, con,
+                draws, insert):
+    """Make the start ``x`` (within the limits) clear: keep it if it is, else draw up to
+    ``draws`` of lm's restarts (within the limits) until one is, else (if ``insert``: a
+    solve's first search) insert the robot (:func:`insert_robot`), else take ``fallback``
+    (3n,; within the limits); returns ``(clear, on_bound, in_contact)`` of the result."""
+    seg = limits.segments
+    n = L.shape[0]
+    clear, contact = clearances(x, obstacles, seg, margin, frames, con)
+    if clear:
+        return True, enforce_limits_afresh(x, x, L, limits, lim), contact
+    for _ in range(draws):
+        restart(stall, x, n, L, params, seg)
+        on_bound = enforce_limits_from_straight(x, L, limits, lim)
+        clear, contact = clearances(x, obstacles, seg, margin, frames, con)
+        if clear:
+            return True, on_bound, contact
+    if insert:
+        insert_robot(x, L, seg, obstacles, margin, frames, con)
+        on_bound = enforce_limits_afresh(x, x, L, limits, lim)
+        clear, contact = clearances(x, obstacles, seg, margin, frames, con)
+        if clear:
+            return True, on_bound, contact
+    for j in range(3 * n):
+        x[j] = fallback[j]
+    on_bound = enforce_limits_afresh(x, x, L, limits, lim)
+    clear, contact = clearances(x, obstacles, seg, margin, frames, con)
+    return clear, on_bound, contact
+
+
+@njit(cache=True)
+def insert_robot(x, L, seg, obstacles, margin, frames, con):
+    """Grow the robot into the scene from its base (the module's doc) into ``x`` (3n,;
+    lengths ``L`` (n,) at the end; the limits not applied); returns whether it is clear.
+    Scratch: ``con``'s ``xt`` (the trial's start), ``rows``, ``A``, ``r``, ``G``, ``b``
+    and ``y``."""
+    n = L.shape[0]
+    least = VANISHING / _sum(L)
+    for i in range(n):
+        x[i] = least
+        x[n + i] = 0.0
+        x[2 * n + i] = VANISHING * L[i]
+    g, rows, A, r, xt = con.g, con.rows, con.A, con.r, con.xt
+    H, rhs, dth = con.G, con.b, con.y
+    for k in range(n):
+        first = max(k - 1, 0)
+        m = 2 * (k + 1 - first)  # the bending angles (along, across) of segments first..k
+        cushion = CUSHION * L[k] / GROWTH_STEPS
+        for step in range(1, GROWTH_STEPS + 1):
+            x[2 * n + k] = L[k] * step / GROWTH_STEPS
+            merit = _measure(x, obstacles, seg, margin, frames, con, cushion)
+            trust = TRUST
+            for _ in range(SETTLE):
+                if _smallest(g) >= ENOUGH * cushion:
+                    break
+                count = smallest_rows(g, cushion, 3 * n, rows)
+                for a in range(count):
+                    j = int(rows[a])
+                    bending_gradient(x, n, j, first, k, seg, frames, con, A[a])
+                    r[a] = cushion - g[j]
+                trace = 0.0
+                for u in range(m):
+                    acc = 0.0
+                    for a in range(count):
+                        acc += A[a, u] * r[a]
+                    rhs[u] = acc
+                    for v in range(u + 1):
+                        acc = 0.0
+                        for a in range(count):
+                            acc += A[a, u] * A[a, v]
+                        H[u, v] = acc
+                    trace += H[u, u]
+                if not trace > 0.0:
+                    break
+                for u in range(m):
+                    H[u, u] += DAMPING * trace / m
+                    for v in range(u):
+                        H[v, u] = H[u, v]
+                if not cholesky_solve(H, rhs, dth, m):
+                    break
+                big = 0.0
+                for i in range(first, k + 1):
+                    v = 2 * (i - first)
+                    big = max(big, math.hypot(dth[v], dth[v + 1]))
+                shrink = min(1.0, trust / big) if big > 0.0 else 0.0
+                for v in range(3 * n):
+                    xt[v] = x[v]
+                for i in range(first, k + 1):  # l w_i + dth (cos, sin; -sin, cos) phi_i
+                    v = 2 * (i - first)
+                    along = x[i] + shrink * dth[v] / x[2 * n + i]
+                    across = shrink * dth[v + 1] / x[2 * n + i]
+                    x[i] = max(math.hypot(along, across), least)
+                    x[n + i] += math.atan2(across, along)
+                trial = _measure(x, obstacles, seg, margin, frames, con, cushion)
+                if trial < merit:
+                    merit = trial
+                    trust = min(2.0 * trust, TRUST)
+                else:  # back, in a smaller trust region
+                    for v in range(3 * n):
+                        x[v] = xt[v]
+                    _measure(x, obstacles, seg, margin, frames, con, cushion)
+                    trust *= 0.25
+    for i in range(n):
+        x[2 * n + i] = L[i]
+    clear, _ = clearances(x, obstacles, seg, margin, frames, con)
+    return clear
+
+
+@njit(cache=True)
+def bending_gradient(x, n, j, first, k, seg, frames, con, out):
+    """The gradient of obstacle j's clearance (``con`` and ``frames`` those of ``x``) with
+    respect to the bending vectors ``l_i kappa_i (cos phi_i, sin phi_i)`` of segments
+    ``first..k``, each in its plane's frame (along it, across it) [per radian], into
+    ``out[2 (i - first)]``, ``out[2 (i - first) + 1]``: the ``kappa`` and ``phi``
+    gradients divided by ``l_i`` and ``l_i kappa_i`` (``kappa_i`` > 0)."""
+    c = con.c
+    contact_gradient(x, n, 2 * n, j, False, seg, frames, con)
+    for i in range(first, k + 1):
+        v = 2 * (i - first)
+        out[v] = c[i] / x[2 * n + i]
+        out[v + 1] = c[n + i] / (x[i] * x[2 * n + i])
+
+
+@njit(cache=True, inline="always")
+def _measure(x, obstacles, seg, margin, frames, con, cushion):
+    n = x.shape[0] // 3
+    chain_frames(x, n, frames.Rs, frames.ps, frames.cache, frames.Rseg, frames.pseg)
+    clearances_within(x, obstacles, seg, margin, frames, con, cushion)
+    return _hinge(con.g, cushion)
+
+
+@njit(cache=True, inline="always")
+def _smallest(g):
+    out = math.inf
+    for j in range(g.shape[0]):
+        out = min(out, g[j])
+    return out
+
+
+@njit(cache=True, inline="always")
+def _sum(a):
+    acc = 0.0
+    for i in range(a.shape[0]):
+        acc += a[i]
+    return acc
+
+
+@njit(cache=True, inline="always")
+def _hinge(g, cushion):
+    acc = 0.0
+    for j in range(g.shape[0]):
+        if g[j] < cushion:
+            acc += (cushion - g[j]) ** 2
+    return acc
