@@ -235,7 +235,8 @@ def test_a_cramped_scene_without_a_clear_start_is_solved() -> None:
 
 def test_a_redundant_robot_leaves_the_colliding_free_answer_for_a_clear_one() -> None:
     """A ball on plain lm's answer (clear of another solution): the solve with the scene
-    returns a clear exact answer, not plain lm's."""
+    returns a clear exact answer, not plain lm's, reached by pushing plain lm's answer
+    along the solutions (its iterates' errors stay small after it)."""
     robot = ccik.Robot(np.ones(5), radius=RADIUS)
     kappa, phi = np.array([0.9, 0.4, 1.1, 0.6, 0.8]), np.array([0.5, -2.0, 1.0, 2.5, -0.7])
     target = robot.fk(kappa, phi)
@@ -250,9 +251,19 @@ def test_a_redundant_robot_leaves_the_colliding_free_answer_for_a_clear_one() ->
             break
     assert scene is not None
     assert robot.clearance(plain.kappa, plain.phi, scene=scene).min() < 0.0
-    res = ccik.solve(robot, target, scene=scene)
+    res = ccik.Solver(robot, scene=scene).solve(target, history=True)
     assert res.success, res
     assert robot.clearance(res.kappa, res.phi, scene=scene).min() >= 0.0
+    # pushed along the solutions from the free phase's colliding answer, not started
+    # again from the (clear) straight start: every later iterate stays near the target
+    assert res.history is not None
+    error = res.history.error
+    clear = robot.clearance(res.history.kappa, res.history.phi, scene=scene).min(axis=-1)
+    hit = int(np.argmax(error < 1e-9))
+    assert error[hit] < 1e-9
+    assert clear[hit] < 0.0  # the free phase's answer collides
+    assert clear[0] > 0.0  # and the start was clear: a retreat would have gone there
+    assert (error[hit:] < 0.05 * error[0]).all()
     T = robot.fk(res.kappa, res.phi)
     assert np.linalg.norm(T[:3, 3] - target[:3, 3]) < 1e-8 * robot.total_length
     assert Rotation.from_matrix(T[:3, :3] @ target[:3, :3].T).magnitude() < 1e-8

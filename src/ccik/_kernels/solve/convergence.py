@@ -47,6 +47,15 @@ def succeeds(thresholds, k, err, pos, rot, lerr):
 
 
 @njit(cache=True)
+def meets_every(thresholds, err, pos, rot, lerr):
+    """Whether the measures meet every tolerance (:func:`record_hits` would be done)."""
+    for k in range(thresholds.shape[0]):  # noqa: SIM110 (numba: no generators in all)
+        if not succeeds(thresholds, k, err, pos, rot, lerr):
+            return False
+    return True
+
+
+@njit(cache=True)
 def distance_to_success(thresholds, k, err, pos, rot, lerr):
     """``max_j measure_j / bound_j`` over the finite bounds of row ``k`` (< 1: met)."""
     out = 0.0

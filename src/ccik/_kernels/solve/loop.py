@@ -67,6 +67,7 @@ from ccik._kernels.solve.collisions import (
 )
 from ccik._kernels.solve.convergence import (
     distance_to_success,
+    meets_every,
     record_hits,
     succeeds,
     tip_measures,
@@ -99,7 +100,7 @@ from ccik._kernels.solve.params import (
     PARAM_MAX_ITER,
 )
 from ccik._kernels.solve.polish import POLISH_ACTIVE, newton_step, reset_polish, returns_to_earlier
-from ccik._kernels.solve.restarts import STALL_BEST, STALL_COUNT, reset_stall, restart, stalled
+from ccik._kernels.solve.restarts import reset_progress, reset_stall, restart, stalled
 from ccik._kernels.solve.steps import advance, step_rule, take_step
 from ccik._kernels.solve.tasks import (
     TASK_POINTING,
@@ -181,7 +182,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
         own_limits = has_own_limits(limits)  # else a free phase steps as without limits
         if M > 0:  # a free phase from the start, clear or not
             start_clear, contact = clearances(st.x, obstacles, seg, margin, ws.frames, con)
-            free_phase = begin_free_phase(st.x, con)
+            begin_free_phase(st.x, con)
+            free_phase = True
     status = STATUS_MAX_ITERATIONS
     it = np.int64(0)  # not a literal 0: the callees compile once, for int64
     while True:
@@ -203,8 +205,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                     break
                 if not pushing and redundant(run, seg, st.dy.shape[0]):
                     pushing = True  # along the solutions out of the scene
-                    st.stall[STALL_BEST] = math.inf
-                    st.stall[STALL_COUNT] = 0.0
+                    reset_progress(st.stall)
                 elif not pushing:
                     retreat = True
             if it >= run.max_iter:  # out of iterations: the closest clear configuration
@@ -301,7 +302,8 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                         draws = FEW_DRAWS  # a cramped scene: later restarts draw fewer
                         restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
                         on_bound = enforce_limits_from_straight(st.x, st.L, limits, ws.lim)
-                    free_phase = begin_free_phase(st.x, con)
+                    begin_free_phase(st.x, con)
+                    free_phase = True
                     pushing = False
                     phase_from = it + 1
             it += 1
@@ -348,12 +350,11 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
 
 @njit(cache=True, inline="always")
 def begin_free_phase(x, con):
-    """Start a free phase from the clear ``x`` (3n,), kept in ``con.x0``: lm first steps
-    without the scene, and only if its answer collides (or the phase runs out of
-    iterations) starts again from ``x`` keeping clear; returns True."""
+    """Start a free phase from ``x`` (3n,), kept in ``con.x0``: lm first steps without
+    the scene, and only if its answer collides (or the phase runs out of iterations)
+    starts again from ``x`` keeping clear (if ``x`` is clear)."""
     for j in range(x.shape[0]):
         con.x0[j] = x[j]
-    return True
 
 
 @njit(cache=True, inline="always")
@@ -362,8 +363,7 @@ def back_to_phase_start(st, con, limits, ws, obstacles, margin, limited):
     progress reset; returns ``(on_bound, in_contact)`` there."""
     for j in range(st.x.shape[0]):
         st.x[j] = con.x0[j]
-    st.stall[STALL_BEST] = math.inf
-    st.stall[STALL_COUNT] = 0.0
+    reset_progress(st.stall)
     on_bound = False
     if limited is not None:
         on_bound = enforce_limits_afresh(st.x, st.x, st.L, limits, ws.lim)
@@ -401,15 +401,6 @@ def polish_from(run, st, scene):
     if scene is not None and not st.best[0] < math.inf:
         return -1
     return run.polish_from
-
-
-@njit(cache=True, inline="always")
-def meets_every(thresholds, err, pos, rot, lerr):
-    """Whether the measures meet every tolerance (:func:`record_hits` would be done)."""
-    for k in range(thresholds.shape[0]):  # noqa: SIM110 (numba: no generators in all)
-        if not succeeds(thresholds, k, err, pos, rot, lerr):
-            return False
-    return True
 
 
 @njit(cache=True, inline="always")

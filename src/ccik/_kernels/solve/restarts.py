@@ -35,9 +35,16 @@ LENGTH_STREAM = 2**60
 
 @njit(cache=True)
 def reset_stall(stall):
+    reset_progress(stall)
+    stall[STALL_RESTARTS] = 0.0
+
+
+@njit(cache=True, inline="always")
+def reset_progress(stall):
+    """Forget the stall record's progress (its best error and the steps since): a new
+    search starts, and its first error is progress."""
     stall[STALL_BEST] = math.inf
     stall[STALL_COUNT] = 0.0
-    stall[STALL_RESTARTS] = 0.0
 
 
 @njit(cache=True, inline="always")
@@ -77,5 +84,4 @@ def restart(stall, x, n, L, params, seg):
     restart_configuration(x, n, L, int(params[PARAM_LM_SEED]), int(stall[STALL_RESTARTS]),
                           min(params[PARAM_LM_RESTART_RANGE], params[PARAM_LM_BENDING_LIMIT]),
                           seg, params[PARAM_FREE_LENGTHS] != 0.0)
-    stall[STALL_BEST] = math.inf
-    stall[STALL_COUNT] = 0.0
+    reset_progress(stall)
