@@ -14,7 +14,10 @@ side balance and the tip keeps to the middle of a duct as it advances. Bending v
 not ``(kappa, phi)``: a straight segment bends in any plane, as the gradient along ``phi``
 divided by ``kappa`` has a limit at ``kappa = 0`` (both vanish with it; ``kappa`` is kept
 just above 0, :data:`VANISHING`). The grown robot is a start like a drawn one: moved
-within the limits, and used only if clear.
+within the limits, and used only if clear. It is grown to the robot's lengths ``L``, so an
+extensible robot's answer in a duct (other lengths) is often not near it; once its phases
+have failed, lm's later searches that find nothing clear start free phases from fresh
+draws (:mod:`ccik._kernels.solve.loop`), as they did before there was an insertion.
 
 In the pipes of ``benchmarks/scene.py --scene pipe`` (a closed duct of boxes around the
 whole body) the draws find no clear start from n = 4 on, and the insertion does (the
@@ -37,6 +40,7 @@ from ccik._kernels.solve.limits import enforce_limits_afresh, enforce_limits_fro
 from ccik._kernels.solve.restarts import restart
 
 DRAWS = 200
+KEPT, INSERTED, TRIED, FALLBACK = 0, 1, 2, 3  # how clear_start found its start
 FEW_DRAWS = 10  # a restart's draws where the start's found none clear
 GROWTH_STEPS = 8  # per segment
 SETTLE = 8  # Levenberg-Marquardt trials after each growth step, at most
@@ -51,31 +55,34 @@ VANISHING = 1e-9  # a segment not yet grown: its length, and the least curvature
 def clear_start(stall, x, fallback, L, params, limits, lim, obstacles, margin, frames, con,
                 draws, insert):
     """Make the start ``x`` (within the limits) clear: keep it if it is, else draw up to
-    ``draws`` of lm's restarts (within the limits) until one is, else (if ``insert``: a
-    solve's first search) insert the robot (:func:`insert_robot`), else take ``fallback``
-    (3n,; within the limits); returns ``(clear, on_bound, in_contact)`` of the result."""
+    ``draws`` of lm's restarts (within the limits) until one is, else (if ``insert``: once
+    a solve) insert the robot (:func:`insert_robot`), else take ``fallback`` (3n,; within
+    the limits); returns ``(clear, on_bound, in_contact)`` of the result and how it was
+    found: :data:`KEPT` (the start or a draw), :data:`INSERTED`, :data:`TRIED` (inserted,
+    not clear, so the fallback) or :data:`FALLBACK` (the insertion is deterministic: once
+    it ran, another would repeat it)."""
     seg = limits.segments
     n = L.shape[0]
     clear, contact = clearances(x, obstacles, seg, margin, frames, con)
     if clear:
-        return True, enforce_limits_afresh(x, x, L, limits, lim), contact
+        return True, enforce_limits_afresh(x, x, L, limits, lim), contact, KEPT
     for _ in range(draws):
         restart(stall, x, n, L, params, seg)
         on_bound = enforce_limits_from_straight(x, L, limits, lim)
         clear, contact = clearances(x, obstacles, seg, margin, frames, con)
         if clear:
-            return True, on_bound, contact
+            return True, on_bound, contact, KEPT
     if insert:
         insert_robot(x, L, seg, obstacles, margin, frames, con)
         on_bound = enforce_limits_afresh(x, x, L, limits, lim)
         clear, contact = clearances(x, obstacles, seg, margin, frames, con)
         if clear:
-            return True, on_bound, contact
+            return True, on_bound, contact, INSERTED
     for j in range(3 * n):
         x[j] = fallback[j]
     on_bound = enforce_limits_afresh(x, x, L, limits, lim)
     clear, contact = clearances(x, obstacles, seg, margin, frames, con)
-    return clear, on_bound, contact
+    return clear, on_bound, contact, TRIED if insert else FALLBACK
 
 
 @njit(cache=True)

@@ -124,7 +124,7 @@ def solve_ends(x, L, seg, kind, weight, RD, pD, ptol, rtol, params, max_iter, li
     enforce_limits_from_straight(x, L, limits, lim)
     if scene:
         fallback = x.copy()
-        clear, _, _ = clear_start(stall, x, fallback, L, params, limits, lim, obstacles,
+        clear, _, _, _ = clear_start(stall, x, fallback, L, params, limits, lim, obstacles,
                                   margin, frames, con, DRAWS, True)
         if not clear:
             stacked(x, n, seg, kind, weight, RD, pD, frames, J, Jk, local, glob, M3, V, A, r,

@@ -56,7 +56,14 @@ from numba import njit
 from ccik._kernels.geometry.canonical import canonicalize
 from ccik._kernels.geometry.chain import chain_frames, chain_jacobian
 from ccik._kernels.geometry.se3 import error_twist
-from ccik._kernels.solve.clear_start import DRAWS, FEW_DRAWS, clear_start
+from ccik._kernels.solve.clear_start import (
+    DRAWS,
+    FALLBACK,
+    FEW_DRAWS,
+    INSERTED,
+    TRIED,
+    clear_start,
+)
 from ccik._kernels.solve.collisions import (
     clearances,
     clearances_framed,
@@ -170,6 +177,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
     retreat = False  # the free phase failed: keep clear from con.x0, or restart
     force_restart = False
     draws = DRAWS
+    inserted = False  # whether the robot was inserted into the scene (clear_start)
     phase_from = np.int64(0)
     own_limits = True  # whether the robot itself has limits (scene only: see below)
     if limited is not None:
@@ -295,9 +303,12 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                 on_bound = run.limited and enforce_limits_from_straight(st.x, st.L, limits,
                                                                         ws.lim)
                 if scene is not None and M > 0:
-                    start_clear, on_bound, contact = clear_start(
+                    start_clear, on_bound, contact, how = clear_start(
                         st.stall, st.x, con.xs, st.L, params, limits, ws.lim, obstacles,
-                        margin, ws.frames, con, draws, draws == DRAWS)  # inserted once
+                        margin, ws.frames, con, draws, not inserted)
+                    if how == FALLBACK and inserted:  # the inserted start's phases failed:
+                        start_clear = False  # free phases from fresh draws, as without one
+                    inserted = inserted or how == INSERTED or how == TRIED  # once
                     if not start_clear:  # a fresh start all the same, for a free phase
                         draws = FEW_DRAWS  # a cramped scene: later restarts draw fewer
                         restart(st.stall, st.x, st.L.shape[0], st.L, params, seg)
