@@ -4,7 +4,7 @@
 Where the clear configurations are a thin tube around one (a duct closed around the
 body), no draw lands in it; the first search of a solve then inserts the robot
 (:func:`insert_robot`), as one is pushed into a duct: from its base, segment by segment.
-Segment k grows in :data:`GROWTH_STEPS` equal steps to its length (the segments after it
+Segment k grows in steps of 1/:data:`GROWTH_STEPS` of its length (the segments after it
 held straight at a vanishing length), and after each step a few Levenberg trials in a
 trust region (:data:`SETTLE`, :data:`TRUST`) move the bending vectors ``l_i kappa_i (cos
 phi_i, sin phi_i)`` (radians) of segments k - 1 and k to raise every clearance below a
@@ -14,10 +14,16 @@ side balance and the tip keeps to the middle of a duct as it advances. Bending v
 not ``(kappa, phi)``: a straight segment bends in any plane, as the gradient along ``phi``
 divided by ``kappa`` has a limit at ``kappa = 0`` (both vanish with it; ``kappa`` is kept
 just above 0, :data:`VANISHING`). The grown robot is a start like a drawn one: moved
-within the limits, and used only if clear. It is grown to the robot's lengths ``L``, so an
-extensible robot's answer in a duct (other lengths) is often not near it; once its phases
-have failed, lm's later searches that find nothing clear start free phases from fresh
-draws (:mod:`ccik._kernels.solve.loop`), as they did before there was an insertion.
+within the limits, and used only if clear.
+
+An inextensible segment grows to its length. An extensible one grows towards its longest
+and ends where it gets stuck (a growth step after which some clearance stays negative:
+the duct turns there; the step is taken back), unless it is still shorter than its
+shortest; while it grows, the junction with the segment before (if extensible too) is a
+fifth unknown of the trials, moved along the body with both bending angles kept, so the
+junction settles where the duct turns. Once the inserted start's phases have failed,
+lm's later searches that find nothing clear start free phases from fresh draws
+(:mod:`ccik._kernels.solve.loop`), as they did before there was an insertion.
 
 In the pipes of ``benchmarks/scene.py --scene pipe`` (a closed duct of boxes around the
 whole body) the draws find no clear start from n = 4 on, and the insertion does (the
@@ -36,7 +42,13 @@ from ccik._kernels.solve.collisions import (
     contact_gradient,
     smallest_rows,
 )
-from ccik._kernels.solve.limits import enforce_limits_afresh, enforce_limits_from_straight
+from ccik._kernels.solve.limits import (
+    SEG_FREE,
+    SEG_LMAX,
+    SEG_LMIN,
+    enforce_limits_afresh,
+    enforce_limits_from_straight,
+)
 from ccik._kernels.solve.restarts import restart
 
 DRAWS = 200
@@ -48,15 +60,17 @@ CUSHION = 0.25  # the clearance aimed at, in growth steps
 ENOUGH = 0.5  # a growth step settles once every clearance is this share of the cushion
 TRUST = 0.3  # the largest change of a segment's bending vector in one trial [rad]
 DAMPING = 1e-3  # Levenberg's, relative to the mean squared gradient
+SHORTEST = 0.01  # the least a junction's move leaves of the growing segment, in growth steps
 VANISHING = 1e-9  # a segment not yet grown: its length, and the least curvature (relative)
 
 
 @njit(cache=True)
 def clear_start(stall, x, fallback, L, params, limits, lim, obstacles, margin, frames, con,
-                draws, insert):
+                draws, insert, aim):
     """Make the start ``x`` (within the limits) clear: keep it if it is, else draw up to
     ``draws`` of lm's restarts (within the limits) until one is, else (if ``insert``: once
-    a solve) insert the robot (:func:`insert_robot`), else take ``fallback`` (3n,; within
+    a solve) insert the robot (:func:`insert_robot`; ``aim`` the tip's target point or
+    empty), else take ``fallback`` (3n,; within
     the limits); returns ``(clear, on_bound, in_contact)`` of the result and how it was
     found: :data:`KEPT` (the start or a draw), :data:`INSERTED`, :data:`TRIED` (inserted,
     not clear, so the fallback) or :data:`FALLBACK` (the insertion is deterministic: once
@@ -73,7 +87,7 @@ def clear_start(stall, x, fallback, L, params, limits, lim, obstacles, margin, f
         if clear:
             return True, on_bound, contact, KEPT
     if insert:
-        insert_robot(x, L, seg, obstacles, margin, frames, con)
+        insert_robot(x, L, seg, obstacles, margin, frames, con, aim)
         on_bound = enforce_limits_afresh(x, x, L, limits, lim)
         clear, contact = clearances(x, obstacles, seg, margin, frames, con)
         if clear:
@@ -86,25 +100,38 @@ def clear_start(stall, x, fallback, L, params, limits, lim, obstacles, margin, f
 
 
 @njit(cache=True)
-def insert_robot(x, L, seg, obstacles, margin, frames, con):
+def insert_robot(x, L, seg, obstacles, margin, frames, con, aim):
     """Grow the robot into the scene from its base (the module's doc) into ``x`` (3n,;
-    lengths ``L`` (n,) at the end; the limits not applied); returns whether it is clear.
-    Scratch: ``con``'s ``xt`` (the trial's start), ``rows``, ``A``, ``r``, ``G``, ``b``
-    and ``y``."""
+    an inextensible segment at its length ``L`` (n,) at the end, an extensible one at the
+    length it grew to; the limits not applied); returns whether it is clear. With a
+    target point for the tip ``aim`` (3,; else empty), an extensible last segment ends,
+    among its growth steps that are clear, at the one whose tip is nearest ``aim``.
+    Scratch: ``con``'s ``xt`` (the trial's start), ``S[0]`` (the growth step's start),
+    ``S[1]`` (the nearest), ``rows``, ``A``, ``r``, ``G``, ``b`` and ``y``."""
     n = L.shape[0]
     least = VANISHING / _sum(L)
     for i in range(n):
         x[i] = least
         x[n + i] = 0.0
         x[2 * n + i] = VANISHING * L[i]
-    g, rows, A, r, xt = con.g, con.rows, con.A, con.r, con.xt
+    g, rows, A, r, xt, back, near = con.g, con.rows, con.A, con.r, con.xt, con.S[0], con.S[1]
     H, rhs, dth = con.G, con.b, con.y
     for k in range(n):
         first = max(k - 1, 0)
-        m = 2 * (k + 1 - first)  # the bending angles (along, across) of segments first..k
-        cushion = CUSHION * L[k] / GROWTH_STEPS
-        for step in range(1, GROWTH_STEPS + 1):
-            x[2 * n + k] = L[k] * step / GROWTH_STEPS
+        free = seg[k, SEG_FREE] != 0.0
+        slide = k > 0 and free and seg[k - 1, SEG_FREE] != 0.0
+        m = 2 * (k + 1 - first) + (1 if slide else 0)  # bending angles (and the junction)
+        ds = L[k] / GROWTH_STEPS
+        cushion = CUSHION * ds
+        top = seg[k, SEG_LMAX] if free else L[k]
+        aimed = free and k == n - 1 and aim.shape[0] == 3
+        nearest = math.inf
+        step = 0
+        while True:
+            step += 1
+            for v in range(3 * n):
+                back[v] = x[v]
+            x[2 * n + k] = min(L[k] * step / GROWTH_STEPS, top)
             merit = _measure(x, obstacles, seg, margin, frames, con, cushion)
             trust = TRUST
             for _ in range(SETTLE):
@@ -113,7 +140,8 @@ def insert_robot(x, L, seg, obstacles, margin, frames, con):
                 count = smallest_rows(g, cushion, 3 * n, rows)
                 for a in range(count):
                     j = int(rows[a])
-                    bending_gradient(x, n, j, first, k, seg, frames, con, A[a])
+                    bending_gradient(x, n, j, first, k, L[k] if slide else 0.0, seg, frames,
+                                     con, A[a])
                     r[a] = cushion - g[j]
                 trace = 0.0
                 for u in range(m):
@@ -135,13 +163,22 @@ def insert_robot(x, L, seg, obstacles, margin, frames, con):
                         H[v, u] = H[u, v]
                 if not cholesky_solve(H, rhs, dth, m):
                     break
-                big = 0.0
+                big = abs(dth[m - 1]) if slide else 0.0
                 for i in range(first, k + 1):
                     v = 2 * (i - first)
                     big = max(big, math.hypot(dth[v], dth[v + 1]))
                 shrink = min(1.0, trust / big) if big > 0.0 else 0.0
                 for v in range(3 * n):
                     xt[v] = x[v]
+                if slide:  # the junction moves along the body, the bending angles kept
+                    d = shrink * dth[m - 1] * L[k]
+                    ell = x[2 * n + k - 1]
+                    d = min(max(d, seg[k - 1, SEG_LMIN] - ell, x[2 * n + k] - seg[k, SEG_LMAX]),
+                            seg[k - 1, SEG_LMAX] - ell, x[2 * n + k] - SHORTEST * ds)
+                    for i in range(k - 1, k + 1):
+                        theta = x[i] * x[2 * n + i]
+                        x[2 * n + i] += d if i < k else -d
+                        x[i] = max(theta / x[2 * n + i], least)
                 for i in range(first, k + 1):  # l w_i + dth (cos, sin; -sin, cos) phi_i
                     v = 2 * (i - first)
                     along = x[i] + shrink * dth[v] / x[2 * n + i]
@@ -157,25 +194,52 @@ def insert_robot(x, L, seg, obstacles, margin, frames, con):
                         x[v] = xt[v]
                     _measure(x, obstacles, seg, margin, frames, con, cushion)
                     trust *= 0.25
+            if (free and _smallest(g) < 0.0
+                    and x[2 * n + k] > seg[k, SEG_LMIN] + 0.5 * ds):  # stuck: ends here
+                for v in range(3 * n):
+                    x[v] = back[v]
+                break
+            if aimed and _smallest(g) >= 0.0:
+                tip = frames.ps[n]
+                d = (tip[0] - aim[0]) ** 2 + (tip[1] - aim[1]) ** 2 + (tip[2] - aim[2]) ** 2
+                if d < nearest:
+                    nearest = d
+                    for v in range(3 * n):
+                        near[v] = x[v]
+            if x[2 * n + k] >= top:
+                break
+        if nearest < math.inf:
+            for v in range(3 * n):
+                x[v] = near[v]
     for i in range(n):
-        x[2 * n + i] = L[i]
+        if seg[i, SEG_FREE] == 0.0:
+            x[2 * n + i] = L[i]
     clear, _ = clearances(x, obstacles, seg, margin, frames, con)
     return clear
 
 
 @njit(cache=True)
-def bending_gradient(x, n, j, first, k, seg, frames, con, out):
+def bending_gradient(x, n, j, first, k, junction, seg, frames, con, out):
     """The gradient of obstacle j's clearance (``con`` and ``frames`` those of ``x``) with
     respect to the bending vectors ``l_i kappa_i (cos phi_i, sin phi_i)`` of segments
     ``first..k``, each in its plane's frame (along it, across it) [per radian], into
     ``out[2 (i - first)]``, ``out[2 (i - first) + 1]``: the ``kappa`` and ``phi``
-    gradients divided by ``l_i`` and ``l_i kappa_i`` (``kappa_i`` > 0)."""
+    gradients divided by ``l_i`` and ``l_i kappa_i`` (``kappa_i`` > 0); with ``junction``
+    > 0 also, into ``out[2 (k - first) + 2]``, with respect to the junction of segments
+    k - 1 and k moved along the body by ``junction`` (``l_{k-1}`` longer and ``l_k``
+    shorter, their bending angles kept: ``d/dl = c_l - (kappa / l) c_kappa`` each)."""
     c = con.c
-    contact_gradient(x, n, 2 * n, j, False, seg, frames, con)
+    slide = junction > 0.0
+    contact_gradient(x, n, 3 * n if slide else 2 * n, j, False, seg, frames, con)
     for i in range(first, k + 1):
         v = 2 * (i - first)
         out[v] = c[i] / x[2 * n + i]
         out[v + 1] = c[n + i] / (x[i] * x[2 * n + i])
+    if slide:
+        a, b = k - 1, k
+        out[2 * (k + 1 - first)] = junction * (
+            c[2 * n + a] - x[a] / x[2 * n + a] * c[a]
+            - c[2 * n + b] + x[b] / x[2 * n + b] * c[b])
 
 
 @njit(cache=True, inline="always")

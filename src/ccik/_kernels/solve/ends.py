@@ -125,7 +125,7 @@ def solve_ends(x, L, seg, kind, weight, RD, pD, ptol, rtol, params, max_iter, li
     if scene:
         fallback = x.copy()
         clear, _, _, _ = clear_start(stall, x, fallback, L, params, limits, lim, obstacles,
-                                  margin, frames, con, DRAWS, True)
+                                  margin, frames, con, DRAWS, True, np.empty(0))
         if not clear:
             stacked(x, n, seg, kind, weight, RD, pD, frames, J, Jk, local, glob, M3, V, A, r,
                     errors)
@@ -198,4 +198,4 @@ def _restart(stall, x, L, params, limits, lim, obstacles, margin, frames, con, s
     restart(stall, x, n, L, params, limits.segments)
     enforce_limits_from_straight(x, L, limits, lim)
     clear_start(stall, x, fallback, L, params, limits, lim, obstacles, margin, frames, con,
-                DRAWS, False)
+                DRAWS, False, np.empty(0))

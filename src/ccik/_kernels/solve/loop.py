@@ -305,7 +305,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                 if scene is not None and M > 0:
                     start_clear, on_bound, contact, how = clear_start(
                         st.stall, st.x, con.xs, st.L, params, limits, ws.lim, obstacles,
-                        margin, ws.frames, con, draws, not inserted)
+                        margin, ws.frames, con, draws, not inserted, ws.pose.pD)
                     if how == FALLBACK and inserted:  # the inserted start's phases failed:
                         start_clear = False  # free phases from fresh draws, as without one
                     inserted = inserted or how == INSERTED or how == TRIED  # once
