@@ -32,6 +32,7 @@ README's table).
 
 import math
 
+import numpy as np
 from numba import njit
 
 from ccik._kernels.geometry.chain import chain_frames
@@ -60,6 +61,7 @@ CUSHION = 0.25  # the clearance aimed at, in growth steps
 ENOUGH = 0.5  # a growth step settles once every clearance is this share of the cushion
 TRUST = 0.3  # the largest change of a segment's bending vector in one trial [rad]
 DAMPING = 1e-3  # Levenberg's, relative to the mean squared gradient
+RETRIES = 4  # growth steps a segment stuck short of its shortest takes back from the last
 SHORTEST = 0.01  # the least a junction's move leaves of the growing segment, in growth steps
 VANISHING = 1e-9  # a segment not yet grown: its length, and the least curvature (relative)
 
@@ -105,7 +107,8 @@ def insert_robot(x, L, seg, obstacles, margin, frames, con, aim):
     an inextensible segment at its length ``L`` (n,) at the end, an extensible one at the
     length it grew to; the limits not applied); returns whether it is clear. With a
     target point for the tip ``aim`` (3,; else empty), an extensible last segment ends,
-    among its growth steps that are clear, at the one whose tip is nearest ``aim``.
+    among its growth steps that are clear and not too short, at the one whose tip is
+    nearest ``aim``.
     Scratch: ``con``'s ``xt`` (the trial's start), ``S[0]`` (the growth step's start),
     ``S[1]`` (the nearest), ``rows``, ``A``, ``r``, ``G``, ``b`` and ``y``."""
     n = L.shape[0]
@@ -116,7 +119,15 @@ def insert_robot(x, L, seg, obstacles, margin, frames, con, aim):
         x[2 * n + i] = VANISHING * L[i]
     g, rows, A, r, xt, back, near = con.g, con.rows, con.A, con.r, con.xt, con.S[0], con.S[1]
     H, rhs, dth = con.G, con.b, con.y
+    most = 0  # growth steps of a segment, at most
     for k in range(n):
+        top = seg[k, SEG_LMAX] if seg[k, SEG_FREE] != 0.0 else L[k]
+        most = max(most, int(math.ceil(top * GROWTH_STEPS / L[k])) + 1)  # noqa: RUF046
+    steps = np.empty((2, most, 3 * n))  # after each growth step: this segment's, the last's
+    before = 0  # the growth step at which the last segment ended
+    for k in range(n):
+        mine, last = k % 2, 1 - k % 2
+        retries = RETRIES
         first = max(k - 1, 0)
         free = seg[k, SEG_FREE] != 0.0
         slide = k > 0 and free and seg[k - 1, SEG_FREE] != 0.0
@@ -126,12 +137,13 @@ def insert_robot(x, L, seg, obstacles, margin, frames, con, aim):
         top = seg[k, SEG_LMAX] if free else L[k]
         aimed = free and k == n - 1 and aim.shape[0] == 3
         nearest = math.inf
-        step = 0
+        step = ended = 0
         while True:
             step += 1
             for v in range(3 * n):
                 back[v] = x[v]
-            x[2 * n + k] = min(L[k] * step / GROWTH_STEPS, top)
+            grow = min(L[k] * step / GROWTH_STEPS, top)
+            x[2 * n + k] = grow
             merit = _measure(x, obstacles, seg, margin, frames, con, cushion)
             trust = TRUST
             for _ in range(SETTLE):
@@ -194,20 +206,34 @@ def insert_robot(x, L, seg, obstacles, margin, frames, con, aim):
                         x[v] = xt[v]
                     _measure(x, obstacles, seg, margin, frames, con, cushion)
                     trust *= 0.25
-            if (free and _smallest(g) < 0.0
-                    and x[2 * n + k] > seg[k, SEG_LMIN] + 0.5 * ds):  # stuck: ends here
-                for v in range(3 * n):
-                    x[v] = back[v]
-                break
-            if aimed and _smallest(g) >= 0.0:
+            if free and _smallest(g) < 0.0:
+                if x[2 * n + k] > seg[k, SEG_LMIN] + 0.5 * ds:  # stuck: ends here
+                    for v in range(3 * n):
+                        x[v] = back[v]
+                    ended = step - 1
+                    break
+                if (slide and retries > 0 and before > 1
+                        and steps[last, before - 2, 2 * n + k - 1] >= seg[k - 1, SEG_LMIN]):
+                    retries -= 1  # stuck short of its shortest: the last segment a step
+                    before -= 1  # shorter, and this one grown again
+                    for v in range(3 * n):
+                        x[v] = steps[last, before - 1, v]
+                    step = 0
+                    nearest = math.inf
+                    continue
+            for v in range(3 * n):
+                steps[mine, step - 1, v] = x[v]
+            ended = step
+            if aimed and _smallest(g) >= 0.0 and x[2 * n + k] >= seg[k, SEG_LMIN]:
                 tip = frames.ps[n]
                 d = (tip[0] - aim[0]) ** 2 + (tip[1] - aim[1]) ** 2 + (tip[2] - aim[2]) ** 2
                 if d < nearest:
                     nearest = d
                     for v in range(3 * n):
                         near[v] = x[v]
-            if x[2 * n + k] >= top:
+            if grow >= top:
                 break
+        before = ended
         if nearest < math.inf:
             for v in range(3 * n):
                 x[v] = near[v]
