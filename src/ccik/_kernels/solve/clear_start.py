@@ -19,10 +19,14 @@ within the limits, and used only if clear.
 An inextensible segment grows to its length. An extensible one grows towards its longest
 and ends where it gets stuck (a growth step after which some clearance stays negative:
 the duct turns there; the step is taken back), unless it is still shorter than its
-shortest; while it grows, the junction with the segment before (if extensible too) is a
-fifth unknown of the trials, moved along the body with both bending angles kept, so the
-junction settles where the duct turns. Once the inserted start's phases have failed,
-lm's later searches that find nothing clear start free phases from fresh draws
+shortest: then the segment before is taken back a growth step (up to :data:`RETRIES`
+times) and this one grown again. While it grows, the junction with the segment before
+(if extensible too) is a fifth unknown of the trials, moved along the body with both
+bending angles kept, so the junction settles where the duct turns. Given the tip's target
+point, the last segment ends at its clear growth step (within its limits) whose tip is
+nearest it, tried from each of the segment before's last :data:`RETRIES` steps too, the
+nearest of all kept. Once the inserted start's phases have failed, lm's later searches
+that find nothing clear start free phases from fresh draws
 (:mod:`ccik._kernels.solve.loop`), as they did before there was an insertion.
 
 In the pipes of ``benchmarks/scene.py --scene pipe`` (a closed duct of boxes around the
@@ -61,7 +65,7 @@ CUSHION = 0.25  # the clearance aimed at, in growth steps
 ENOUGH = 0.5  # a growth step settles once every clearance is this share of the cushion
 TRUST = 0.3  # the largest change of a segment's bending vector in one trial [rad]
 DAMPING = 1e-3  # Levenberg's, relative to the mean squared gradient
-RETRIES = 4  # growth steps a segment stuck short of its shortest takes back from the last
+RETRIES = 4  # growth steps taken back from the segment before, per segment
 SHORTEST = 0.01  # the least a junction's move leaves of the growing segment, in growth steps
 VANISHING = 1e-9  # a segment not yet grown: its length, and the least curvature (relative)
 
@@ -107,17 +111,19 @@ def insert_robot(x, L, seg, obstacles, margin, frames, con, aim):
     an inextensible segment at its length ``L`` (n,) at the end, an extensible one at the
     length it grew to; the limits not applied); returns whether it is clear. With a
     target point for the tip ``aim`` (3,; else empty), an extensible last segment ends,
-    among its growth steps that are clear and not too short, at the one whose tip is
-    nearest ``aim``.
-    Scratch: ``con``'s ``xt`` (the trial's start), ``S[0]`` (the growth step's start),
-    ``S[1]`` (the nearest), ``rows``, ``A``, ``r``, ``G``, ``b`` and ``y``."""
+    among its growth steps that are clear and within its limits, at the one whose tip is
+    nearest ``aim`` (over the attempts from the segment before's last steps). Scratch:
+    ``con``'s ``xt`` (the trial's start), ``S[0]`` (the growth step's start), ``S[1]``
+    and ``S[2]`` (the nearest of an attempt, of all), ``rows``, ``A``, ``r``, ``G``,
+    ``b`` and ``y``."""
     n = L.shape[0]
     least = VANISHING / _sum(L)
     for i in range(n):
         x[i] = least
         x[n + i] = 0.0
         x[2 * n + i] = VANISHING * L[i]
-    g, rows, A, r, xt, back, near = con.g, con.rows, con.A, con.r, con.xt, con.S[0], con.S[1]
+    g, rows, A, r, xt = con.g, con.rows, con.A, con.r, con.xt
+    back, near, keep = con.S[0], con.S[1], con.S[2]  # a step's start, the nearest (best)
     H, rhs, dth = con.G, con.b, con.y
     most = 0  # growth steps of a segment, at most
     for k in range(n):
@@ -136,107 +142,123 @@ def insert_robot(x, L, seg, obstacles, margin, frames, con, aim):
         cushion = CUSHION * ds
         top = seg[k, SEG_LMAX] if free else L[k]
         aimed = free and k == n - 1 and aim.shape[0] == 3
-        nearest = math.inf
-        step = ended = 0
-        while True:
-            step += 1
-            for v in range(3 * n):
-                back[v] = x[v]
-            grow = min(L[k] * step / GROWTH_STEPS, top)
-            x[2 * n + k] = grow
-            merit = _measure(x, obstacles, seg, margin, frames, con, cushion)
-            trust = TRUST
-            for _ in range(SETTLE):
-                if _smallest(g) >= ENOUGH * cushion:
-                    break
-                count = smallest_rows(g, cushion, 3 * n, rows)
-                for a in range(count):
-                    j = int(rows[a])
-                    bending_gradient(x, n, j, first, k, L[k] if slide else 0.0, seg, frames,
-                                     con, A[a])
-                    r[a] = cushion - g[j]
-                trace = 0.0
-                for u in range(m):
-                    acc = 0.0
+        nearest = best = math.inf
+        while True:  # attempts: the last segment's from each of the last steps before
+            step = ended = 0
+            while True:
+                step += 1
+                for v in range(3 * n):
+                    back[v] = x[v]
+                grow = min(L[k] * step / GROWTH_STEPS, top)
+                x[2 * n + k] = grow
+                merit = _measure(x, obstacles, seg, margin, frames, con, cushion)
+                trust = TRUST
+                for _ in range(SETTLE):
+                    if _smallest(g) >= ENOUGH * cushion:
+                        break
+                    count = smallest_rows(g, cushion, 3 * n, rows)
                     for a in range(count):
-                        acc += A[a, u] * r[a]
-                    rhs[u] = acc
-                    for v in range(u + 1):
+                        j = int(rows[a])
+                        bending_gradient(x, n, j, first, k, L[k] if slide else 0.0, seg, frames,
+                                         con, A[a])
+                        r[a] = cushion - g[j]
+                    trace = 0.0
+                    for u in range(m):
                         acc = 0.0
                         for a in range(count):
-                            acc += A[a, u] * A[a, v]
-                        H[u, v] = acc
-                    trace += H[u, u]
-                if not trace > 0.0:
-                    break
-                for u in range(m):
-                    H[u, u] += DAMPING * trace / m
-                    for v in range(u):
-                        H[v, u] = H[u, v]
-                if not cholesky_solve(H, rhs, dth, m):
-                    break
-                big = abs(dth[m - 1]) if slide else 0.0
-                for i in range(first, k + 1):
-                    v = 2 * (i - first)
-                    big = max(big, math.hypot(dth[v], dth[v + 1]))
-                shrink = min(1.0, trust / big) if big > 0.0 else 0.0
+                            acc += A[a, u] * r[a]
+                        rhs[u] = acc
+                        for v in range(u + 1):
+                            acc = 0.0
+                            for a in range(count):
+                                acc += A[a, u] * A[a, v]
+                            H[u, v] = acc
+                        trace += H[u, u]
+                    if not trace > 0.0:
+                        break
+                    for u in range(m):
+                        H[u, u] += DAMPING * trace / m
+                        for v in range(u):
+                            H[v, u] = H[u, v]
+                    if not cholesky_solve(H, rhs, dth, m):
+                        break
+                    big = abs(dth[m - 1]) if slide else 0.0
+                    for i in range(first, k + 1):
+                        v = 2 * (i - first)
+                        big = max(big, math.hypot(dth[v], dth[v + 1]))
+                    shrink = min(1.0, trust / big) if big > 0.0 else 0.0
+                    for v in range(3 * n):
+                        xt[v] = x[v]
+                    if slide:  # the junction moves along the body, the bending angles kept
+                        d = shrink * dth[m - 1] * L[k]
+                        ell = x[2 * n + k - 1]
+                        d = min(max(d, seg[k - 1, SEG_LMIN] - ell, x[2 * n + k] - seg[k, SEG_LMAX]),
+                                seg[k - 1, SEG_LMAX] - ell, x[2 * n + k] - SHORTEST * ds)
+                        for i in range(k - 1, k + 1):
+                            theta = x[i] * x[2 * n + i]
+                            x[2 * n + i] += d if i < k else -d
+                            x[i] = max(theta / x[2 * n + i], least)
+                    for i in range(first, k + 1):  # l w_i + dth (cos, sin; -sin, cos) phi_i
+                        v = 2 * (i - first)
+                        along = x[i] + shrink * dth[v] / x[2 * n + i]
+                        across = shrink * dth[v + 1] / x[2 * n + i]
+                        x[i] = max(math.hypot(along, across), least)
+                        x[n + i] += math.atan2(across, along)
+                    trial = _measure(x, obstacles, seg, margin, frames, con, cushion)
+                    if trial < merit:
+                        merit = trial
+                        trust = min(2.0 * trust, TRUST)
+                    else:  # back, in a smaller trust region
+                        for v in range(3 * n):
+                            x[v] = xt[v]
+                        _measure(x, obstacles, seg, margin, frames, con, cushion)
+                        trust *= 0.25
+                if free and _smallest(g) < 0.0:
+                    if x[2 * n + k] > seg[k, SEG_LMIN] + 0.5 * ds:  # stuck: ends here
+                        for v in range(3 * n):
+                            x[v] = back[v]
+                        ended = step - 1
+                        break
+                    if (slide and retries > 0 and before > 1
+                            and steps[last, before - 2, 2 * n + k - 1] >= seg[k - 1, SEG_LMIN]):
+                        retries -= 1  # stuck short of its shortest: the last segment a step
+                        before -= 1  # shorter, and this one grown again
+                        for v in range(3 * n):
+                            x[v] = steps[last, before - 1, v]
+                        step = 0
+                        nearest = math.inf
+                        continue
                 for v in range(3 * n):
-                    xt[v] = x[v]
-                if slide:  # the junction moves along the body, the bending angles kept
-                    d = shrink * dth[m - 1] * L[k]
-                    ell = x[2 * n + k - 1]
-                    d = min(max(d, seg[k - 1, SEG_LMIN] - ell, x[2 * n + k] - seg[k, SEG_LMAX]),
-                            seg[k - 1, SEG_LMAX] - ell, x[2 * n + k] - SHORTEST * ds)
-                    for i in range(k - 1, k + 1):
-                        theta = x[i] * x[2 * n + i]
-                        x[2 * n + i] += d if i < k else -d
-                        x[i] = max(theta / x[2 * n + i], least)
-                for i in range(first, k + 1):  # l w_i + dth (cos, sin; -sin, cos) phi_i
-                    v = 2 * (i - first)
-                    along = x[i] + shrink * dth[v] / x[2 * n + i]
-                    across = shrink * dth[v + 1] / x[2 * n + i]
-                    x[i] = max(math.hypot(along, across), least)
-                    x[n + i] += math.atan2(across, along)
-                trial = _measure(x, obstacles, seg, margin, frames, con, cushion)
-                if trial < merit:
-                    merit = trial
-                    trust = min(2.0 * trust, TRUST)
-                else:  # back, in a smaller trust region
-                    for v in range(3 * n):
-                        x[v] = xt[v]
-                    _measure(x, obstacles, seg, margin, frames, con, cushion)
-                    trust *= 0.25
-            if free and _smallest(g) < 0.0:
-                if x[2 * n + k] > seg[k, SEG_LMIN] + 0.5 * ds:  # stuck: ends here
-                    for v in range(3 * n):
-                        x[v] = back[v]
-                    ended = step - 1
+                    steps[mine, step - 1, v] = x[v]
+                ended = step
+                if aimed and _smallest(g) >= 0.0 and x[2 * n + k] >= seg[k, SEG_LMIN]:
+                    tip = frames.ps[n]
+                    d = (tip[0] - aim[0]) ** 2 + (tip[1] - aim[1]) ** 2 + (tip[2] - aim[2]) ** 2
+                    if d < nearest:
+                        nearest = d
+                        for v in range(3 * n):
+                            near[v] = x[v]
+                if grow >= top:
                     break
-                if (slide and retries > 0 and before > 1
-                        and steps[last, before - 2, 2 * n + k - 1] >= seg[k - 1, SEG_LMIN]):
-                    retries -= 1  # stuck short of its shortest: the last segment a step
-                    before -= 1  # shorter, and this one grown again
-                    for v in range(3 * n):
-                        x[v] = steps[last, before - 1, v]
-                    step = 0
-                    nearest = math.inf
-                    continue
-            for v in range(3 * n):
-                steps[mine, step - 1, v] = x[v]
-            ended = step
-            if aimed and _smallest(g) >= 0.0 and x[2 * n + k] >= seg[k, SEG_LMIN]:
-                tip = frames.ps[n]
-                d = (tip[0] - aim[0]) ** 2 + (tip[1] - aim[1]) ** 2 + (tip[2] - aim[2]) ** 2
-                if d < nearest:
-                    nearest = d
-                    for v in range(3 * n):
-                        near[v] = x[v]
-            if grow >= top:
+            if not aimed:
                 break
+            if nearest < best:
+                best = nearest
+                for v in range(3 * n):
+                    keep[v] = near[v]
+            if (slide and retries > 0 and before > 1
+                    and steps[last, before - 2, 2 * n + k - 1] >= seg[k - 1, SEG_LMIN]):
+                retries -= 1  # the tip's nearest to the aim with the segment before a
+                before -= 1  # step shorter
+                for v in range(3 * n):
+                    x[v] = steps[last, before - 1, v]
+                nearest = math.inf
+                continue
+            if best < math.inf:
+                for v in range(3 * n):
+                    x[v] = keep[v]
+            break
         before = ended
-        if nearest < math.inf:
-            for v in range(3 * n):
-                x[v] = near[v]
     for i in range(n):
         if seg[i, SEG_FREE] == 0.0:
             x[2 * n + i] = L[i]
