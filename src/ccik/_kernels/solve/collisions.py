@@ -160,7 +160,7 @@ def outward_normal(obstacles, j, p, out):
         out[i] = out[i] / norm if norm > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # as a call: a tenth of a scene solve
 def clearances(x, obstacles, seg, margin, frames, con):
     """Fill ``con`` with the clearances of ``x`` (3n,) (frames of ``x`` computed into
     ``frames``); returns ``(clear, in_contact)``: every clearance above :data:`CERTIFY`,
@@ -170,7 +170,7 @@ def clearances(x, obstacles, seg, margin, frames, con):
     return clearances_framed(x, obstacles, seg, margin, frames, con)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # as a call: a tenth of a scene solve
 def clearances_framed(x, obstacles, seg, margin, frames, con):
     """:func:`clearances` where ``frames`` already are those of ``x``
     (:func:`clearances_within` :data:`BAND`)."""

@@ -194,8 +194,10 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
             free_phase = True
     status = STATUS_MAX_ITERATIONS
     it = np.int64(0)  # not a literal 0: the callees compile once, for int64
+    framed = False  # whether the frames are those of st.x already (keep_clear's)
     while True:
-        err, pos, rot, res = measure(st.x, run, ws.frames, ws.pose)
+        err, pos, rot, res = measure(st.x, run, ws.frames, ws.pose, framed)
+        framed = False
         lerr = length_error(st, seg, run.free) * run.u
         if history.shape[0] > 0:
             record_iterate(history, it, st.x, run.u, err)
@@ -346,6 +348,7 @@ def solve_one(settings, L, target, x0, x, first_hit, pose_first_hit, history, sc
                                                           ws.frames, con)
                 if moved:
                     on_bound = cut_on_bound
+                framed = True  # keep_clear's last query was at st.x_new as it ends
         for j in range(st.x.shape[0]):
             st.x[j] = st.x_new[j]
         it += 1
@@ -432,13 +435,15 @@ def run_options(method, params):
 
 
 @njit(cache=True, inline="always")
-def measure(x, run, frames, pose):
-    """The frames at ``x`` and its error twist (or weighted task residual) in ``pose.V``;
-    returns ``(e_V, position error, rotation error, residual)``, the position error in the
-    caller's units, ``residual`` the norm of ``pose.V`` (``e_V`` for the plain pose)."""
+def measure(x, run, frames, pose, framed=False):
+    """The frames at ``x`` (unless ``framed``: they are already) and its error twist (or
+    weighted task residual) in ``pose.V``; returns ``(e_V, position error, rotation
+    error, residual)``, the position error in the caller's units, ``residual`` the norm
+    of ``pose.V`` (``e_V`` for the plain pose)."""
     n = x.shape[0] // 3
     Rs, ps = frames.Rs, frames.ps
-    chain_frames(x, n, Rs, ps, frames.cache, frames.Rseg, frames.pseg)
+    if not framed:
+        chain_frames(x, n, Rs, ps, frames.cache, frames.Rseg, frames.pseg)
     error_twist(pose.RD, pose.pD, Rs[n], ps[n], pose.M3, pose.V)
     if run.task.tasked:
         err, pos, rot, res = task_measures(run.task, pose, Rs[n], ps, n)
